@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.25)
+project(bcpo VERSION 0.1.0 DESCRIPTION "Bottlenecked Contextual Policy Optimization" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BCPO_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+option(BCPO_WITH_MUJOCO "Build the MuJoCo physics backend" ON)
+option(BCPO_WITH_BULLET "Build the Bullet physics backend" ON)
+option(BCPO_WITH_BOX2D "Build the Box2D physics backend" ON)
+option(BCPO_BUILD_TESTS "Build the Catch2 tests" ON)
+
+include(GNUInstallDirs)
+set(BCPO_INSTALL_PLUGIN_DIR "${CMAKE_INSTALL_LIBDIR}/bcpo/plugins")
+set(BCPO_INSTALL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/bcpo")
+# Plugins of the build tree land in one folder, which the uninstalled bcpo searches last.
+set(BCPO_BUILD_PLUGIN_DIR "${PROJECT_BINARY_DIR}/plugins")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(CLI11 2 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+if(BCPO_WITH_MUJOCO)
+  find_package(mujoco 2.2 REQUIRED)
+endif()
+if(BCPO_WITH_BULLET)
+  find_package(Bullet 3.24 REQUIRED)
+endif()
+if(BCPO_WITH_BOX2D)
+  find_package(box2d 2.4 REQUIRED)
+endif()
+
+# Warnings for the project's own targets.
+add_library(bcpo_warnings INTERFACE)
+target_compile_options(bcpo_warnings INTERFACE -Wall -Wextra)
+
+# Installed executables and libraries find libbcpo_core next to them.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+include(cmake/BcpoPlugin.cmake)
+
+if(BCPO_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2.13 REQUIRED)
+  include(Catch)
+  include(cmake/BcpoTesting.cmake)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(registry)
+add_subdirectory(plugins)
+add_subdirectory(algorithms)
+if(BCPO_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+# The SDK: headers, libraries, and a package config with namespaced targets and bcpo_add_plugin.
+include(CMakePackageConfigHelpers)
+install(EXPORT bcpoTargets NAMESPACE bcpo:: DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")
+configure_package_config_file(cmake/bcpoConfig.cmake.in "${PROJECT_BINARY_DIR}/bcpoConfig.cmake"
+  INSTALL_DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/bcpoConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/bcpoConfig.cmake" "${PROJECT_BINARY_DIR}/bcpoConfigVersion.cmake"
+  cmake/BcpoPlugin.cmake DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")

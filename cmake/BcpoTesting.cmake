@@ -1,0 +1,24 @@
+# bcpo_add_test(NAME SOURCES src... [LIBRARIES lib...] [LABELS label...] [HAS_SLOW])
+#
+# A Catch2 test executable whose test cases ctest lists one by one. Test cases tagged [slow] get
+# the ctest label `slow` (run them with `ctest -L slow`; pass HAS_SLOW when the executable has
+# any); the others get `unit`.
+add_library(bcpo_catch_main OBJECT "${CMAKE_CURRENT_LIST_DIR}/../tests/catch_main.cpp")
+target_link_libraries(bcpo_catch_main PUBLIC Catch2::Catch2)
+
+function(bcpo_add_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "HAS_SLOW" "" "SOURCES;LIBRARIES;LABELS")
+  add_executable(${name} ${arg_SOURCES} $<TARGET_OBJECTS:bcpo_catch_main>)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 bcpo_core bcpo_warnings ${arg_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE
+    BCPO_TEST_PLUGIN_DIR="${BCPO_BUILD_PLUGIN_DIR}"
+    BCPO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+    BCPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set(labels unit ${arg_LABELS})
+  catch_discover_tests(${name} TEST_SPEC "~[slow]" TEST_PREFIX "${name}: "
+    PROPERTIES LABELS "${labels}")
+  if(arg_HAS_SLOW)
+    catch_discover_tests(${name} TEST_SPEC "[slow]" TEST_PREFIX "${name}: "
+      PROPERTIES LABELS "slow")
+  endif()
+endfunction()

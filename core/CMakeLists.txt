@@ -1,0 +1,28 @@
+# libbcpo_core: the SDK. The four interfaces, configs, schemas, spaces, contexts and the RNG.
+# It knows no physics engine and no plugin.
+add_library(bcpo_core SHARED
+  src/config.cpp
+  src/context.cpp
+  src/context_config.cpp
+  src/plugin.cpp
+  src/rng.cpp
+  src/spaces.cpp)
+add_library(bcpo::core ALIAS bcpo_core)
+set_target_properties(bcpo_core PROPERTIES EXPORT_NAME core OUTPUT_NAME bcpo_core
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+target_include_directories(bcpo_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(bcpo_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp bcpo_warnings)
+target_compile_features(bcpo_core PUBLIC cxx_std_20)
+# Eigen's alignment of heap blocks depends on the instruction set: everything that shares Eigen
+# objects with the core (plugins included) must be compiled for the same one, so the flag is
+# part of the core's public interface and is exported to third-party plugins.
+if(BCPO_NATIVE)
+  target_compile_options(bcpo_core PUBLIC -march=native)
+endif()
+
+install(TARGETS bcpo_core EXPORT bcpoTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/bcpo DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,48 @@
+#pragma once
+// Minibatches passed from the trainer to agents and encoders. Layout: one column per sample
+// (Eigen's default column-major storage keeps each sample contiguous), so a batch of B
+// observations of dimension n is an n x B matrix.
+#include <Eigen/Core>
+
+namespace bcpo {
+
+// Off-policy transitions with the latent z of each transition's episode, recomputed by the
+// trainer with the current encoder (z is never stored in the replay buffer).
+struct TransitionBatch {
+  Eigen::MatrixXf observations;       // obs_dim x B
+  Eigen::MatrixXf actions;            // act_dim x B
+  Eigen::VectorXf rewards;            // B
+  Eigen::MatrixXf next_observations;  // obs_dim x B
+  // 1 where the next state is terminal (no bootstrapping); 0 for ordinary steps and for
+  // truncation at the time limit.
+  Eigen::VectorXf terminated;  // B
+  Eigen::MatrixXf latents;     // latent_dim x B (0 x B for domain randomization)
+  Eigen::Index size() const { return observations.cols(); }
+};
+
+// The first k steps of episodes, each step flattened as (s, a, s'), zero-padded past the end of
+// a partial window, with a mask of the steps present.
+struct WindowBatch {
+  Eigen::MatrixXf steps;  // k * (2 * obs_dim + act_dim) x B
+  Eigen::MatrixXf mask;   // k x B, 1 for a step present, 0 for padding
+  Eigen::Index size() const { return steps.cols(); }
+};
+
+// What an encoder update sees: windows of recent episodes and what each sample's context is.
+struct EncoderBatch {
+  WindowBatch windows;
+  // A second window of the same context for each sample (contrastive positives: another window
+  // of the same episode, or an episode of the same context bin). Empty when not requested.
+  WindowBatch positives;
+  Eigen::MatrixXf contexts;      // context_dim x B, normalized to [-1, 1] over the train range
+  Eigen::VectorXi context_bins;  // B, the bin of each sample's context (0 .. num_bins-1)
+  int num_bins = 1;
+  Eigen::VectorXf weights;  // B, clipped importance weights (1 when not reweighting)
+  // One transition of each sample's episode, for a label-free next-state decoder.
+  Eigen::MatrixXf observations;       // obs_dim x B
+  Eigen::MatrixXf actions;            // act_dim x B
+  Eigen::MatrixXf next_observations;  // obs_dim x B
+  Eigen::Index size() const { return windows.size(); }
+};
+
+}  // namespace bcpo

@@ -1,0 +1,70 @@
+#pragma once
+// Context features: the hidden physical parameters (masses, lengths, a global mass scale kappa)
+// that change an environment's dynamics between episodes. An Env declares its features; a
+// ContextSampler draws values for them; an Encoder tries to infer them from observations.
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace bcpo {
+
+struct Range {
+  double low = 0.0;
+  double high = 0.0;
+  double width() const { return high - low; }
+  bool contains(double x) const { return x >= low && x <= high; }
+  bool inside(const Range& outer) const { return low >= outer.low && high <= outer.high; }
+  friend bool operator==(const Range&, const Range&) = default;
+};
+
+struct ContextFeature {
+  std::string name;         // e.g. "pole_mass", "kappa"
+  std::string unit;         // e.g. "kg", "m", "" for a scale
+  std::string description;  // one line
+  double default_value = 1.0;
+  Range valid;    // values outside are refused (physically meaningless or unstable)
+  Range train;    // the paper's training range (a config may narrow or move it within `valid`)
+  Range ood;      // out-of-distribution evaluation range
+  Range extreme;  // extreme-variation range
+};
+
+// The values of every feature of an environment, in the order of its ContextSpace.
+struct Context {
+  std::vector<double> values;
+  friend bool operator==(const Context&, const Context&) = default;
+};
+
+// The ordered list of an environment's context features.
+class ContextSpace {
+ public:
+  ContextSpace() = default;
+  explicit ContextSpace(std::vector<ContextFeature> features);
+
+  std::size_t size() const { return features_.size(); }
+  bool empty() const { return features_.empty(); }
+  const std::vector<ContextFeature>& features() const { return features_; }
+  const ContextFeature& operator[](std::size_t i) const { return features_[i]; }
+
+  std::optional<std::size_t> find(std::string_view name) const;
+  // Like find, but an unknown name throws ContextError listing the known ones.
+  std::size_t index_of(std::string_view name) const;
+
+  Context defaults() const;
+  // Builds a context from name=value pairs; features not named keep their default.
+  Context make(const std::vector<std::pair<std::string, double>>& named) const;
+  // Throws ContextError naming the feature, value and bounds when a value is outside `valid`
+  // (or not finite), or when the context has the wrong number of values.
+  void validate(const Context& context) const;
+  // Maps each value to [-1, 1] over the feature's train range (the oracle's z).
+  std::vector<double> normalize(const Context& context) const;
+  // "pole_mass=0.1 pole_length=0.5 cart_mass=1"
+  std::string format(const Context& context) const;
+
+ private:
+  std::vector<ContextFeature> features_;
+};
+
+}  // namespace bcpo

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Builds and runs the test suite (README command 2; CI runs this). Long learning checks carry the
+# ctest label `slow` and are left out here: run them with `ctest --test-dir build -L slow`.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=${BUILD_DIR:-"$root/build"}
+bash "$root/scripts/build.sh"
+ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" -LE slow "$@"
