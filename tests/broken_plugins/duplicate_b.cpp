@@ -1,0 +1,5 @@
+#include "sampler_stub.hpp"
+static bcpo::PluginManifest manifest() {
+  return {{bcpo::test::fixed_sampler_entry("twin", "second of two libraries with one name")}};
+}
+BCPO_PLUGIN(manifest)
