@@ -1,0 +1,3 @@
+# One folder per plugin; a new plugin is one folder and one line here.
+add_subdirectory(uniform)
+add_subdirectory(native)

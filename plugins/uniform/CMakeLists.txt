@@ -1,0 +1,6 @@
+bcpo_add_plugin(uniform SOURCES src/uniform_sampler.cpp src/plugin.cpp)
+target_include_directories(bcpo_plugin_uniform PRIVATE src)
+if(BCPO_BUILD_TESTS)
+  bcpo_add_test(test_uniform SOURCES tests/test_uniform.cpp LIBRARIES bcpo_registry)
+  add_dependencies(test_uniform bcpo_plugin_uniform)
+endif()
