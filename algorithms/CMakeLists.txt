@@ -1,0 +1,20 @@
+# libbcpo_algorithms: the loops written against the interfaces (run configs now; the trainer and
+# evaluation as they land), and the `bcpo` program.
+set(BCPO_DEFAULT_CONFIG "${PROJECT_SOURCE_DIR}/configs/default.yaml")
+file(READ "${BCPO_DEFAULT_CONFIG}" BCPO_DEFAULT_CONFIG_TEXT)
+configure_file(src/embedded_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp" @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_CONFIG}")
+
+add_library(bcpo_algorithms STATIC
+  src/run_config.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
+target_include_directories(bcpo_algorithms PUBLIC include)
+target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE bcpo_warnings)
+set_target_properties(bcpo_algorithms PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# One file per subcommand: a new subcommand is a new cli/cmd_<name>.cpp.
+file(GLOB BCPO_CLI_COMMANDS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.cpp")
+add_executable(bcpo cli/main.cpp cli/output.cpp ${BCPO_CLI_COMMANDS})
+target_link_libraries(bcpo PRIVATE bcpo_algorithms CLI11::CLI11 fmt::fmt bcpo_warnings)
+set_target_properties(bcpo PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+install(TARGETS bcpo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,31 @@
+#pragma once
+// Self-registering subcommands: each cli/cmd_<name>.cpp defines one static RegisterCommand, so
+// adding a subcommand touches no other file.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace bcpo::cli {
+
+// Runs the parsed command and returns the process exit code.
+using Action = std::function<int()>;
+// Declares the command's options on its CLI11 app and returns what to run once parsed.
+using Setup = std::function<Action(CLI::App& command)>;
+
+struct CommandSpec {
+  std::string name;
+  std::string description;
+  Setup setup;
+};
+
+std::vector<CommandSpec>& registered_commands();
+
+struct RegisterCommand {
+  RegisterCommand(std::string name, std::string description, Setup setup) {
+    registered_commands().push_back({std::move(name), std::move(description), std::move(setup)});
+  }
+};
+
+}  // namespace bcpo::cli

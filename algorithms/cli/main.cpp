@@ -1,0 +1,49 @@
+// The `bcpo` program: subcommands register themselves (see command.hpp).
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include <fmt/core.h>
+
+#include "bcpo/error.hpp"
+#include "bcpo/version.hpp"
+#include "command.hpp"
+
+namespace bcpo::cli {
+std::vector<CommandSpec>& registered_commands() {
+  static std::vector<CommandSpec> commands;
+  return commands;
+}
+}  // namespace bcpo::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"bcpo: Bottlenecked Contextual Policy Optimization and contextual RL baselines"};
+  app.set_version_flag("--version", std::string("bcpo ") + bcpo::kVersion + " (plugin API " +
+                                        std::to_string(bcpo::kPluginApiVersion) + ")");
+  app.require_subcommand(1);
+  std::map<CLI::App*, bcpo::cli::Action> actions;
+  for (const auto& spec : bcpo::cli::registered_commands()) {
+    CLI::App* command = app.add_subcommand(spec.name, spec.description);
+    actions[command] = spec.setup(*command);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    // CLI11 answers --help and --version with code 0; a usage error becomes 2.
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    for (auto& [command, action] : actions) {
+      if (command->parsed())
+        return action();
+    }
+  } catch (const bcpo::Error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: unexpected failure: {}\n", e.what());
+    return 1;
+  }
+  return 2;
+}

@@ -1,0 +1,52 @@
+#pragma once
+// A run's configuration: the top-level keys, the trainer's `train:` section, and the resolution
+// of every plugin section against the registry.
+//
+//   name: cartpole_bcpo          # run name: runs/<name>/seed<seed>/
+//   seed: 0
+//   plugin_path: [plugins/]      # extra plugin folders, relative to the config file
+//   defaults: [base.yaml]        # composition (see docs/configs.md)
+//   env:     {backend: native, task: cartpole, ...}
+//   context: {sampler: uniform, train: {...}, eval: {...}}
+//   encoder: {name: kl, ...}
+//   agent:   {name: sac, ...}
+//   train:   {total_steps: 20000, ...}
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bcpo/config.hpp"
+#include "bcpo/registry.hpp"
+
+namespace bcpo {
+
+// The text of configs/default.yaml, compiled in.
+const char* embedded_default_config();
+
+ConfigSchema top_level_schema();
+ConfigSchema train_schema();
+
+// Loads `file` (or the embedded default when empty), applies the overrides in order, and checks
+// the top-level keys and the `train` section, filling in defaults.
+ConfigNode load_run_config(const std::optional<std::filesystem::path>& file,
+                           const std::vector<std::string>& overrides);
+
+// The config's plugin_path entries, each relative to the file that named it.
+std::vector<std::filesystem::path> config_plugin_path(const ConfigNode& root);
+
+// Everything a run is made of, built and validated.
+struct RunComponents {
+  std::shared_ptr<Env> env;
+  ContextSpace context_space;  // the env's features with this run's train/eval ranges
+  std::shared_ptr<ContextSampler> sampler;
+  std::shared_ptr<Encoder> encoder;  // null when the config has no encoder section
+  std::shared_ptr<Agent> agent;      // null when the config has no agent section
+};
+
+// Validates every plugin section of `root` against its plugin's schema (filling defaults) and
+// builds the components, so that a config that resolves here is one a run accepts.
+RunComponents resolve_run(ConfigNode& root, const Registry& registry);
+
+}  // namespace bcpo

@@ -1,0 +1,110 @@
+#include "bcpo/run_config.hpp"
+
+#include "bcpo/context_config.hpp"
+#include "bcpo/error.hpp"
+
+namespace bcpo {
+
+namespace fs = std::filesystem;
+
+ConfigSchema top_level_schema() {
+  ConfigSchema s;
+  s.string("name", "bcpo", "run name; results go to runs/<name>/seed<seed>/");
+  s.integer("seed", 0, "seed of every random stream of the run").at_least(0);
+  s.strings("plugin_path", {}, "extra plugin folders, relative to the config file");
+  s.optional("env", ParamType::mapping, "environment: backend, task and the backend's keys")
+      .make_required();
+  s.optional("context", ParamType::mapping, "context sampler and the train/eval ranges");
+  s.optional("encoder", ParamType::mapping, "context encoder (kl, infonce, dr, oracle)");
+  s.optional("agent", ParamType::mapping, "off-policy agent (sac, td3)");
+  s.optional("train", ParamType::mapping, "training loop settings");
+  return s;
+}
+
+ConfigSchema train_schema() {
+  ConfigSchema s;
+  s.integer("total_steps", 20000, "environment steps of the whole run").at_least(1);
+  s.integer("warmup_steps", 1000, "random-action steps before the first update").at_least(0);
+  s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
+      .at_least(0);
+  s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
+  s.integer("checkpoint_every", 0, "environment steps between checkpoints (0: only at the end)")
+      .at_least(0);
+  return s;
+}
+
+ConfigNode load_run_config(const std::optional<fs::path>& file,
+                           const std::vector<std::string>& overrides) {
+  ConfigNode root = file ? load_config_file(*file)
+                         : load_config_text(embedded_default_config(), "<embedded default config>",
+                                            fs::current_path());
+  for (const auto& o : overrides)
+    apply_override(root, o);
+  validate_section(root, "", top_level_schema(), "the run config");
+  ConfigNode* train = root.find("train");
+  if (train == nullptr) {
+    train = &root.set("train", ConfigNode::map(Location{"<default>", 0, 0}),
+                      Location{"<default>", 0, 0});
+  }
+  validate_section(*train, "train", train_schema(), "the trainer");
+  // Print and save the sections in one canonical order, whatever order the files used.
+  ConfigNode ordered = ConfigNode::map(root.location());
+  for (const auto& key : top_level_schema().keys()) {
+    if (const auto* e = root.find_entry(key))
+      ordered.set(e->key, e->value, e->key_location);
+  }
+  return ordered;
+}
+
+std::vector<fs::path> config_plugin_path(const ConfigNode& root) {
+  std::vector<fs::path> out;
+  const ConfigNode* list = root.find("plugin_path");
+  if (list == nullptr || !list->is_sequence())
+    return out;
+  for (const auto& item : list->items()) {
+    fs::path p(item.text());
+    // Relative to the config file that named it, when it came from a file.
+    const fs::path origin(item.location().file);
+    if (p.is_relative() && item.location().line > 0 && fs::exists(origin)) {
+      p = fs::absolute(origin).parent_path() / p;
+    }
+    out.push_back(p.lexically_normal());
+  }
+  return out;
+}
+
+RunComponents resolve_run(ConfigNode& root, const Registry& registry) {
+  RunComponents run;
+  ConfigNode& env_section = *root.find("env");
+  run.env = registry.make_env(env_section, "env");
+  const EnvInfo& info = run.env->info();
+
+  ConfigNode* context = root.find("context");
+  if (context == nullptr) {
+    const Location where{"<default>", 0, 0};
+    context = &root.set("context", ConfigNode::map(where), where);
+  }
+  if (context->find("sampler") == nullptr) {
+    context->set("sampler", ConfigNode::scalar("uniform", Location{"<default>", 0, 0}),
+                 Location{"<default>", 0, 0});
+  }
+  run.context_space = configure_context_space(info.context_space, *context, "context");
+  run.sampler = registry.make_context_sampler(*context, SamplerArgs{run.context_space}, "context");
+
+  const auto seed = static_cast<std::uint64_t>(*parse_integer(*root.find("seed")));
+  int latent_dim = 0;
+  if (ConfigNode* encoder = root.find("encoder")) {
+    EncoderArgs args{static_cast<int>(info.observation_space.dim()),
+                     static_cast<int>(info.action_space.dim()), run.context_space, seed};
+    run.encoder = registry.make_encoder(*encoder, args, "encoder");
+    latent_dim = run.encoder->latent_dim();
+  }
+  if (ConfigNode* agent = root.find("agent")) {
+    AgentArgs args{static_cast<int>(info.observation_space.dim()), latent_dim, info.action_space,
+                   seed};
+    run.agent = registry.make_agent(*agent, args, "agent");
+  }
+  return run;
+}
+
+}  // namespace bcpo

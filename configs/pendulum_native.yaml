@@ -1,0 +1,4 @@
+defaults: [base/pendulum.yaml]
+name: pendulum_native
+train:
+  total_steps: 20000

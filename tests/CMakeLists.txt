@@ -1,0 +1,40 @@
+# Tests of core, registry and algorithms. Plugin tests live beside each plugin.
+
+# Deliberately broken plugins, one folder per case, so each test loads exactly one problem.
+set(BCPO_BROKEN_PLUGIN_DIR "${PROJECT_BINARY_DIR}/test_plugins")
+function(bcpo_broken_plugin name case_dir source)
+  bcpo_add_plugin(${name} SOURCES broken_plugins/${source} NO_INSTALL
+    OUTPUT_DIRECTORY "${BCPO_BROKEN_PLUGIN_DIR}/${case_dir}")
+  target_include_directories(bcpo_plugin_${name} PRIVATE broken_plugins)
+  list(APPEND BCPO_BROKEN_PLUGIN_TARGETS bcpo_plugin_${name})
+  set(BCPO_BROKEN_PLUGIN_TARGETS ${BCPO_BROKEN_PLUGIN_TARGETS} PARENT_SCOPE)
+endfunction()
+bcpo_broken_plugin(wrong_version wrong_version wrong_version.cpp)
+bcpo_broken_plugin(wrong_layout wrong_layout wrong_layout.cpp)
+bcpo_broken_plugin(no_entry no_entry no_entry.cpp)
+bcpo_broken_plugin(twin_a duplicate duplicate_a.cpp)
+bcpo_broken_plugin(twin_b duplicate duplicate_b.cpp)
+bcpo_broken_plugin(duplicate_in_one duplicate_in_one duplicate_in_one.cpp)
+bcpo_broken_plugin(explodes throwing_factory throwing_factory.cpp)
+bcpo_broken_plugin(bad_manifest throwing_manifest throwing_manifest.cpp)
+bcpo_broken_plugin(shadow_uniform shadow shadow_uniform.cpp)
+
+bcpo_add_test(test_core SOURCES test_config.cpp test_rng.cpp test_context.cpp)
+target_link_libraries(test_core PRIVATE yaml-cpp)
+
+bcpo_add_test(test_registry SOURCES test_registry.cpp LIBRARIES bcpo_registry ${CMAKE_DL_LIBS})
+target_compile_definitions(test_registry PRIVATE
+  BCPO_BROKEN_PLUGIN_DIR="${BCPO_BROKEN_PLUGIN_DIR}")
+add_dependencies(test_registry ${BCPO_BROKEN_PLUGIN_TARGETS} bcpo_plugin_uniform)
+
+bcpo_add_test(test_cli SOURCES test_cli.cpp LIBRARIES bcpo_algorithms)
+target_compile_definitions(test_cli PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native)
+
+# The SDK as a third party sees it: install into a temporary prefix, build the out-of-tree
+# example plugin against it with find_package(bcpo), and load it by name.
+add_test(NAME "install: third-party plugin builds against the installed SDK and loads by name"
+  COMMAND bash "${PROJECT_SOURCE_DIR}/tests/install_sdk_test.sh" "${PROJECT_BINARY_DIR}"
+    "${PROJECT_SOURCE_DIR}")
+set_tests_properties("install: third-party plugin builds against the installed SDK and loads by name"
+  PROPERTIES LABELS "unit;integration" TIMEOUT 600)

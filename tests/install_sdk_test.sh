@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs the project into a temporary prefix, builds examples/third_party_plugin against the
+# installed SDK only (find_package(bcpo)), and checks that the installed bcpo loads it by name.
+set -euo pipefail
+build_dir=$1
+source_dir=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+cmake --install "$build_dir" --prefix "$work/prefix" >/dev/null
+test -x "$work/prefix/bin/bcpo"
+test -f "$work/prefix/include/bcpo/plugin.hpp"
+test -f "$work/prefix/lib/cmake/bcpo/bcpoConfig.cmake"
+ls "$work/prefix/lib/bcpo/plugins/"bcpo_uniform.so >/dev/null
+
+# The installed bcpo finds its installed plugins with no environment variable, and not the build
+# tree's.
+unset BCPO_PLUGIN_PATH
+listing=$("$work/prefix/bin/bcpo" plugins)
+echo "$listing" | grep -q "$work/prefix/lib/bcpo/plugins/bcpo_uniform.so"
+if echo "$listing" | grep -q "(build tree)"; then
+  echo "installed bcpo searched the build tree" >&2
+  exit 1
+fi
+
+cmake -S "$source_dir/examples/third_party_plugin" -B "$work/example" \
+  -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$work/example" -j2 >/dev/null
+plugin_dir="$work/example/plugins"
+ls "$plugin_dir"/bcpo_*.so >/dev/null
+
+export BCPO_PLUGIN_PATH="$plugin_dir"
+"$work/prefix/bin/bcpo" plugins | grep -q "stratified"
+cat > "$work/run.yaml" <<'YAML'
+env: {backend: native, task: cartpole}
+context:
+  sampler: stratified
+  strata: 3
+YAML
+"$work/prefix/bin/bcpo" config check "$work/run.yaml" | grep -q "sampler: stratified"
+# The example's own tests, built against the installed SDK.
+(cd "$work/example" && ctest --output-on-failure)
+echo "install test passed"

@@ -1,0 +1,148 @@
+// The `bcpo` program as a user runs it: exit codes and messages.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result run(const std::string& args, const std::string& env = "") {
+  const std::string command = env + " '" BCPO_EXE "' " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  Result r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
+    r.output += buffer.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path write_temp(const std::string& name, const std::string& text) {
+  const fs::path dir = fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+
+}  // namespace
+
+TEST_CASE("bcpo --version and --help exit 0") {
+  const Result version = run("--version");
+  CHECK(version.exit_code == 0);
+  CHECK_THAT(version.output, Contains("bcpo 0.1.0"));
+  const Result help = run("--help");
+  CHECK(help.exit_code == 0);
+  CHECK_THAT(help.output, Contains("plugins") && Contains("config"));
+  CHECK(run("config check --help").exit_code == 0);
+}
+
+TEST_CASE("a usage error exits 2") {
+  CHECK(run("no-such-command").exit_code == 2);
+  CHECK(run("plugins --no-such-flag").exit_code == 2);
+}
+
+TEST_CASE("bcpo plugins lists the built plugins with kind, version and library") {
+  const Result r = run("plugins");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("context samplers (") && Contains("uniform"));
+  CHECK_THAT(r.output, Contains("env backends (") && Contains("native"));
+  CHECK_THAT(r.output, Contains("bcpo_uniform.so"));
+  const Result json = run("plugins --json");
+  REQUIRE(json.exit_code == 0);
+  CHECK_THAT(json.output, Contains("\"name\": \"uniform\"") &&
+                              Contains("\"kind\": \"context sampler\"") &&
+                              Contains("\"key\": \"task\""));
+}
+
+TEST_CASE("bcpo plugins fails with the file when a broken plugin is on the path") {
+  const Result r =
+      run("plugins", "BCPO_PLUGIN_PATH='" BCPO_TEST_PLUGIN_DIR "/../test_plugins/no_entry'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("bcpo_no_entry.so") && Contains("no entry symbol"));
+}
+
+TEST_CASE("bcpo config check validates the embedded default and prints it resolved") {
+  const Result r = run("config check");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("backend: native") && Contains("sampler: uniform"));
+  // Defaults of the trainer are filled in.
+  CHECK_THAT(r.output, Contains("eval_episodes: 10"));
+  const Result overridden = run("config check seed=7 env.max_steps=200");
+  REQUIRE(overridden.exit_code == 0);
+  CHECK_THAT(overridden.output, Contains("seed: 7") && Contains("max_steps: 200"));
+}
+
+TEST_CASE("bcpo config check reports a bad key with file and line and exits 1") {
+  const fs::path file = write_temp("bad_key.yaml",
+                                   "name: t\nenv:\n  backend: native\n  task: cartpole\n"
+                                   "  max_stpes: 100\n");
+  const Result r = run("config check '" + file.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("bad_key.yaml:5:3") && Contains("unknown key 'env.max_stpes'") &&
+                           Contains("did you mean 'max_steps'?"));
+}
+
+TEST_CASE("bcpo config check reports an unknown backend with the available ones") {
+  const fs::path file = write_temp("bad_backend.yaml", "env:\n  backend: mujuco\n  task: hopper\n");
+  const Result r = run("config check '" + file.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("bad_backend.yaml:2:12") && Contains("env backend") &&
+                           Contains("available env backends:") && Contains("native"));
+}
+
+TEST_CASE("bcpo config check rejects an override of an unknown key, naming it") {
+  const Result r = run("config check train.total_stepz=10");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("train.total_stepz=10") && Contains("did you mean 'total_steps'"));
+}
+
+TEST_CASE("bcpo config check on a missing file or a context out of bounds exits 1") {
+  const Result missing = run("config check /nonexistent/run.yaml");
+  CHECK(missing.exit_code == 1);
+  CHECK_THAT(missing.output, Contains("/nonexistent/run.yaml") && Contains("not found"));
+  const fs::path file = write_temp(
+      "bad_context.yaml",
+      "env: {backend: native, task: cartpole}\ncontext:\n  train:\n    pole_mass: [-1, 0.2]\n");
+  const Result r = run("config check '" + file.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("bad_context.yaml:4") && Contains("validity bounds"));
+}
+
+TEST_CASE("an override that changes the task checks the context against the new task") {
+  // The default's cartpole ranges do not fit the pendulum: the error names the feature.
+  const Result r = run("config check env.task=pendulum");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("unknown context feature 'context.train.pole_mass'") &&
+                           Contains("features: m, l, g"));
+}
+
+TEST_CASE("every config shipped in configs/ passes bcpo config check") {
+  int checked = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(BCPO_SOURCE_DIR "/configs")) {
+    if (entry.path().extension() != ".yaml")
+      continue;
+    if (entry.path().parent_path().filename() == "base")
+      continue;  // fragments, not runs
+    INFO(entry.path().string());
+    const Result r = run("config check '" + entry.path().string() + "'");
+    CHECK(r.exit_code == 0);
+    if (r.exit_code != 0)
+      UNSCOPED_INFO(r.output);
+    ++checked;
+  }
+  CHECK(checked >= 3);
+}
