@@ -16,8 +16,8 @@ ContextSpace::ContextSpace(std::vector<ContextFeature> features) : features_(std
     }
     const auto ordered = [](const Range& r) { return r.low <= r.high; };
     if (!ordered(f.valid) || !ordered(f.train) || !ordered(f.ood) || !ordered(f.extreme) ||
-        !f.valid.contains(f.default_value) || !f.train.inside(f.valid) ||
-        !f.ood.inside(f.valid) || !f.extreme.inside(f.valid)) {
+        !f.valid.contains(f.default_value) || !f.train.inside(f.valid) || !f.ood.inside(f.valid) ||
+        !f.extreme.inside(f.valid)) {
       throw Error("context feature '" + f.name +
                   "': the default and the train, ood and extreme ranges must be ordered and lie "
                   "inside the validity bounds");
