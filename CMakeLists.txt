@@ -40,6 +40,11 @@ endif()
 # Warnings for the project's own targets.
 add_library(bcpo_warnings INTERFACE)
 target_compile_options(bcpo_warnings INTERFACE -Wall -Wextra)
+# GCC 12 warns inside its own AVX-512 intrinsics as Eigen uses them (GCC bug 105593, fixed in
+# 13): a false positive in a system header that no code of ours can silence otherwise.
+if(BCPO_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(bcpo_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 # Installed executables and libraries find libbcpo_core next to them.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
@@ -56,6 +61,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(registry)
 add_subdirectory(plugins)
+add_subdirectory(bench)
 add_subdirectory(algorithms)
 if(BCPO_BUILD_TESTS)
   add_subdirectory(tests)

@@ -7,14 +7,17 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_C
 
 add_library(bcpo_algorithms STATIC
   src/run_config.cpp
+  src/trainer.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
 target_include_directories(bcpo_algorithms PUBLIC include)
-target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE bcpo_warnings)
+target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE fmt::fmt bcpo_warnings)
 set_target_properties(bcpo_algorithms PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # One file per subcommand: a new subcommand is a new cli/cmd_<name>.cpp.
-file(GLOB BCPO_CLI_COMMANDS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.cpp")
+file(GLOB BCPO_CLI_COMMANDS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_*.cpp")
 add_executable(bcpo cli/main.cpp cli/output.cpp ${BCPO_CLI_COMMANDS})
-target_link_libraries(bcpo PRIVATE bcpo_algorithms CLI11::CLI11 fmt::fmt bcpo_warnings)
+target_link_libraries(bcpo PRIVATE bcpo_algorithms bcpo_bench CLI11::CLI11 fmt::fmt bcpo_warnings)
+target_include_directories(bcpo PRIVATE cli)
 set_target_properties(bcpo PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 install(TARGETS bcpo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,7 +4,14 @@ add_library(bcpo_core SHARED
   src/config.cpp
   src/context.cpp
   src/context_config.cpp
+  src/nn/distributions.cpp
+  src/nn/layers.cpp
+  src/nn/mlp.cpp
+  src/nn/optim.cpp
+  src/nn/serialize.cpp
+  src/nn/losses.cpp
   src/plugin.cpp
+  src/replay.cpp
   src/rng.cpp
   src/spaces.cpp)
 add_library(bcpo::core ALIAS bcpo_core)
@@ -21,6 +28,11 @@ target_compile_features(bcpo_core PUBLIC cxx_std_20)
 if(BCPO_NATIVE)
   target_compile_options(bcpo_core PUBLIC -march=native)
 endif()
+# Eigen heap-allocates its GEMM packing buffers above this size on every product, and glibc
+# then returns the pages to the kernel and faults them in again: 256^3 float GEMMs ran at
+# 37 GFLOP/s instead of 150 (docs/performance.md). 1 MiB keeps them on the stack. Public, so
+# that every translation unit sharing Eigen code with the core agrees on it (ODR).
+target_compile_definitions(bcpo_core PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 
 install(TARGETS bcpo_core EXPORT bcpoTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,3 +1,4 @@
 # One folder per plugin; a new plugin is one folder and one line here.
 add_subdirectory(uniform)
 add_subdirectory(native)
+add_subdirectory(sac)

@@ -19,8 +19,16 @@ bcpo_broken_plugin(explodes throwing_factory throwing_factory.cpp)
 bcpo_broken_plugin(bad_manifest throwing_manifest throwing_manifest.cpp)
 bcpo_broken_plugin(shadow_uniform shadow shadow_uniform.cpp)
 
-bcpo_add_test(test_core SOURCES test_config.cpp test_rng.cpp test_context.cpp)
+bcpo_add_test(test_core SOURCES test_config.cpp test_rng.cpp test_context.cpp test_replay.cpp)
 target_link_libraries(test_core PRIVATE yaml-cpp)
+
+bcpo_add_test(test_nn_math SOURCES nn/test_distributions.cpp nn/test_losses.cpp)
+target_include_directories(test_nn_math PRIVATE nn)
+bcpo_add_test(test_nn SOURCES nn/test_layers.cpp nn/test_optim.cpp nn/test_serialize.cpp
+  nn/test_mlp_fit.cpp)
+target_include_directories(test_nn PRIVATE nn)
+# Its own executable: it replaces the global operator new to count allocations.
+bcpo_add_test(test_nn_allocation SOURCES nn/test_no_allocation.cpp)
 
 bcpo_add_test(test_registry SOURCES test_registry.cpp LIBRARIES bcpo_registry ${CMAKE_DL_LIBS})
 target_compile_definitions(test_registry PRIVATE
@@ -30,6 +38,10 @@ add_dependencies(test_registry ${BCPO_BROKEN_PLUGIN_TARGETS} bcpo_plugin_uniform
 bcpo_add_test(test_cli SOURCES test_cli.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_cli PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native)
+
+bcpo_add_test(test_train SOURCES test_train.cpp)
+target_compile_definitions(test_train PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
 
 # The SDK as a third party sees it: install into a temporary prefix, build the out-of-tree
 # example plugin against it with find_package(bcpo), and load it by name.

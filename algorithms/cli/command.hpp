@@ -21,10 +21,18 @@ struct CommandSpec {
 };
 
 std::vector<CommandSpec>& registered_commands();
+// Subcommands of `bcpo bench`: each cli/bench_<name>.cpp defines one static RegisterBench.
+std::vector<CommandSpec>& registered_benches();
 
 struct RegisterCommand {
   RegisterCommand(std::string name, std::string description, Setup setup) {
     registered_commands().push_back({std::move(name), std::move(description), std::move(setup)});
+  }
+};
+
+struct RegisterBench {
+  RegisterBench(std::string name, std::string description, Setup setup) {
+    registered_benches().push_back({std::move(name), std::move(description), std::move(setup)});
   }
 };
 

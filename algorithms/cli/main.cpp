@@ -14,6 +14,10 @@ std::vector<CommandSpec>& registered_commands() {
   static std::vector<CommandSpec> commands;
   return commands;
 }
+std::vector<CommandSpec>& registered_benches() {
+  static std::vector<CommandSpec> benches;
+  return benches;
+}
 }  // namespace bcpo::cli
 
 int main(int argc, char** argv) {

@@ -25,6 +25,10 @@ ConfigSchema train_schema() {
   ConfigSchema s;
   s.integer("total_steps", 20000, "environment steps of the whole run").at_least(1);
   s.integer("warmup_steps", 1000, "random-action steps before the first update").at_least(0);
+  s.integer("batch_size", 128, "minibatch size of agent updates").at_least(1);
+  s.integer("buffer_capacity", 500000, "replay buffer capacity in transitions").at_least(1);
+  s.integer("updates_per_step", 1, "agent updates per environment step (N_rl)").at_least(1);
+  s.number("log_every_seconds", 10.0, "seconds between progress lines").greater_than(0);
   s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
       .at_least(0);
   s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
@@ -77,6 +81,7 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry) {
   RunComponents run;
   ConfigNode& env_section = *root.find("env");
   run.env = registry.make_env(env_section, "env");
+  run.eval_env = registry.make_env(env_section, "env");
   const EnvInfo& info = run.env->info();
 
   ConfigNode* context = root.find("context");

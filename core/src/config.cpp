@@ -177,13 +177,33 @@ ConfigNode convert(const YAML::Node& node, const std::string& source) {
   return ConfigNode::null(where);
 }
 
+// Whether a string scalar must be quoted to read back as a string (not a number, bool or null).
+bool needs_quotes(const std::string& text) {
+  if (text.empty())
+    return true;
+  const ConfigNode plain = ConfigNode::scalar(text, Location{});
+  if (parse_bool(plain) || parse_number(plain))
+    return true;
+  static const char* const nulls[] = {"~", "null", "Null", "NULL"};
+  for (const char* n : nulls) {
+    if (text == n)
+      return true;
+  }
+  const bool special_start =
+      std::string_view("-?:,[]{}#&*!|>'\"%@`").find(text.front()) != std::string_view::npos;
+  const bool special_inside = text.find(": ") != std::string::npos ||
+                              text.find(" #") != std::string::npos || text.back() == ' ' ||
+                              text.front() == ' ';
+  return special_start || special_inside;
+}
+
 void emit(YAML::Emitter& out, const ConfigNode& node) {
   switch (node.kind()) {
     case ConfigNode::Kind::null:
       out << YAML::Null;
       break;
     case ConfigNode::Kind::scalar:
-      if (node.quoted()) {
+      if (node.quoted() && needs_quotes(node.text())) {
         out << YAML::DoubleQuoted << node.text();
       } else {
         out << node.text();
@@ -622,14 +642,12 @@ ParamSpec make_spec(std::string key, ParamType type, std::string description,
 }
 
 std::string format_number(double v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v;
-  std::string s = out.str();
-  // Keep a number a number when read back (e.g. "1" stays numeric, "inf" becomes ".inf").
   if (std::isinf(v))
     return v > 0 ? ".inf" : "-.inf";
-  return s;
+  // The shortest text that reads back as the same double (0.99, not 0.98999999999999999).
+  char buffer[64];
+  auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return ec == std::errc() ? std::string(buffer, end) : std::to_string(v);
 }
 
 template <typename T, typename F>

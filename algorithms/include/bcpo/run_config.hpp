@@ -39,7 +39,8 @@ std::vector<std::filesystem::path> config_plugin_path(const ConfigNode& root);
 // Everything a run is made of, built and validated.
 struct RunComponents {
   std::shared_ptr<Env> env;
-  ContextSpace context_space;  // the env's features with this run's train/eval ranges
+  std::shared_ptr<Env> eval_env;  // a second instance, so evaluation never disturbs training
+  ContextSpace context_space;     // the env's features with this run's train/eval ranges
   std::shared_ptr<ContextSampler> sampler;
   std::shared_ptr<Encoder> encoder;  // null when the config has no encoder section
   std::shared_ptr<Agent> agent;      // null when the config has no agent section

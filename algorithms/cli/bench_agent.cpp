@@ -1,0 +1,36 @@
+// bcpo bench sac|td3: agent updates per second at given shapes (one thread).
+#include "bcpo/registry.hpp"
+#include "bench_output.hpp"
+#include "command.hpp"
+
+namespace bcpo::cli {
+namespace {
+
+Setup agent_bench_setup(const std::string& agent) {
+  return [agent](CLI::App& app) -> Action {
+    auto o = std::make_shared<bench::AgentBenchOptions>();
+    o->agent = agent;
+    auto json = std::make_shared<bool>(false);
+    app.add_option("--obs-dim", o->observation_dim, "Observation size")->check(CLI::PositiveNumber);
+    app.add_option("--act-dim", o->action_dim, "Action size")->check(CLI::PositiveNumber);
+    app.add_option("--latent-dim", o->latent_dim, "Latent size (z)")->check(CLI::NonNegativeNumber);
+    app.add_option("--batch", o->batch, "Batch size")->check(CLI::PositiveNumber);
+    app.add_option("--updates", o->updates, "Updates measured in all")->check(CLI::PositiveNumber);
+    app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
+        ->check(CLI::PositiveNumber);
+    app.add_flag("--json", *json, "Print JSON");
+    return [=] {
+      const Registry registry(Registry::default_search_path());
+      print_figures(bench::agent_bench(*o, registry), *json);
+      return 0;
+    };
+  };
+}
+
+const RegisterBench sac_bench{"sac", "SAC updates per second on random data from a full buffer",
+                              agent_bench_setup("sac")};
+const RegisterBench td3_bench{"td3", "TD3 updates per second on random data from a full buffer",
+                              agent_bench_setup("td3")};
+
+}  // namespace
+}  // namespace bcpo::cli

@@ -1,0 +1,104 @@
+#include "bench.hpp"
+
+#include <algorithm>
+
+#include <Eigen/Core>
+
+#include "bcpo/nn/mlp.hpp"
+#include "bcpo/nn/optim.hpp"
+
+namespace bcpo::bench {
+
+double median_seconds_per_iteration(const std::function<void()>& body, int iterations,
+                                    int repeats) {
+  std::vector<double> samples;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < iterations; ++i)
+      body();
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+    samples.push_back(elapsed.count() / iterations);
+  }
+  std::sort(samples.begin(), samples.end());
+  return samples[samples.size() / 2];
+}
+
+Figures mlp_bench(const MlpBenchOptions& o) {
+  using MatrixF = nn::Matrix<float>;
+  Rng rng(1);
+  nn::MlpSpec spec;
+  spec.input_dim = o.input_dim;
+  for (int h : o.hidden)
+    spec.hidden.push_back(h);
+  spec.output_dim = o.output_dim;
+  spec.activation = nn::Activation::relu;
+  nn::Mlp<float> mlp(spec, rng);
+  nn::Adam<float> adam(mlp.parameters(), {});
+  const MatrixF x = MatrixF::Random(o.input_dim, o.batch);
+  const MatrixF grad = MatrixF::Random(o.output_dim, o.batch) * 1e-3f;
+
+  // The same GEMMs, plain Eigen, preallocated.
+  std::vector<int> widths{o.input_dim};
+  for (int h : o.hidden)
+    widths.push_back(h);
+  widths.push_back(o.output_dim);
+  struct Gemms {
+    MatrixF w, dw, in, out, dout, din;
+  };
+  std::vector<Gemms> layers;
+  double flops = 0;
+  for (std::size_t i = 0; i + 1 < widths.size(); ++i) {
+    const int in = widths[i], out = widths[i + 1];
+    layers.push_back({MatrixF::Random(out, in), MatrixF::Zero(out, in),
+                      MatrixF::Random(in, o.batch), MatrixF::Zero(out, o.batch),
+                      MatrixF::Random(out, o.batch), MatrixF::Zero(in, o.batch)});
+    flops += 3.0 * 2.0 * in * out * o.batch;  // forward, weight gradient, input gradient
+  }
+  const auto gemm_step = [&] {
+    for (auto& l : layers) {
+      l.out.noalias() = l.w * l.in;
+      l.dw.noalias() += l.dout * l.in.transpose();
+      l.din.noalias() = l.w.transpose() * l.dout;
+    }
+  };
+  const auto mlp_step = [&] {
+    adam.zero_grad();
+    mlp.forward(x);
+    mlp.backward(grad);  // input gradient of every layer, as the GEMM reference counts
+    adam.step();
+  };
+  // Warm up both (first-call allocations, caches), then measure them interleaved.
+  gemm_step();
+  mlp_step();
+  double gemm_seconds = 0, mlp_seconds = 0;
+  std::vector<double> g, m;
+  for (int r = 0; r < o.repeats; ++r) {
+    g.push_back(median_seconds_per_iteration(gemm_step, o.iterations, 1));
+    m.push_back(median_seconds_per_iteration(mlp_step, o.iterations, 1));
+  }
+  std::sort(g.begin(), g.end());
+  std::sort(m.begin(), m.end());
+  gemm_seconds = g[g.size() / 2];
+  mlp_seconds = m[m.size() / 2];
+  const double mlp_gflops = flops / mlp_seconds * 1e-9;
+  const double gemm_gflops = flops / gemm_seconds * 1e-9;
+  return {{"mlp_gflops", mlp_gflops},
+          {"gemm_gflops", gemm_gflops},
+          {"ratio", mlp_gflops / gemm_gflops},
+          {"mlp_updates_per_second", 1.0 / mlp_seconds},
+          {"parameters", static_cast<double>(mlp.num_parameters())},
+          {"gflop_per_update", flops * 1e-9}};
+}
+
+Figures gemm_bench(int n, int iterations, int repeats) {
+  using MatrixF = nn::Matrix<float>;
+  const MatrixF a = MatrixF::Random(n, n);
+  const MatrixF b = MatrixF::Random(n, n);
+  MatrixF c(n, n);
+  const auto body = [&] { c.noalias() = a * b; };
+  body();
+  const double seconds = median_seconds_per_iteration(body, iterations, repeats);
+  return {{"gemm_gflops", 2.0 * n * n * n / seconds * 1e-9}, {"n", static_cast<double>(n)}};
+}
+
+}  // namespace bcpo::bench

@@ -1,0 +1,58 @@
+#pragma once
+// Benchmarks behind `bcpo bench ...`. Each returns named figures that the command prints as
+// `key: value` lines (or JSON). Timings are medians over repeats: the machine is shared.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace bcpo::bench {
+
+using Figures = std::vector<std::pair<std::string, double>>;
+
+// Runs `body` `iterations` times per repeat and returns the median seconds per iteration.
+double median_seconds_per_iteration(const std::function<void()>& body, int iterations, int repeats);
+
+struct MlpBenchOptions {
+  int input_dim = 256;
+  std::vector<int> hidden{256, 256};
+  int output_dim = 256;
+  int batch = 128;
+  int iterations = 200;
+  int repeats = 7;
+};
+
+// Forward + backward + Adam step of an MLP, against plain Eigen GEMMs of the same shapes
+// (W x, g x^T and W^T g for every layer) in the same process, both on one thread.
+Figures mlp_bench(const MlpBenchOptions& options);
+
+// One square float GEMM C = A B of size n, in GFLOP/s.
+Figures gemm_bench(int n, int iterations, int repeats);
+
+}  // namespace bcpo::bench
+
+namespace bcpo {
+class Registry;
+}
+
+namespace bcpo::bench {
+
+struct AgentBenchOptions {
+  std::string agent = "sac";
+  int observation_dim = 17;
+  int action_dim = 6;
+  int latent_dim = 0;
+  int batch = 128;
+  int updates = 3000;
+  int repeats = 5;
+  std::int64_t buffer_transitions = 100000;
+};
+
+// Full agent updates (critics, actor, targets, entropy weight) on minibatches sampled from a
+// replay buffer filled with random transitions; the agent comes from its plugin with its
+// default config.
+Figures agent_bench(const AgentBenchOptions& options, const Registry& registry);
+
+}  // namespace bcpo::bench

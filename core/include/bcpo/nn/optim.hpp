@@ -1,0 +1,62 @@
+#pragma once
+// Adam (PyTorch's update, with bias correction), global-norm gradient clipping, Polyak averaging.
+#include <cstdint>
+#include <string>
+
+#include "bcpo/export.hpp"
+#include "bcpo/nn/serialize.hpp"
+#include "bcpo/nn/tensor.hpp"
+
+namespace bcpo::nn {
+
+struct AdamOptions {
+  double lr = 3e-4;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double max_grad_norm = 0.0;  // > 0: clip the global gradient norm to this before each step
+};
+
+template <typename T>
+class BCPO_API Adam {
+ public:
+  // Throws bcpo::Error naming the option when lr <= 0, a beta outside [0, 1), eps <= 0 or
+  // max_grad_norm < 0.
+  Adam(ParameterList<T> params, AdamOptions options);
+
+  // One update from the accumulated gradients; returns the global gradient norm before
+  // clipping when clipping is on (0 otherwise). Does not zero the gradients.
+  T step();
+  void zero_grad() { nn::zero_grad(params_); }
+
+  std::int64_t steps() const { return steps_; }
+  const AdamOptions& options() const { return options_; }
+  void set_lr(double lr);
+  const ParameterList<T>& parameters() const { return params_; }
+
+  // Moments and step count, under `prefix` (e.g. "actor.adam").
+  void save(ArchiveWriter& out, const std::string& prefix) const;
+  void load(const ArchiveReader& in, const std::string& prefix);
+
+ private:
+  ParameterList<T> params_;
+  AdamOptions options_;
+  std::vector<Matrix<T>> m_, v_;
+  std::int64_t steps_ = 0;
+};
+
+// sqrt of the sum of squared gradients over all parameters.
+template <typename T>
+T global_grad_norm(const ParameterList<T>& params);
+// Scales the gradients so that their global norm is at most max_norm (PyTorch's
+// clip_grad_norm_); returns the norm before clipping.
+template <typename T>
+T clip_grad_norm(const ParameterList<T>& params, T max_norm);
+// target <- (1 - tau) target + tau source, parameter by parameter (shapes must match).
+template <typename T>
+void polyak_update(const ParameterList<T>& source, const ParameterList<T>& target, T tau);
+// target <- source.
+template <typename T>
+void copy_parameters(const ParameterList<T>& source, const ParameterList<T>& target);
+
+}  // namespace bcpo::nn

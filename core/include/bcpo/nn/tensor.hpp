@@ -1,0 +1,37 @@
+#pragma once
+// Tensor types of the neural-network core. Layout: one column per sample (Eigen's column-major
+// default), so a batch of B vectors of size n is an n x B matrix and each sample is contiguous.
+// Everything is templated on the scalar: float for training, double for the reference checks.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace bcpo::nn {
+
+template <typename T>
+using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+template <typename T>
+using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+template <typename T>
+using RowVector = Eigen::Matrix<T, 1, Eigen::Dynamic>;
+
+// A trainable tensor and the gradient accumulated into it by backward passes.
+template <typename T>
+struct Parameter {
+  std::string name;  // unique within its module, e.g. "layer0.weight"
+  Matrix<T> value;
+  Matrix<T> grad;  // same shape as value; zeroed by zero_grad()
+  Eigen::Index size() const { return value.size(); }
+};
+
+template <typename T>
+using ParameterList = std::vector<Parameter<T>*>;
+
+template <typename T>
+void zero_grad(const ParameterList<T>& params) {
+  for (auto* p : params)
+    p->grad.setZero();
+}
+
+}  // namespace bcpo::nn

@@ -1,0 +1,156 @@
+#include "bcpo/nn/optim.hpp"
+
+#include <cmath>
+
+#include "bcpo/error.hpp"
+
+namespace bcpo::nn {
+
+namespace {
+void check_options(const AdamOptions& o) {
+  const auto bad = [](const std::string& what) { throw Error("Adam: " + what); };
+  if (!(o.lr > 0) || !std::isfinite(o.lr))
+    bad("lr must be > 0, got " + std::to_string(o.lr));
+  if (!(o.beta1 >= 0 && o.beta1 < 1))
+    bad("beta1 must be in [0, 1), got " + std::to_string(o.beta1));
+  if (!(o.beta2 >= 0 && o.beta2 < 1))
+    bad("beta2 must be in [0, 1), got " + std::to_string(o.beta2));
+  if (!(o.eps > 0))
+    bad("eps must be > 0, got " + std::to_string(o.eps));
+  if (!(o.max_grad_norm >= 0)) {
+    bad("max_grad_norm must be >= 0 (0 disables clipping), got " + std::to_string(o.max_grad_norm));
+  }
+}
+}  // namespace
+
+template <typename T>
+Adam<T>::Adam(ParameterList<T> params, AdamOptions options)
+    : params_(std::move(params)), options_(options) {
+  check_options(options_);
+  for (auto* p : params_) {
+    m_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
+    v_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
+  }
+}
+
+template <typename T>
+void Adam<T>::set_lr(double lr) {
+  AdamOptions o = options_;
+  o.lr = lr;
+  check_options(o);
+  options_ = o;
+}
+
+template <typename T>
+T Adam<T>::step() {
+  // The norm costs a pass over every gradient: computed only when clipping needs it.
+  const T norm = options_.max_grad_norm > 0
+                     ? clip_grad_norm(params_, static_cast<T>(options_.max_grad_norm))
+                     : T(0);
+  ++steps_;
+  const double t = static_cast<double>(steps_);
+  const T b1 = static_cast<T>(options_.beta1);
+  const T b2 = static_cast<T>(options_.beta2);
+  // PyTorch's form: p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps).
+  const T step_size = static_cast<T>(options_.lr / (1.0 - std::pow(options_.beta1, t)));
+  const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(1.0 - std::pow(options_.beta2, t)));
+  const T eps = static_cast<T>(options_.eps);
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    auto g = params_[i]->grad.array();
+    auto m = m_[i].array();
+    auto v = v_[i].array();
+    m = b1 * m + (T(1) - b1) * g;
+    v = b2 * v + (T(1) - b2) * g.square();
+    params_[i]->value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+  }
+  return norm;
+}
+
+template <typename T>
+void Adam<T>::save(ArchiveWriter& out, const std::string& prefix) const {
+  out.add_integer(prefix + ".steps", steps_);
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    out.add(prefix + ".m." + params_[i]->name, m_[i]);
+    out.add(prefix + ".v." + params_[i]->name, v_[i]);
+  }
+}
+
+template <typename T>
+void Adam<T>::load(const ArchiveReader& in, const std::string& prefix) {
+  constexpr std::uint8_t type = std::is_same_v<T, float> ? 1 : 2;
+  std::string problems;
+  if (!in.has(prefix + ".steps"))
+    problems += "\n  missing '" + prefix + ".steps'";
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    for (const char* which : {".m.", ".v."}) {
+      const std::string name = prefix + which + params_[i]->name;
+      const std::string why = in.check(name, type, m_[i].rows(), m_[i].cols());
+      if (!why.empty())
+        problems += "\n  " + why;
+    }
+  }
+  if (!problems.empty()) {
+    throw Error(in.source() + ": the optimizer state does not match this model:" + problems);
+  }
+  const std::int64_t steps = in.integer(prefix + ".steps");
+  if (steps < 0)
+    throw Error(in.source() + ": negative step count in '" + prefix + ".steps'");
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    in.get(prefix + ".m." + params_[i]->name, m_[i]);
+    in.get(prefix + ".v." + params_[i]->name, v_[i]);
+  }
+  steps_ = steps;
+}
+
+template <typename T>
+T global_grad_norm(const ParameterList<T>& params) {
+  T sum = 0;
+  for (const auto* p : params)
+    sum += p->grad.squaredNorm();
+  return std::sqrt(sum);
+}
+
+template <typename T>
+T clip_grad_norm(const ParameterList<T>& params, T max_norm) {
+  const T norm = global_grad_norm(params);
+  const T scale = max_norm / (norm + T(1e-6));
+  if (scale < T(1)) {
+    for (auto* p : params)
+      p->grad *= scale;
+  }
+  return norm;
+}
+
+template <typename T>
+void polyak_update(const ParameterList<T>& source, const ParameterList<T>& target, T tau) {
+  if (source.size() != target.size()) {
+    throw Error("polyak_update: " + std::to_string(source.size()) + " source and " +
+                std::to_string(target.size()) + " target parameters");
+  }
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (source[i]->value.rows() != target[i]->value.rows() ||
+        source[i]->value.cols() != target[i]->value.cols()) {
+      throw Error("polyak_update: shapes of '" + source[i]->name + "' and '" + target[i]->name +
+                  "' differ");
+    }
+    target[i]->value = (T(1) - tau) * target[i]->value + tau * source[i]->value;
+  }
+}
+
+template <typename T>
+void copy_parameters(const ParameterList<T>& source, const ParameterList<T>& target) {
+  polyak_update(source, target, T(1));
+}
+
+template class Adam<float>;
+template class Adam<double>;
+template float global_grad_norm(const ParameterList<float>&);
+template double global_grad_norm(const ParameterList<double>&);
+template float clip_grad_norm(const ParameterList<float>&, float);
+template double clip_grad_norm(const ParameterList<double>&, double);
+template void polyak_update(const ParameterList<float>&, const ParameterList<float>&, float);
+template void polyak_update(const ParameterList<double>&, const ParameterList<double>&, double);
+template void copy_parameters(const ParameterList<float>&, const ParameterList<float>&);
+template void copy_parameters(const ParameterList<double>&, const ParameterList<double>&);
+
+}  // namespace bcpo::nn

@@ -1,0 +1,350 @@
+#include "sac.hpp"
+
+#include <cmath>
+#include <istream>
+#include <ostream>
+
+#include "bcpo/error.hpp"
+
+namespace bcpo::sac {
+
+namespace {
+constexpr const char* kName = "sac";
+}
+
+ConfigSchema config_schema() {
+  ConfigSchema s;
+  s.number("gamma", 0.99, "discount factor").greater_than(0).at_most(1);
+  s.number("tau", 0.005, "Polyak factor of the target critics").greater_than(0).at_most(1);
+  s.number("alpha", 0.1, "entropy weight (the initial one when tune_alpha)").greater_than(0);
+  s.boolean("tune_alpha", false, "learn alpha toward target_entropy");
+  s.optional("target_entropy", ParamType::number, "entropy target when tuning (default -|A|)");
+  s.number("lr", 3e-4, "learning rate of actor, critics and alpha").greater_than(0);
+  s.optional("actor_lr", ParamType::number, "actor learning rate (default lr)").greater_than(0);
+  s.optional("critic_lr", ParamType::number, "critic learning rate (default lr)").greater_than(0);
+  s.optional("alpha_lr", ParamType::number, "alpha learning rate (default lr)").greater_than(0);
+  s.number("log_std_min", -5.0, "lower bound of the policy's log std");
+  s.number("log_std_max", 2.0, "upper bound of the policy's log std");
+  s.number("max_grad_norm", 0.0, "clip each network's gradient norm (0: off)").at_least(0);
+  nn::declare_mlp_keys(s, "actor_", {256, 256}, nn::Norm::none, nn::Activation::relu, "actor");
+  nn::declare_mlp_keys(s, "critic_", {256, 256}, nn::Norm::none, nn::Activation::relu, "critics");
+  return s;
+}
+
+SacOptions options_from_config(const ConfigSection& c, const AgentArgs& args) {
+  SacOptions o;
+  o.gamma = c.number("gamma");
+  o.tau = c.number("tau");
+  o.alpha = c.number("alpha");
+  o.tune_alpha = c.boolean("tune_alpha");
+  const double lr = c.number("lr");
+  o.actor_lr = c.has("actor_lr") ? c.number("actor_lr") : lr;
+  o.critic_lr = c.has("critic_lr") ? c.number("critic_lr") : lr;
+  o.alpha_lr = c.has("alpha_lr") ? c.number("alpha_lr") : lr;
+  o.target_entropy = c.has("target_entropy") ? c.number("target_entropy")
+                                             : -static_cast<double>(args.action_space.dim());
+  o.log_std_min = c.number("log_std_min");
+  o.log_std_max = c.number("log_std_max");
+  if (!(o.log_std_min < o.log_std_max)) {
+    c.fail("log_std_max", "must be above log_std_min (" + std::to_string(o.log_std_min) + ")");
+  }
+  o.max_grad_norm = c.number("max_grad_norm");
+  const auto in = args.observation_dim + args.latent_dim;
+  const auto act = static_cast<Eigen::Index>(args.action_space.dim());
+  o.actor = nn::MlpSpec::from_config(c, "actor_", in, 2 * act);
+  o.critic = nn::MlpSpec::from_config(c, "critic_", in + act, 1);
+  return o;
+}
+
+namespace {
+nn::MlpSpec sized(nn::MlpSpec spec, Eigen::Index in, Eigen::Index out) {
+  spec.input_dim = in;
+  spec.output_dim = out;
+  return spec;
+}
+
+Rng init_rng(std::uint64_t seed) {
+  return Rng::derive(seed, "sac-init");
+}
+
+// What Adam::load would reject, checked without loading (its records are "<prefix>.steps",
+// "<prefix>.m.<name>" and "<prefix>.v.<name>", m and v shaped like the parameter).
+std::string check_adam_records(const nn::ArchiveReader& r, const nn::Adam<float>& opt,
+                               const std::string& prefix) {
+  std::string problems;
+  const std::string steps = r.check(prefix + ".steps", 3, 1, 1);
+  if (!steps.empty()) {
+    problems += "\n  " + steps;
+  } else if (r.integer(prefix + ".steps") < 0) {
+    problems += "\n  negative step count in '" + prefix + ".steps'";
+  }
+  for (const auto* p : opt.parameters()) {
+    for (const char* which : {".m.", ".v."}) {
+      const std::string why =
+          r.check(prefix + which + p->name, 1, p->value.rows(), p->value.cols());
+      if (!why.empty())
+        problems += "\n  " + why;
+    }
+  }
+  return problems;
+}
+}  // namespace
+
+Sac::Sac(const SacOptions& o, const AgentArgs& args)
+    : options_(o),
+      obs_dim_(args.observation_dim),
+      latent_dim_(args.latent_dim),
+      act_dim_(static_cast<int>(args.action_space.dim())),
+      scaler_(args.action_space, kName),
+      actor_([&] {
+        Rng rng = init_rng(args.seed);
+        return nn::Mlp<float>(sized(o.actor, obs_dim_ + latent_dim_, 2 * act_dim_), rng, "actor");
+      }()),
+      q1_([&] {
+        Rng rng = Rng::derive(args.seed, "sac-q1");
+        return nn::Mlp<float>(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), rng, "q1");
+      }()),
+      q2_([&] {
+        Rng rng = Rng::derive(args.seed, "sac-q2");
+        return nn::Mlp<float>(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), rng, "q2");
+      }()),
+      q1_target_([&] {
+        Rng rng(0);  // overwritten by a copy of q1 below
+        return nn::Mlp<float>(q1_.spec(), rng, "q1");
+      }()),
+      q2_target_([&] {
+        Rng rng(0);
+        return nn::Mlp<float>(q2_.spec(), rng, "q2");
+      }()),
+      log_alpha_{"log_alpha", MatrixF::Constant(1, 1, static_cast<float>(std::log(o.alpha))),
+                 MatrixF::Zero(1, 1)},
+      actor_opt_(actor_.parameters(), {.lr = o.actor_lr, .max_grad_norm = o.max_grad_norm}),
+      critic_opt_(
+          [&] {
+            auto p = q1_.parameters();
+            for (auto* x : q2_.parameters())
+              p.push_back(x);
+            return p;
+          }(),
+          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
+      alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}) {
+  if (obs_dim_ < 1 || latent_dim_ < 0)
+    throw Error("sac: bad observation or latent size");
+  if (!(o.gamma > 0 && o.gamma <= 1))
+    throw Error("sac: gamma must be in (0, 1]");
+  if (!(o.tau > 0 && o.tau <= 1))
+    throw Error("sac: tau must be in (0, 1]");
+  nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
+  nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
+  metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"alpha", 0}, {"entropy", 0}, {"q", 0}};
+}
+
+void Sac::split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const {
+  const auto lo = static_cast<float>(options_.log_std_min);
+  const auto hi = static_cast<float>(options_.log_std_max);
+  mean = head.topRows(act_dim_);
+  // Smoothly bounded: lo + (hi - lo) (tanh(x) + 1) / 2 keeps a gradient everywhere.
+  log_std.resize(act_dim_, head.cols());
+  log_std.array() = lo + 0.5f * (hi - lo) * (head.bottomRows(act_dim_).array().tanh() + 1.0f);
+}
+
+void Sac::act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
+              Rng& rng, std::span<float> action) {
+  if (observation.size() != static_cast<std::size_t>(obs_dim_) ||
+      latent.size() != static_cast<std::size_t>(latent_dim_) ||
+      action.size() != static_cast<std::size_t>(act_dim_)) {
+    throw Error("sac: act() got observation/latent/action of sizes " +
+                std::to_string(observation.size()) + "/" + std::to_string(latent.size()) + "/" +
+                std::to_string(action.size()) + ", expected " + std::to_string(obs_dim_) + "/" +
+                std::to_string(latent_dim_) + "/" + std::to_string(act_dim_));
+  }
+  act_input_.resize(obs_dim_ + latent_dim_, 1);
+  for (int i = 0; i < obs_dim_; ++i)
+    act_input_(i, 0) = observation[i];
+  for (int i = 0; i < latent_dim_; ++i)
+    act_input_(obs_dim_ + i, 0) = latent[i];
+  actor_.infer(act_input_, act_head_);
+  split_head(act_head_, act_mean_, act_log_std_);
+  if (deterministic) {
+    act_unit_ = act_mean_.array().tanh().matrix();
+  } else {
+    nn::standard_normal(rng, act_dim_, 1, act_eps_);
+    act_policy_.forward(act_mean_, act_log_std_, act_eps_, act_unit_, act_log_prob_);
+  }
+  scaler_.to_env(act_unit_.col(0), action);
+}
+
+void Sac::update_critics(const TransitionBatch& batch, Rng& rng) {
+  const Eigen::Index n = batch.size();
+  const float gamma = static_cast<float>(options_.gamma);
+  const float alpha = static_cast<float>(this->alpha());
+  // Target: r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s')), a' ~ pi(s').
+  actor_.infer(next_state_, next_head_);
+  split_head(next_head_, next_mean_, next_log_std_);
+  nn::standard_normal(rng, act_dim_, n, eps_);
+  next_policy_.forward(next_mean_, next_log_std_, eps_, next_action_, next_log_prob_);
+  nn::stack_rows(next_state_, next_action_, next_critic_input_);
+  q1_target_.infer(next_critic_input_, q1_next_);
+  q2_target_.infer(next_critic_input_, q2_next_);
+  target_.resize(1, n);
+  target_.array() =
+      batch.rewards.transpose().array() +
+      gamma * (1.0f - batch.terminated.transpose().array()) *
+          (q1_next_.array().min(q2_next_.array()) - alpha * next_log_prob_.transpose().array());
+
+  // Both critics regress on it: loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
+  nn::stack_rows(state_, unit_actions_, critic_input_);
+  critic_opt_.zero_grad();
+  const MatrixF& q1 = q1_.forward(critic_input_);
+  grad_q_ = (2.0f / static_cast<float>(n)) * (q1 - target_);
+  const double loss1 = (q1 - target_).squaredNorm() / static_cast<double>(n);
+  q_mean_ = q1.mean();
+  q1_.backward(grad_q_, {.need_input_grad = false});
+  const MatrixF& q2 = q2_.forward(critic_input_);
+  grad_q2_ = (2.0f / static_cast<float>(n)) * (q2 - target_);
+  const double loss2 = (q2 - target_).squaredNorm() / static_cast<double>(n);
+  q2_.backward(grad_q2_, {.need_input_grad = false});
+  critic_loss_ = loss1 + loss2;
+  nn::check_finite(critic_loss_, "critic loss", kName, updates_);
+  critic_opt_.step();
+}
+
+void Sac::update_actor_and_alpha(Rng& rng) {
+  const Eigen::Index n = state_.cols();
+  const float alpha = static_cast<float>(this->alpha());
+  // Actor: minimise mean(alpha log pi(a~ | s) - min Q(s, a~)), a~ reparameterised.
+  actor_opt_.zero_grad();
+  const MatrixF& head = actor_.forward(state_);
+  split_head(head, mean_, log_std_);
+  nn::standard_normal(rng, act_dim_, n, eps_);
+  policy_.forward(mean_, log_std_, eps_, pi_action_, log_prob_);
+  nn::stack_rows(state_, pi_action_, pi_critic_input_);
+  const MatrixF& q1 = q1_.forward(pi_critic_input_);
+  const MatrixF& q2 = q2_.forward(pi_critic_input_);
+  // dL/dQ = -1/n through the smaller critic of each sample; input gradients only.
+  grad_q_.resize(1, n);
+  grad_q2_.resize(1, n);
+  double q_min_sum = 0;
+  for (Eigen::Index b = 0; b < n; ++b) {
+    const bool first = q1(0, b) <= q2(0, b);
+    grad_q_(0, b) = first ? -1.0f / static_cast<float>(n) : 0.0f;
+    grad_q2_(0, b) = first ? 0.0f : -1.0f / static_cast<float>(n);
+    q_min_sum += first ? q1(0, b) : q2(0, b);
+  }
+  const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
+  grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
+  grad_action_ -= q2_.backward(grad_q2_, input_only).bottomRows(act_dim_);
+  actor_loss_ = (alpha * log_prob_.sum() - q_min_sum) / static_cast<double>(n);
+  nn::check_finite(actor_loss_, "actor loss", kName, updates_);
+  entropy_ = -log_prob_.mean();
+  VectorF grad_log_prob = VectorF::Constant(n, alpha / static_cast<float>(n));
+  policy_.backward(grad_action_, grad_log_prob, grad_mean_, grad_log_std_);
+  // Through the soft bound of log std: d/dx [lo + (hi-lo)(tanh x + 1)/2] = (hi-lo)/2 (1 - tanh^2).
+  const auto lo = static_cast<float>(options_.log_std_min);
+  const auto hi = static_cast<float>(options_.log_std_max);
+  grad_head_.resize(2 * act_dim_, n);
+  grad_head_.topRows(act_dim_) = grad_mean_;
+  grad_head_.bottomRows(act_dim_).array() =
+      grad_log_std_.array() * 0.5f * (hi - lo) *
+      (1.0f - head.bottomRows(act_dim_).array().tanh().square());
+  actor_.backward(grad_head_, {.need_input_grad = false});
+  actor_opt_.step();
+
+  if (options_.tune_alpha) {
+    // loss = -log_alpha * mean(log pi + target_entropy): d/dlog_alpha = -mean(...).
+    alpha_opt_.zero_grad();
+    log_alpha_.grad(0, 0) = -static_cast<float>(log_prob_.mean() + options_.target_entropy);
+    alpha_opt_.step();
+  }
+}
+
+MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
+  const Eigen::Index n = batch.size();
+  if (n < 1 || batch.observations.rows() != obs_dim_ || batch.actions.rows() != act_dim_ ||
+      batch.actions.cols() != n || batch.next_observations.rows() != obs_dim_ ||
+      batch.next_observations.cols() != n || batch.rewards.size() != n ||
+      batch.terminated.size() != n || batch.latents.rows() != latent_dim_ ||
+      batch.latents.cols() != n) {
+    throw Error("sac: update() batch has the wrong shapes (observations " +
+                std::to_string(batch.observations.rows()) + "x" + std::to_string(n) + ", latents " +
+                std::to_string(batch.latents.rows()) + "x" + std::to_string(batch.latents.cols()) +
+                "; expected " + std::to_string(obs_dim_) + " and " + std::to_string(latent_dim_) +
+                " rows)");
+  }
+  nn::stack_rows(batch.observations, batch.latents, state_);
+  // z belongs to the episode, so s' shares the latent of s.
+  nn::stack_rows(batch.next_observations, batch.latents, next_state_);
+  unit_actions_.resize(act_dim_, n);
+  scaler_.to_unit(batch.actions, unit_actions_);
+  update_critics(batch, rng);
+  update_actor_and_alpha(rng);
+  const float tau = static_cast<float>(options_.tau);
+  nn::polyak_update(q1_.parameters(), q1_target_.parameters(), tau);
+  nn::polyak_update(q2_.parameters(), q2_target_.parameters(), tau);
+  ++updates_;
+  metrics_[0].value = critic_loss_;
+  metrics_[1].value = actor_loss_;
+  metrics_[2].value = alpha();
+  metrics_[3].value = entropy_;
+  metrics_[4].value = q_mean_;
+  return metrics_;
+}
+
+std::vector<nn::ParameterGroup> Sac::groups() const {
+  auto& self = const_cast<Sac&>(*this);
+  return {{"actor", self.actor_.parameters()},
+          {"q1", self.q1_.parameters()},
+          {"q2", self.q2_.parameters()},
+          {"q1_target", self.q1_target_.parameters()},
+          {"q2_target", self.q2_target_.parameters()},
+          {"alpha", {&self.log_alpha_}}};
+}
+
+void Sac::save(std::ostream& out) const {
+  nn::ArchiveWriter w;
+  w.add_integer("sac.observation_dim", obs_dim_);
+  w.add_integer("sac.latent_dim", latent_dim_);
+  w.add_integer("sac.action_dim", act_dim_);
+  w.add_integer("sac.updates", updates_);
+  for (const auto& g : groups())
+    nn::save_parameters(w, g.params, g.prefix);
+  actor_opt_.save(w, "actor.adam");
+  critic_opt_.save(w, "critic.adam");
+  alpha_opt_.save(w, "alpha.adam");
+  w.write(out);
+}
+
+void Sac::load(std::istream& in) {
+  const nn::ArchiveReader r = nn::ArchiveReader::read(in, "sac agent state");
+  for (const auto& [key, expected] :
+       {std::pair{"sac.observation_dim", obs_dim_}, std::pair{"sac.latent_dim", latent_dim_},
+        std::pair{"sac.action_dim", act_dim_}}) {
+    if (!r.has(key) || r.integer(key) != expected) {
+      throw Error("sac agent state: '" + std::string(key) + "' is " +
+                  (r.has(key) ? std::to_string(r.integer(key)) : "missing") + ", this agent has " +
+                  std::to_string(expected));
+    }
+  }
+  // Everything is checked before anything changes (Adam::load checks its own records first;
+  // a failure there leaves the parameters loaded, so check the optimizers up front too).
+  std::string problems;
+  const std::string updates = r.check("sac.updates", 3, 1, 1);
+  if (!updates.empty()) {
+    problems += "\n  " + updates;
+  } else if (r.integer("sac.updates") < 0) {
+    problems += "\n  negative update count in 'sac.updates'";
+  }
+  problems += check_adam_records(r, actor_opt_, "actor.adam");
+  problems += check_adam_records(r, critic_opt_, "critic.adam");
+  problems += check_adam_records(r, alpha_opt_, "alpha.adam");
+  if (!problems.empty()) {
+    throw Error(r.source() + ": the saved sac agent does not match this configuration:" + problems);
+  }
+  nn::load_parameter_groups(r, groups(), "sac agent");
+  actor_opt_.load(r, "actor.adam");
+  critic_opt_.load(r, "critic.adam");
+  alpha_opt_.load(r, "alpha.adam");
+  updates_ = r.integer("sac.updates");
+}
+
+}  // namespace bcpo::sac

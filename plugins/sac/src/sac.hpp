@@ -1,0 +1,79 @@
+#pragma once
+// Soft Actor-Critic (Haarnoja et al. 2018) on the augmented state [s, z]: a tanh-squashed
+// Gaussian actor, twin critics with Polyak-averaged targets, and an entropy weight that is fixed
+// or tuned toward a target entropy.
+#include <cstdint>
+#include <vector>
+
+#include "bcpo/agent.hpp"
+#include "bcpo/config.hpp"
+#include "bcpo/nn/agent_tools.hpp"
+#include "bcpo/nn/distributions.hpp"
+#include "bcpo/nn/mlp.hpp"
+#include "bcpo/nn/optim.hpp"
+
+namespace bcpo::sac {
+
+struct SacOptions {
+  double gamma = 0.99;
+  double tau = 0.005;
+  double alpha = 0.1;  // initial (or fixed) entropy weight
+  bool tune_alpha = false;
+  double target_entropy = 0.0;  // used when tune_alpha; default -|A|
+  double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
+  double log_std_min = -5.0, log_std_max = 2.0;
+  double max_grad_norm = 0.0;
+  nn::MlpSpec actor, critic;  // input/output sizes are filled in by the agent
+};
+
+ConfigSchema config_schema();
+SacOptions options_from_config(const ConfigSection& section, const AgentArgs& args);
+
+class Sac final : public Agent {
+ public:
+  Sac(const SacOptions& options, const AgentArgs& args);
+
+  void act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
+           Rng& rng, std::span<float> action) override;
+  MetricsView update(const TransitionBatch& batch, Rng& rng) override;
+  std::int64_t update_count() const override { return updates_; }
+  void save(std::ostream& out) const override;
+  void load(std::istream& in) override;
+
+  double alpha() const { return std::exp(log_alpha_.value(0, 0)); }
+  nn::Mlp<float>& actor() { return actor_; }
+  nn::Mlp<float>& critic1() { return q1_; }
+  nn::Mlp<float>& target_critic1() { return q1_target_; }
+
+ private:
+  using MatrixF = nn::Matrix<float>;
+  using VectorF = nn::Vector<float>;
+  // Actor head -> mean and log std (softly bounded to [log_std_min, log_std_max]).
+  void split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const;
+  void update_critics(const TransitionBatch& batch, Rng& rng);
+  void update_actor_and_alpha(Rng& rng);
+  std::vector<nn::ParameterGroup> groups() const;
+
+  SacOptions options_;
+  int obs_dim_, latent_dim_, act_dim_;
+  nn::ActionScaler scaler_;
+  nn::Mlp<float> actor_, q1_, q2_, q1_target_, q2_target_;
+  nn::Parameter<float> log_alpha_;
+  nn::Adam<float> actor_opt_, critic_opt_, alpha_opt_;
+  std::int64_t updates_ = 0;
+
+  // Workspaces, sized on the first update.
+  MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
+  MatrixF head_, mean_, log_std_, eps_, pi_action_, next_head_, next_mean_, next_log_std_,
+      next_action_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_, grad_head_,
+      grad_mean_, grad_log_std_;
+  VectorF log_prob_, next_log_prob_;
+  nn::TanhGaussian<float> policy_, next_policy_;
+  MatrixF act_input_, act_head_, act_mean_, act_log_std_, act_eps_, act_unit_;
+  VectorF act_log_prob_;
+  nn::TanhGaussian<float> act_policy_;
+  std::vector<Metric> metrics_;
+  double critic_loss_ = 0, actor_loss_ = 0, entropy_ = 0, q_mean_ = 0;
+};
+
+}  // namespace bcpo::sac

@@ -1,0 +1,206 @@
+// Layers and MLPs: float64 finite-difference checks of every backward pass, and their values.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "bcpo/nn/layers.hpp"
+#include "bcpo/nn/mlp.hpp"
+#include "gradcheck.hpp"
+
+using bcpo::nn::Activation;
+using bcpo::test::MatrixD;
+using bcpo::test::numeric_gradient;
+using bcpo::test::relative_error;
+
+namespace {
+
+MatrixD random_matrix(Eigen::Index rows, Eigen::Index cols, bcpo::Rng& rng, double scale = 1.0) {
+  MatrixD m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    m.data()[i] = scale * rng.normal();
+  return m;
+}
+
+// Checks a layer: the scalar is sum(C .* layer(x)) for a random C, so dL/dy = C.
+void check_layer(bcpo::nn::Layer<double>& layer, MatrixD x, bcpo::Rng& rng) {
+  const MatrixD c = random_matrix(layer.out_dim(), x.cols(), rng);
+  const auto loss = [&] { return (layer.forward(x).array() * c.array()).sum(); };
+  for (auto* p : layer.parameters())
+    p->grad.setZero();
+  layer.forward(x);
+  const MatrixD grad_x = layer.backward(c, {});
+  CHECK(relative_error(grad_x, numeric_gradient(x, loss)) < 1e-6);
+  for (auto* p : layer.parameters()) {
+    INFO(p->name);
+    CHECK(relative_error(p->grad, numeric_gradient(p->value, loss)) < 1e-6);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Linear computes W x + b and its gradients") {
+  bcpo::Rng rng(1);
+  bcpo::nn::Linear<double> layer(5, 3, rng);
+  const MatrixD x = random_matrix(5, 4, rng);
+  const MatrixD y = layer.forward(x);
+  const MatrixD expected = (layer.weight().value * x).colwise() + layer.bias().value.col(0);
+  CHECK((y - expected).norm() < 1e-12);
+  check_layer(layer, x, rng);
+}
+
+TEST_CASE("Linear is initialised like PyTorch: uniform within 1/sqrt(fan_in)") {
+  bcpo::Rng rng(2);
+  bcpo::nn::Linear<float> layer(64, 256, rng);
+  const float bound = 1.0f / 8.0f;
+  CHECK(layer.weight().value.maxCoeff() <= bound);
+  CHECK(layer.weight().value.minCoeff() >= -bound);
+  CHECK(layer.weight().value.maxCoeff() > 0.95f * bound);  // fills the whole interval
+  CHECK(layer.bias().value.cwiseAbs().maxCoeff() <= bound);
+  // Variance of U(-b, b) is b^2 / 3.
+  const double var = layer.weight().value.array().square().mean();
+  CHECK(var == Approx(bound * bound / 3.0).epsilon(0.05));
+}
+
+TEST_CASE("Linear gradients accumulate across backward calls and respect the options") {
+  bcpo::Rng rng(3);
+  bcpo::nn::Linear<double> layer(3, 2, rng);
+  const MatrixD x = random_matrix(3, 5, rng);
+  const MatrixD g = random_matrix(2, 5, rng);
+  layer.forward(x);
+  layer.backward(g, {});
+  const MatrixD once = layer.weight().grad;
+  layer.backward(g, {});
+  CHECK((layer.weight().grad - 2 * once).norm() < 1e-12);
+  layer.backward(g, {.need_input_grad = true, .accumulate_param_grads = false});
+  CHECK((layer.weight().grad - 2 * once).norm() < 1e-12);  // untouched
+}
+
+TEST_CASE("LayerNorm normalises each sample and has correct gradients") {
+  bcpo::Rng rng(4);
+  bcpo::nn::LayerNorm<double> norm(6);
+  const MatrixD x = random_matrix(6, 5, rng, 3.0);
+  const MatrixD y = norm.forward(x);
+  for (Eigen::Index b = 0; b < 5; ++b) {
+    CHECK(y.col(b).mean() == Approx(0).margin(1e-12));
+    const double var = (y.col(b).array() - y.col(b).mean()).square().mean();
+    CHECK(var == Approx(1.0).epsilon(1e-4));  // eps = 1e-5 shrinks it a little
+  }
+  // Non-trivial gain and bias, so their gradients are exercised away from the initial values.
+  for (auto* p : norm.parameters())
+    p->value += random_matrix(6, 1, rng, 0.5);
+  check_layer(norm, x, rng);
+}
+
+TEST_CASE("activations: values and gradients") {
+  bcpo::Rng rng(5);
+  // Keep ReLU inputs away from its kink at 0.
+  MatrixD x = random_matrix(4, 6, rng, 2.0);
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    if (std::abs(x.data()[i]) < 1e-3)
+      x.data()[i] = 0.5;
+  }
+  for (auto kind : {Activation::identity, Activation::relu, Activation::tanh, Activation::gelu}) {
+    INFO(bcpo::nn::to_string(kind));
+    bcpo::nn::ActivationLayer<double> layer(kind, 4);
+    check_layer(layer, x, rng);
+  }
+  bcpo::nn::ActivationLayer<double> gelu(Activation::gelu, 1);
+  MatrixD point(1, 3);
+  point << -1.0, 0.0, 2.0;
+  const MatrixD y = gelu.forward(point);
+  // Exact (erf) GeLU values.
+  CHECK(y(0, 0) == Approx(-0.15865525393145707).epsilon(1e-12));
+  CHECK(y(0, 1) == 0.0);
+  CHECK(y(0, 2) == Approx(1.9544997361036416).epsilon(1e-12));
+  CHECK_THROWS_WITH(bcpo::nn::parse_activation("swish"), Catch::Contains("relu, tanh, gelu"));
+}
+
+TEST_CASE("an MLP with LayerNorm and GeLU (the encoder trunk) has correct gradients") {
+  bcpo::Rng rng(6);
+  bcpo::nn::MlpSpec spec{.input_dim = 7,
+                         .hidden = {9, 8, 5},
+                         .output_dim = 4,
+                         .norm = bcpo::nn::Norm::layernorm,
+                         .activation = Activation::gelu};
+  bcpo::nn::Mlp<double> mlp(spec, rng);
+  CHECK(mlp.layers().size() == 3 * 3 + 1);
+  MatrixD x = random_matrix(7, 6, rng);
+  const MatrixD c = random_matrix(4, 6, rng);
+  const auto loss = [&] { return (mlp.forward(x).array() * c.array()).sum(); };
+  bcpo::nn::zero_grad(mlp.parameters());
+  mlp.forward(x);
+  const MatrixD grad_x = mlp.backward(c);
+  CHECK(relative_error(grad_x, numeric_gradient(x, loss)) < 1e-6);
+  for (auto* p : mlp.parameters()) {
+    INFO(p->name);
+    CHECK(relative_error(p->grad, numeric_gradient(p->value, loss)) < 1e-6);
+  }
+}
+
+TEST_CASE("an MLP with ReLU and a tanh output has correct gradients") {
+  bcpo::Rng rng(7);
+  bcpo::nn::MlpSpec spec{.input_dim = 4,
+                         .hidden = {16, 16},
+                         .output_dim = 3,
+                         .norm = bcpo::nn::Norm::none,
+                         .activation = Activation::relu,
+                         .output_activation = Activation::tanh};
+  bcpo::nn::Mlp<double> mlp(spec, rng);
+  MatrixD x = random_matrix(4, 5, rng);
+  const MatrixD c = random_matrix(3, 5, rng);
+  const auto loss = [&] { return (mlp.forward(x).array() * c.array()).sum(); };
+  bcpo::nn::zero_grad(mlp.parameters());
+  mlp.forward(x);
+  const MatrixD grad_x = mlp.backward(c);
+  CHECK(relative_error(grad_x, numeric_gradient(x, loss)) < 1e-6);
+  for (auto* p : mlp.parameters()) {
+    INFO(p->name);
+    CHECK(relative_error(p->grad, numeric_gradient(p->value, loss)) < 1e-6);
+  }
+  CHECK(mlp.num_parameters() == (4 * 16 + 16) + (16 * 16 + 16) + (16 * 3 + 3));
+  CHECK(mlp.forward_flops_per_sample() == 2.0 * (4 * 16 + 16 * 16 + 16 * 3));
+}
+
+TEST_CASE("input-gradient-only backward leaves parameter gradients alone") {
+  bcpo::Rng rng(8);
+  bcpo::nn::Mlp<double> mlp({.input_dim = 3, .hidden = {8}, .output_dim = 1}, rng);
+  const MatrixD x = random_matrix(3, 4, rng);
+  const MatrixD g = MatrixD::Ones(1, 4);
+  bcpo::nn::zero_grad(mlp.parameters());
+  mlp.forward(x);
+  const MatrixD full = mlp.backward(g);
+  bcpo::nn::zero_grad(mlp.parameters());
+  mlp.forward(x);
+  const MatrixD only = mlp.backward(g, {.need_input_grad = true, .accumulate_param_grads = false});
+  CHECK((full - only).norm() < 1e-12);
+  for (auto* p : mlp.parameters())
+    CHECK(p->grad.norm() == 0.0);
+}
+
+TEST_CASE("an MLP refuses input of the wrong size") {
+  bcpo::Rng rng(9);
+  bcpo::nn::Mlp<float> mlp({.input_dim = 3, .hidden = {8}, .output_dim = 1}, rng);
+  CHECK_THROWS_WITH(mlp.forward(bcpo::nn::Matrix<float>::Zero(4, 2)),
+                    Catch::Contains("input has 4 rows, expected 3"));
+}
+
+TEST_CASE("infer gives the forward result and leaves the training caches alone") {
+  bcpo::Rng rng(10);
+  bcpo::nn::Mlp<double> mlp({.input_dim = 5,
+                             .hidden = {12, 7},
+                             .output_dim = 3,
+                             .norm = bcpo::nn::Norm::layernorm,
+                             .activation = Activation::gelu},
+                            rng);
+  const MatrixD x = random_matrix(5, 8, rng);
+  const MatrixD y = mlp.forward(x);
+  MatrixD inferred;
+  const MatrixD single = x.col(2);
+  mlp.infer(single, inferred);
+  CHECK((inferred - y.col(2)).norm() < 1e-12);
+  mlp.infer(x, inferred);
+  CHECK((inferred - y).norm() < 1e-12);
+  // The backward pass still sees the batch of 8 from forward.
+  const MatrixD g = MatrixD::Ones(3, 8);
+  CHECK(mlp.backward(g).cols() == 8);
+}
