@@ -2,3 +2,4 @@
 add_subdirectory(uniform)
 add_subdirectory(native)
 add_subdirectory(sac)
+add_subdirectory(td3)

@@ -233,7 +233,7 @@ void Sac::update_actor_and_alpha(Rng& rng) {
   }
   const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
   grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
-  grad_action_ -= q2_.backward(grad_q2_, input_only).bottomRows(act_dim_);
+  grad_action_ += q2_.backward(grad_q2_, input_only).bottomRows(act_dim_);
   actor_loss_ = (alpha * log_prob_.sum() - q_min_sum) / static_cast<double>(n);
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
   entropy_ = -log_prob_.mean();

@@ -32,6 +32,9 @@ SacOptions options_from_config(const ConfigSection& section, const AgentArgs& ar
 class Sac final : public Agent {
  public:
   Sac(const SacOptions& options, const AgentArgs& args);
+  // The optimizers point into the networks and at log_alpha_: not copyable or movable.
+  Sac(const Sac&) = delete;
+  Sac& operator=(const Sac&) = delete;
 
   void act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
            Rng& rng, std::span<float> action) override;

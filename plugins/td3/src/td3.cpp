@@ -1,0 +1,309 @@
+#include "td3.hpp"
+
+#include <cmath>
+#include <istream>
+#include <ostream>
+#include <string>
+
+#include "bcpo/error.hpp"
+#include "bcpo/nn/distributions.hpp"
+
+namespace bcpo::td3 {
+
+namespace {
+constexpr const char* kName = "td3";
+constexpr std::uint8_t kInt64Record = 3;
+constexpr std::uint8_t kFloat32Record = 1;
+
+nn::MlpSpec sized(nn::MlpSpec spec, Eigen::Index in, Eigen::Index out) {
+  spec.input_dim = in;
+  spec.output_dim = out;
+  return spec;
+}
+
+nn::Mlp<float> make_net(const nn::MlpSpec& spec, std::uint64_t seed, const char* tag,
+                        const std::string& name) {
+  Rng rng = Rng::derive(seed, tag);
+  return nn::Mlp<float>(spec, rng, name);
+}
+
+// What Adam::load would reject, checked without loading (its records are "<prefix>.steps",
+// "<prefix>.m.<name>" and "<prefix>.v.<name>", m and v shaped like the parameter).
+std::string check_adam_records(const nn::ArchiveReader& r, const nn::Adam<float>& opt,
+                               const std::string& prefix) {
+  std::string problems;
+  const std::string steps = r.check(prefix + ".steps", kInt64Record, 1, 1);
+  if (!steps.empty()) {
+    problems += "\n  " + steps;
+  } else if (r.integer(prefix + ".steps") < 0) {
+    problems += "\n  negative step count in '" + prefix + ".steps'";
+  }
+  for (const auto* p : opt.parameters()) {
+    for (const char* which : {".m.", ".v."}) {
+      const std::string why =
+          r.check(prefix + which + p->name, kFloat32Record, p->value.rows(), p->value.cols());
+      if (!why.empty())
+        problems += "\n  " + why;
+    }
+  }
+  return problems;
+}
+}  // namespace
+
+ConfigSchema config_schema() {
+  ConfigSchema s;
+  s.number("gamma", 0.99, "discount factor").greater_than(0).at_most(1);
+  s.number("tau", 0.005, "Polyak factor of the target networks").greater_than(0).at_most(1);
+  s.number("lr", 3e-4, "learning rate of actor and critics").greater_than(0);
+  s.optional("actor_lr", ParamType::number, "actor learning rate (default lr)").greater_than(0);
+  s.optional("critic_lr", ParamType::number, "critic learning rate (default lr)").greater_than(0);
+  s.integer("policy_delay", 2, "update the actor and the targets every this many updates")
+      .at_least(1);
+  s.number("policy_noise", 0.2, "std of the target policy smoothing noise (unit action box)")
+      .at_least(0);
+  s.number("noise_clip", 0.5, "clip of the target policy smoothing noise").at_least(0);
+  s.number("exploration_noise", 0.1, "std of the acting noise (unit action box)").at_least(0);
+  s.number("max_grad_norm", 0.0, "clip the actor's and the critics' gradient norm (0: off)")
+      .at_least(0);
+  nn::declare_mlp_keys(s, "actor_", {256, 256}, nn::Norm::none, nn::Activation::relu, "actor");
+  nn::declare_mlp_keys(s, "critic_", {256, 256}, nn::Norm::none, nn::Activation::relu, "critics");
+  return s;
+}
+
+Td3Options options_from_config(const ConfigSection& c, const AgentArgs& args) {
+  Td3Options o;
+  o.gamma = c.number("gamma");
+  o.tau = c.number("tau");
+  const double lr = c.number("lr");
+  o.actor_lr = c.has("actor_lr") ? c.number("actor_lr") : lr;
+  o.critic_lr = c.has("critic_lr") ? c.number("critic_lr") : lr;
+  o.policy_delay = c.integer("policy_delay");
+  o.policy_noise = c.number("policy_noise");
+  o.noise_clip = c.number("noise_clip");
+  o.exploration_noise = c.number("exploration_noise");
+  o.max_grad_norm = c.number("max_grad_norm");
+  const auto in = args.observation_dim + args.latent_dim;
+  const auto act = static_cast<Eigen::Index>(args.action_space.dim());
+  o.actor = nn::MlpSpec::from_config(c, "actor_", in, act);
+  o.actor.output_activation = nn::Activation::tanh;
+  o.critic = nn::MlpSpec::from_config(c, "critic_", in + act, 1);
+  return o;
+}
+
+Td3::Td3(const Td3Options& o, const AgentArgs& args)
+    : options_(o),
+      obs_dim_(args.observation_dim),
+      latent_dim_(args.latent_dim),
+      act_dim_(static_cast<int>(args.action_space.dim())),
+      scaler_(args.action_space, kName),
+      actor_(make_net(sized(o.actor, obs_dim_ + latent_dim_, act_dim_), args.seed, "td3-actor",
+                      "actor")),
+      actor_target_(make_net(actor_.spec(), 0, "td3-copy", "actor")),  // overwritten below
+      q1_(make_net(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), args.seed, "td3-q1",
+                   "q1")),
+      q2_(make_net(q1_.spec(), args.seed, "td3-q2", "q2")),
+      q1_target_(make_net(q1_.spec(), 0, "td3-copy", "q1")),
+      q2_target_(make_net(q2_.spec(), 0, "td3-copy", "q2")),
+      actor_opt_(actor_.parameters(), {.lr = o.actor_lr, .max_grad_norm = o.max_grad_norm}),
+      critic_opt_(
+          [&] {
+            auto p = q1_.parameters();
+            for (auto* x : q2_.parameters())
+              p.push_back(x);
+            return p;
+          }(),
+          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}) {
+  if (obs_dim_ < 1 || latent_dim_ < 0)
+    throw Error("td3: bad observation or latent size");
+  if (!(o.gamma > 0 && o.gamma <= 1))
+    throw Error("td3: gamma must be in (0, 1]");
+  if (!(o.tau > 0 && o.tau <= 1))
+    throw Error("td3: tau must be in (0, 1]");
+  if (o.policy_delay < 1)
+    throw Error("td3: policy_delay must be >= 1");
+  if (!(o.policy_noise >= 0 && o.noise_clip >= 0 && o.exploration_noise >= 0)) {
+    throw Error("td3: policy_noise, noise_clip and exploration_noise must be >= 0");
+  }
+  if (o.actor.output_activation != nn::Activation::tanh) {
+    throw Error("td3: the actor needs a tanh output (actions live in [-1, 1])");
+  }
+  nn::copy_parameters(actor_.parameters(), actor_target_.parameters());
+  nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
+  nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
+  metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"q", 0}};
+}
+
+void Td3::act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
+              Rng& rng, std::span<float> action) {
+  if (observation.size() != static_cast<std::size_t>(obs_dim_) ||
+      latent.size() != static_cast<std::size_t>(latent_dim_) ||
+      action.size() != static_cast<std::size_t>(act_dim_)) {
+    throw Error("td3: act() got observation/latent/action of sizes " +
+                std::to_string(observation.size()) + "/" + std::to_string(latent.size()) + "/" +
+                std::to_string(action.size()) + ", expected " + std::to_string(obs_dim_) + "/" +
+                std::to_string(latent_dim_) + "/" + std::to_string(act_dim_));
+  }
+  act_input_.resize(obs_dim_ + latent_dim_, 1);
+  for (int i = 0; i < obs_dim_; ++i)
+    act_input_(i, 0) = observation[i];
+  for (int i = 0; i < latent_dim_; ++i)
+    act_input_(obs_dim_ + i, 0) = latent[i];
+  actor_.infer(act_input_, act_unit_);
+  if (!deterministic) {
+    // a = clip(pi(s) + N(0, exploration_noise), -1, 1) in the unit box.
+    nn::standard_normal(rng, act_dim_, 1, act_noise_);
+    const auto sigma = static_cast<float>(options_.exploration_noise);
+    act_unit_.array() =
+        (act_unit_.array() + sigma * act_noise_.array()).cwiseMax(-1.f).cwiseMin(1.f);
+  }
+  scaler_.to_env(act_unit_.col(0), action);
+}
+
+void Td3::update_critics(const TransitionBatch& batch, Rng& rng) {
+  const Eigen::Index n = batch.size();
+  const auto gamma = static_cast<float>(options_.gamma);
+  const auto sigma = static_cast<float>(options_.policy_noise);
+  const auto clip = static_cast<float>(options_.noise_clip);
+  // Target policy smoothing: a' = clip(pi'(s') + clip(N(0, sigma), -c, c), -1, 1).
+  actor_target_.infer(next_state_, next_action_);
+  nn::standard_normal(rng, act_dim_, n, noise_);
+  next_action_.array() =
+      (next_action_.array() + (sigma * noise_.array()).cwiseMax(-clip).cwiseMin(clip))
+          .cwiseMax(-1.f)
+          .cwiseMin(1.f);
+  nn::stack_rows(next_state_, next_action_, next_critic_input_);
+  q1_target_.infer(next_critic_input_, q1_next_);
+  q2_target_.infer(next_critic_input_, q2_next_);
+  // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a'): truncation (terminated = 0) bootstraps.
+  target_.resize(1, n);
+  target_.array() =
+      batch.rewards.transpose().array() + gamma * (1.0f - batch.terminated.transpose().array()) *
+                                              q1_next_.array().min(q2_next_.array());
+
+  // loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
+  nn::stack_rows(state_, unit_actions_, critic_input_);
+  critic_opt_.zero_grad();
+  const MatrixF& q1 = q1_.forward(critic_input_);
+  grad_q_ = (2.0f / static_cast<float>(n)) * (q1 - target_);
+  const double loss1 = (q1 - target_).squaredNorm() / static_cast<double>(n);
+  q_mean_ = q1.mean();
+  q1_.backward(grad_q_, {.need_input_grad = false});
+  const MatrixF& q2 = q2_.forward(critic_input_);
+  grad_q2_ = (2.0f / static_cast<float>(n)) * (q2 - target_);
+  const double loss2 = (q2 - target_).squaredNorm() / static_cast<double>(n);
+  q2_.backward(grad_q2_, {.need_input_grad = false});
+  critic_loss_ = loss1 + loss2;
+  nn::check_finite(critic_loss_, "critic loss", kName, updates_);
+  critic_opt_.step();
+}
+
+void Td3::update_actor() {
+  const Eigen::Index n = state_.cols();
+  // loss = -mean Q1(s, pi(s)); the gradient reaches the actor through Q1's input only.
+  actor_opt_.zero_grad();
+  const MatrixF& pi = actor_.forward(state_);
+  nn::stack_rows(state_, pi, pi_critic_input_);
+  const MatrixF& q1 = q1_.forward(pi_critic_input_);
+  actor_loss_ = -static_cast<double>(q1.mean());
+  nn::check_finite(actor_loss_, "actor loss", kName, updates_);
+  grad_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
+  const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
+  grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
+  actor_.backward(grad_action_, {.need_input_grad = false});
+  actor_opt_.step();
+}
+
+MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
+  const Eigen::Index n = batch.size();
+  if (n < 1 || batch.observations.rows() != obs_dim_ || batch.actions.rows() != act_dim_ ||
+      batch.actions.cols() != n || batch.next_observations.rows() != obs_dim_ ||
+      batch.next_observations.cols() != n || batch.rewards.size() != n ||
+      batch.terminated.size() != n || batch.latents.rows() != latent_dim_ ||
+      batch.latents.cols() != n) {
+    throw Error("td3: update() batch has the wrong shapes (observations " +
+                std::to_string(batch.observations.rows()) + "x" + std::to_string(n) +
+                ", next observations " + std::to_string(batch.next_observations.rows()) + "x" +
+                std::to_string(batch.next_observations.cols()) + ", actions " +
+                std::to_string(batch.actions.rows()) + "x" + std::to_string(batch.actions.cols()) +
+                ", rewards " + std::to_string(batch.rewards.size()) + ", terminated " +
+                std::to_string(batch.terminated.size()) + ", latents " +
+                std::to_string(batch.latents.rows()) + "x" + std::to_string(batch.latents.cols()) +
+                "; expected " + std::to_string(obs_dim_) + ", " + std::to_string(act_dim_) +
+                " and " + std::to_string(latent_dim_) + " rows)");
+  }
+  nn::stack_rows(batch.observations, batch.latents, state_);
+  // z belongs to the episode, so s' shares the latent of s.
+  nn::stack_rows(batch.next_observations, batch.latents, next_state_);
+  unit_actions_.resize(act_dim_, n);
+  scaler_.to_unit(batch.actions, unit_actions_);
+  update_critics(batch, rng);
+  // Delayed policy updates: the actor and all targets move on every policy_delay-th update.
+  if ((updates_ + 1) % options_.policy_delay == 0) {
+    update_actor();
+    const auto tau = static_cast<float>(options_.tau);
+    nn::polyak_update(actor_.parameters(), actor_target_.parameters(), tau);
+    nn::polyak_update(q1_.parameters(), q1_target_.parameters(), tau);
+    nn::polyak_update(q2_.parameters(), q2_target_.parameters(), tau);
+  }
+  ++updates_;
+  metrics_[0].value = critic_loss_;
+  metrics_[1].value = actor_loss_;
+  metrics_[2].value = q_mean_;
+  return metrics_;
+}
+
+std::vector<nn::ParameterGroup> Td3::groups() const {
+  auto& self = const_cast<Td3&>(*this);
+  return {{"actor", self.actor_.parameters()},
+          {"actor_target", self.actor_target_.parameters()},
+          {"q1", self.q1_.parameters()},
+          {"q2", self.q2_.parameters()},
+          {"q1_target", self.q1_target_.parameters()},
+          {"q2_target", self.q2_target_.parameters()}};
+}
+
+void Td3::save(std::ostream& out) const {
+  nn::ArchiveWriter w;
+  w.add_integer("td3.observation_dim", obs_dim_);
+  w.add_integer("td3.latent_dim", latent_dim_);
+  w.add_integer("td3.action_dim", act_dim_);
+  w.add_integer("td3.updates", updates_);
+  for (const auto& g : groups())
+    nn::save_parameters(w, g.params, g.prefix);
+  actor_opt_.save(w, "actor.adam");
+  critic_opt_.save(w, "critic.adam");
+  w.write(out);
+}
+
+void Td3::load(std::istream& in) {
+  const nn::ArchiveReader r = nn::ArchiveReader::read(in, "td3 agent state");
+  for (const auto& [key, expected] :
+       {std::pair{"td3.observation_dim", obs_dim_}, std::pair{"td3.latent_dim", latent_dim_},
+        std::pair{"td3.action_dim", act_dim_}}) {
+    if (!r.check(key, kInt64Record, 1, 1).empty() || r.integer(key) != expected) {
+      throw Error("td3 agent state: '" + std::string(key) + "' is " +
+                  (r.has(key) ? std::to_string(r.integer(key)) : "missing") + ", this agent has " +
+                  std::to_string(expected));
+    }
+  }
+  // Everything is checked before anything changes: the update count and the optimizer records
+  // here, every parameter in load_parameter_groups.
+  std::string problems;
+  const std::string updates = r.check("td3.updates", kInt64Record, 1, 1);
+  if (!updates.empty()) {
+    problems += "\n  " + updates;
+  } else if (r.integer("td3.updates") < 0) {
+    problems += "\n  negative update count in 'td3.updates'";
+  }
+  problems += check_adam_records(r, actor_opt_, "actor.adam");
+  problems += check_adam_records(r, critic_opt_, "critic.adam");
+  if (!problems.empty()) {
+    throw Error(r.source() + ": the saved td3 agent does not match this configuration:" + problems);
+  }
+  nn::load_parameter_groups(r, groups(), "td3 agent");
+  actor_opt_.load(r, "actor.adam");
+  critic_opt_.load(r, "critic.adam");
+  updates_ = r.integer("td3.updates");
+}
+
+}  // namespace bcpo::td3
