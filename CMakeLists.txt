@@ -60,6 +60,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(registry)
+add_subdirectory(envs)
 add_subdirectory(plugins)
 add_subdirectory(bench)
 add_subdirectory(algorithms)

@@ -1,0 +1,147 @@
+// bcpo env TASK [--backend B] [--seed S] [--steps N] [feature=value ...]: build one env through
+// the registry, roll out a uniform random policy and print one JSON object (spaces, context,
+// total mass, episode returns, speed).
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "bcpo/config.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/registry.hpp"
+#include "bcpo/rng.hpp"
+#include "command.hpp"
+#include "output.hpp"
+
+namespace bcpo::cli {
+namespace {
+
+// JSON has no NaN or infinity.
+std::string json_number(double x) {
+  return std::isfinite(x) ? fmt::format("{}", x) : std::string("null");
+}
+
+std::vector<std::pair<std::string, double>> parse_features(const std::vector<std::string>& items) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw Error("'" + item +
+                  "' is not a context assignment (expected feature=value, e.g. "
+                  "kappa=1.5)");
+    }
+    const std::string name = item.substr(0, eq);
+    const std::string text = item.substr(eq + 1);
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size())
+      throw Error("context feature '" + name + "': '" + text + "' is not a number");
+    out.emplace_back(name, value);
+  }
+  return out;
+}
+
+struct EnvCommandOptions {
+  std::string task;
+  std::string backend = "mujoco";
+  std::uint64_t seed = 0;
+  int steps = 1000;
+  std::vector<std::string> features;
+};
+
+int run_env_command(const EnvCommandOptions& o) {
+  const Registry registry(Registry::default_search_path());
+  const Location where{"command line", 0, 0};
+  ConfigNode node = ConfigNode::map(where);
+  node.set("backend", ConfigNode::scalar(o.backend, where), where);
+  node.set("task", ConfigNode::scalar(o.task, where), where);
+  const std::shared_ptr<Env> env = registry.make_env(node);
+  const EnvInfo& info = env->info();
+
+  // Unknown names and values outside the validity bounds are ContextErrors naming the feature.
+  env->set_context(info.context_space.make(parse_features(o.features)));
+  env->seed(o.seed);
+
+  const BoxSpace& space = info.action_space;
+  Rng rng = Rng::derive(o.seed, "bcpo-env-random-policy");
+  std::vector<float> action(space.dim());
+  std::vector<double> returns;
+  Eigen::VectorXf obs;
+  StepResult result;
+  double episode_return = 0.0;
+  int episode_steps = 0;
+
+  const auto start = std::chrono::steady_clock::now();
+  env->reset(obs);
+  for (int i = 0; i < o.steps; ++i) {
+    for (std::size_t j = 0; j < action.size(); ++j) {
+      const bool bounded = std::isfinite(space.low[j]) && std::isfinite(space.high[j]);
+      action[j] = bounded ? static_cast<float>(rng.uniform(space.low[j], space.high[j]))
+                          : static_cast<float>(rng.uniform(-1.0, 1.0));
+    }
+    env->step(action, result);
+    episode_return += result.reward;
+    ++episode_steps;
+    if (result.done()) {
+      returns.push_back(episode_return);
+      episode_return = 0.0;
+      episode_steps = 0;
+      if (i + 1 < o.steps)
+        env->reset(obs);
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::string context = "{";
+  const Context& c = env->context();
+  for (std::size_t i = 0; i < info.context_space.size(); ++i) {
+    context += fmt::format("{}{}: {}", i ? ", " : "", json_string(info.context_space[i].name),
+                           json_number(c.values[i]));
+  }
+  context += "}";
+  std::string episodes = "[";
+  for (std::size_t i = 0; i < returns.size(); ++i)
+    episodes += (i ? ", " : "") + json_number(returns[i]);
+  episodes += "]";
+
+  fmt::print(
+      "{{\"task\": {}, \"backend\": {}, \"obs_dim\": {}, \"act_dim\": {}, \"dt\": {}, "
+      "\"frame_skip\": {}, \"max_steps\": {}, \"seed\": {}, \"steps\": {}, \"context\": {}, "
+      "\"total_mass\": {}, \"episode_returns\": {}, \"unfinished_episode\": {{\"steps\": {}, "
+      "\"return\": {}}}, \"steps_per_second\": {}}}\n",
+      json_string(info.task), json_string(info.backend), info.observation_space.dim(),
+      info.action_space.dim(), json_number(info.dt), info.frame_skip, info.max_steps, o.seed,
+      o.steps, context, json_number(env->total_mass()), episodes, episode_steps,
+      json_number(episode_return), json_number(seconds > 0 ? o.steps / seconds : 0.0));
+  return 0;
+}
+
+const RegisterCommand command{
+    "env", "Build an env through the registry, roll out a random policy, print a JSON summary",
+    [](CLI::App& app) -> Action {
+      auto o = std::make_shared<EnvCommandOptions>();
+      app.add_option("task", o->task, "Task, e.g. hopper, cartpole")->required();
+      app.add_option("features", o->features,
+                     "Context values as feature=value (e.g. kappa=1.5, pole_mass=0.2)");
+      app.add_option("--backend", o->backend, "Env backend plugin")->capture_default_str();
+      app.add_option("--seed", o->seed, "Seed of the env and of the random policy")
+          ->capture_default_str();
+      app.add_option("--steps", o->steps, "Env steps in total (episodes restart when done)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      return [o] { return run_env_command(*o); };
+    }};
+
+}  // namespace
+}  // namespace bcpo::cli

@@ -1,0 +1,91 @@
+<!--
+  BCPO Ant: the four-legged robot of Gymnasium's Ant-v4 (a spherical torso on a free joint and
+  four legs of hip, thigh and ankle; density 5). Written for this project; geometry, joints,
+  ranges, gears and contact and solver settings are those of the published task.
+
+  qpos = (torso x y z, torso quaternion w x y z, hip_1, ankle_1, hip_2, ankle_2, hip_3, ankle_3,
+  hip_4, ankle_4); the actuators are ordered hip_4, ankle_4, hip_1, ankle_1, ... as published.
+-->
+<mujoco model="bcpo_ant">
+  <compiler angle="degree" inertiafromgeom="true"/>
+  <option timestep="0.01" integrator="RK4"/>
+
+  <default>
+    <joint type="hinge" limited="true" armature="1" damping="1"/>
+    <geom type="capsule" size="0.08" density="5" friction="1 0.5 0.5" margin="0.01"
+          contype="1" conaffinity="0" condim="3" rgba="0.8 0.6 0.4 1"/>
+    <motor ctrllimited="true" ctrlrange="-1 1" gear="150"/>
+    <default class="hip">
+      <joint axis="0 0 1" range="-30 30"/>
+    </default>
+  </default>
+
+  <worldbody>
+    <geom name="floor" type="plane" size="40 40 40" conaffinity="1" rgba="0.8 0.9 0.8 1"/>
+
+    <body name="torso" pos="0 0 0.75">
+      <joint name="root" type="free" limited="false" armature="0" damping="0" margin="0.01"/>
+      <geom name="torso_geom" type="sphere" size="0.25"/>
+
+      <!-- Each leg: a strut welded to the torso, a hip (yaw) and an ankle (pitch). -->
+      <body name="front_left_leg">
+        <geom name="aux_1_geom" fromto="0 0 0  0.2 0.2 0"/>
+        <body name="aux_1" pos="0.2 0.2 0">
+          <joint name="hip_1" class="hip"/>
+          <geom name="left_leg_geom" fromto="0 0 0  0.2 0.2 0"/>
+          <body pos="0.2 0.2 0">
+            <joint name="ankle_1" axis="-1 1 0" range="30 70"/>
+            <geom name="left_ankle_geom" fromto="0 0 0  0.4 0.4 0"/>
+          </body>
+        </body>
+      </body>
+
+      <body name="front_right_leg">
+        <geom name="aux_2_geom" fromto="0 0 0  -0.2 0.2 0"/>
+        <body name="aux_2" pos="-0.2 0.2 0">
+          <joint name="hip_2" class="hip"/>
+          <geom name="right_leg_geom" fromto="0 0 0  -0.2 0.2 0"/>
+          <body pos="-0.2 0.2 0">
+            <joint name="ankle_2" axis="1 1 0" range="-70 -30"/>
+            <geom name="right_ankle_geom" fromto="0 0 0  -0.4 0.4 0"/>
+          </body>
+        </body>
+      </body>
+
+      <body name="back_leg">
+        <geom name="aux_3_geom" fromto="0 0 0  -0.2 -0.2 0"/>
+        <body name="aux_3" pos="-0.2 -0.2 0">
+          <joint name="hip_3" class="hip"/>
+          <geom name="back_leg_geom" fromto="0 0 0  -0.2 -0.2 0"/>
+          <body pos="-0.2 -0.2 0">
+            <joint name="ankle_3" axis="-1 1 0" range="-70 -30"/>
+            <geom name="third_ankle_geom" fromto="0 0 0  -0.4 -0.4 0"/>
+          </body>
+        </body>
+      </body>
+
+      <body name="right_back_leg">
+        <geom name="aux_4_geom" fromto="0 0 0  0.2 -0.2 0"/>
+        <body name="aux_4" pos="0.2 -0.2 0">
+          <joint name="hip_4" class="hip"/>
+          <geom name="rightback_leg_geom" fromto="0 0 0  0.2 -0.2 0"/>
+          <body pos="0.2 -0.2 0">
+            <joint name="ankle_4" axis="1 1 0" range="30 70"/>
+            <geom name="fourth_ankle_geom" fromto="0 0 0  0.4 -0.4 0"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <motor joint="hip_4"/>
+    <motor joint="ankle_4"/>
+    <motor joint="hip_1"/>
+    <motor joint="ankle_1"/>
+    <motor joint="hip_2"/>
+    <motor joint="ankle_2"/>
+    <motor joint="hip_3"/>
+    <motor joint="ankle_3"/>
+  </actuator>
+</mujoco>
