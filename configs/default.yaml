@@ -1,6 +1,8 @@
-# The embedded default of `bcpo`: CartPole with the paper's 3-D context (pole mass, pole
-# length, cart mass), trained over [0.75, 2.0] x default and evaluated out of distribution over
-# [0.5, 2.5] x default. The encoder and agent sections join as their plugins land.
+# The embedded default of `bcpo` (`bcpo train` and `bcpo config check` with no config file):
+# CartPole with the paper's 3-D context (pole mass, pole half-length, cart mass), contexts drawn
+# uniformly from [0.75, 2.0] x each default for training and evaluated out of distribution over
+# [0.5, 2.5] x default. Until the BCPO encoders land, the agent sees the state only: this is the
+# domain-randomization baseline, trained with SAC.
 name: cartpole_default
 seed: 0
 env:
@@ -17,5 +19,11 @@ context:
     pole_mass: [0.05, 0.25]
     pole_length: [0.25, 1.25]
     cart_mass: [0.5, 2.5]
+agent:
+  name: sac
+  lr: 1e-3
 train:
   total_steps: 30000
+  warmup_steps: 1000
+  eval_every: 10000
+  eval_episodes: 10

@@ -42,6 +42,17 @@ add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native)
 bcpo_add_test(test_train SOURCES test_train.cpp)
 target_compile_definitions(test_train PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
+if(BCPO_WITH_MUJOCO)
+  add_dependencies(test_train bcpo_plugin_mujoco)
+  target_compile_definitions(test_train PRIVATE BCPO_HAS_MUJOCO=1)
+endif()
+
+bcpo_add_test(test_learning SOURCES test_learning.cpp HAS_SLOW)
+target_compile_definitions(test_learning PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_learning bcpo bcpo_plugin_sac bcpo_plugin_td3 bcpo_plugin_native)
+if(BCPO_WITH_MUJOCO)
+  add_dependencies(test_learning bcpo_plugin_mujoco)
+endif()
 
 # The SDK as a third party sees it: install into a temporary prefix, build the out-of-tree
 # example plugin against it with find_package(bcpo), and load it by name.
