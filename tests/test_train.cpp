@@ -146,13 +146,13 @@ TEST_CASE("a config without an agent cannot train") {
 TEST_CASE("bcpo train runs SAC on MuJoCo Hopper end to end") {
   const fs::path dir = temp_dir("hopper");
   const Result r = run("train " BCPO_SOURCE_DIR
-                       "/configs/hopper_sac.yaml train.total_steps=1500"
-                       " train.warmup_steps=500 train.eval_every=0 train.eval_episodes=1"
+                       "/configs/hopper_sac.yaml train.total_steps=3000"
+                       " train.warmup_steps=1000 train.eval_every=0 train.eval_episodes=1"
                        " --quiet --out '" +
                        dir.string() + "'");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(read(dir / "summary.json"), Contains("\"total_steps\": 1500"));
+  CHECK_THAT(read(dir / "summary.json"), Contains("\"total_steps\": 3000"));
   CHECK_THAT(read(dir / "metrics.csv"), Contains("context_kappa"));
 }
 #endif
