@@ -8,6 +8,9 @@ context:
   train: {kappa: 1.0}
 agent:
   name: sac
+  # Tuning alpha toward -|A| learned faster than the fixed 0.1 here (final evaluation at 100k
+  # steps: 717 vs 295; docs/results.md).
+  tune_alpha: true
 train:
   total_steps: 100000
   warmup_steps: 5000
