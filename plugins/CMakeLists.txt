@@ -1,5 +1,8 @@
 # One folder per plugin; a new plugin is one folder and one line here.
 add_subdirectory(uniform)
+add_subdirectory(dr)
+add_subdirectory(oracle)
+add_subdirectory(curriculum)
 add_subdirectory(native)
 add_subdirectory(sac)
 add_subdirectory(td3)
