@@ -1,0 +1,522 @@
+// Tests of the kl (variational information bottleneck) encoder: loading through the registry, its
+// config, gradient sanity, learning a context from synthetic dynamics, partial windows, encoding,
+// the beta trade-off, the next-state decoder, checkpoints and refusals.
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "bcpo/config.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/nn/serialize.hpp"
+#include "bcpo/registry.hpp"
+#include "kl.hpp"
+
+namespace {
+
+using bcpo::ConfigNode;
+using bcpo::EncoderArgs;
+using bcpo::EncoderBatch;
+using bcpo::Rng;
+using bcpo::WindowBatch;
+using bcpo::kl::KlEncoder;
+
+template <class E, class F>
+std::string message_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  FAIL("the expected exception was not thrown");
+  return {};
+}
+
+constexpr int kObs = 2, kAct = 1, kWindow = 10, kBins = 4;
+constexpr double kActMin = 0.5;
+
+bcpo::ContextSpace one_feature() {
+  bcpo::ContextFeature f;
+  f.name = "gain";
+  f.default_value = 1.0;
+  f.valid = {0.1, 5.0};
+  f.train = {0.5, 2.0};
+  f.ood = {0.25, 2.5};
+  f.extreme = {0.1, 5.0};
+  return bcpo::ContextSpace({f});
+}
+
+EncoderArgs args_for(int obs = kObs, int act = kAct, std::uint64_t seed = 1) {
+  return EncoderArgs{obs, act, one_feature(), seed};
+}
+
+// The learning tests: a narrower trunk than the paper's [512, 512, 128] learns as well, faster.
+// Clipping the gradient norm makes the escape from the early plateau (the decoder fitting the
+// marginal of c) reliable across seeds.
+const std::string kLearn =
+    "hidden: [256, 256, 128]\ndecoder_hidden: [64, 64]\nlr: 1e-3\nmax_grad_norm: 1\n";
+const std::string kSmall = "hidden: [128, 128]\ndecoder_hidden: [64, 64]\nlr: 1e-3\n";
+
+KlEncoder make_kl(const EncoderArgs& args, const std::string& yaml = kSmall) {
+  ConfigNode node = bcpo::parse_yaml("name: kl\n" + yaml, "test.yaml");
+  bcpo::validate_section(node, "encoder", bcpo::kl::config_schema(), "encoder plugin 'kl'",
+                         {"name"});
+  const bcpo::ConfigSection section(node, "encoder");
+  return KlEncoder(bcpo::kl::options_from_config(section), args);
+}
+
+// One episode's first k steps under s' = s + dt (c a + noise), a = +-U(0.5, 1), s_0 ~ N(0, 0.5^2).
+// Writes the flattened (s, a, s') steps of `length` steps (the rest zero) into column `col`.
+struct Episode {
+  std::vector<float> steps;  // k * (2 obs + act)
+  std::vector<float> mask;
+  float s[kObs], a[kAct], s_next[kObs];  // one transition of the episode
+};
+
+Episode simulate(double c, int length, Rng& rng) {
+  const double dt = 0.5;
+  const int width = 2 * kObs + kAct;
+  Episode e;
+  e.steps.assign(static_cast<std::size_t>(kWindow * width), 0.0f);
+  e.mask.assign(kWindow, 0.0f);
+  double s[kObs];
+  for (double& x : s)
+    x = 0.5 * rng.normal();
+  const int pick = static_cast<int>(rng.below(static_cast<std::uint64_t>(length)));
+  for (int t = 0; t < kWindow; ++t) {
+    // |a| in [0.5, 1] with a random sign: every step carries the gain.
+    const double a = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(kActMin, 1.0);
+    double next[kObs];
+    for (int i = 0; i < kObs; ++i)
+      next[i] = s[i] + dt * (c * a + 0.05 * rng.normal());
+    if (t < length) {
+      float* step = &e.steps[static_cast<std::size_t>(t * width)];
+      for (int i = 0; i < kObs; ++i) {
+        step[i] = static_cast<float>(s[i]);
+        step[kObs + kAct + i] = static_cast<float>(next[i]);
+      }
+      step[kObs] = static_cast<float>(a);
+      e.mask[static_cast<std::size_t>(t)] = 1.0f;
+      if (t == pick) {
+        for (int i = 0; i < kObs; ++i) {
+          e.s[i] = static_cast<float>(s[i]);
+          e.s_next[i] = static_cast<float>(next[i]);
+        }
+        e.a[0] = static_cast<float>(a);
+      }
+    }
+    for (int i = 0; i < kObs; ++i)
+      s[i] = next[i];
+  }
+  return e;
+}
+
+double bin_value(int bin) {
+  return 0.5 * (bin + 1);  // 0.5, 1, 1.5, 2
+}
+
+void put(const Episode& e, WindowBatch& w, Eigen::Index col) {
+  for (std::size_t i = 0; i < e.steps.size(); ++i)
+    w.steps(static_cast<Eigen::Index>(i), col) = e.steps[i];
+  for (std::size_t i = 0; i < e.mask.size(); ++i)
+    w.mask(static_cast<Eigen::Index>(i), col) = e.mask[i];
+}
+
+// A batch of n episodes with random bins; `partial` is the chance of a partial window.
+EncoderBatch synthetic_batch(int n, Rng& rng, double partial = 0.2) {
+  const int width = 2 * kObs + kAct;
+  EncoderBatch b;
+  for (WindowBatch* w : {&b.windows, &b.positives}) {
+    w->steps.setZero(kWindow * width, n);
+    w->mask.setZero(kWindow, n);
+  }
+  b.contexts.resize(1, n);
+  b.context_bins.resize(n);
+  b.num_bins = kBins;
+  b.weights = Eigen::VectorXf::Ones(n);
+  b.observations.resize(kObs, n);
+  b.actions.resize(kAct, n);
+  b.next_observations.resize(kObs, n);
+  for (int j = 0; j < n; ++j) {
+    const int bin = static_cast<int>(rng.below(kBins));
+    const double c = bin_value(bin);
+    const auto length = [&] {
+      return rng.uniform() < partial ? 3 + static_cast<int>(rng.below(kWindow - 3)) : kWindow;
+    };
+    const Episode e = simulate(c, length(), rng);
+    put(e, b.windows, j);
+    put(simulate(c, length(), rng), b.positives, j);
+    b.contexts(0, j) = static_cast<float>((c - 1.25) / 0.75);
+    b.context_bins[j] = bin;
+    for (int i = 0; i < kObs; ++i) {
+      b.observations(i, j) = e.s[i];
+      b.next_observations(i, j) = e.s_next[i];
+    }
+    b.actions(0, j) = e.a[0];
+  }
+  return b;
+}
+
+double metric(bcpo::MetricsView m, std::string_view name) {
+  for (const auto& x : m) {
+    if (x.name == name)
+      return x.value;
+  }
+  FAIL("no metric " << name);
+  return 0;
+}
+
+Eigen::MatrixXf encode_mean(bcpo::Encoder& enc, const WindowBatch& w) {
+  Eigen::MatrixXf mean, log_std;
+  enc.encode(w, Eigen::MatrixXf(), mean, log_std);
+  return mean;
+}
+
+std::string rewrite_without(const std::string& bytes,
+                            const std::function<bool(const std::string&)>& drop) {
+  std::istringstream in(bytes);
+  const auto r = bcpo::nn::ArchiveReader::read(in, "saved");
+  bcpo::nn::ArchiveWriter w;
+  for (const auto& name : r.names()) {
+    if (drop(name))
+      continue;
+    if (r.check(name, 3, 1, 1).empty()) {
+      w.add_integer(name, r.integer(name));
+    } else {
+      const auto [rows, cols] = r.shape(name);
+      bcpo::nn::Matrix<float> m(rows, cols);
+      r.get(name, m);
+      w.add(name, m);
+    }
+  }
+  std::ostringstream out;
+  w.write(out);
+  return out.str();
+}
+
+}  // namespace
+
+TEST_CASE("kl: loads through the registry with its defaults", "[kl]") {
+  bcpo::Registry reg({{BCPO_TEST_PLUGIN_DIR, "build tree"}});
+  ConfigNode n = bcpo::parse_yaml("name: kl\n", "a.yaml");
+  const auto enc = reg.make_encoder(n, args_for());
+  REQUIRE(enc != nullptr);
+  CHECK(enc->latent_dim() == 2);
+  CHECK(enc->window_length() == 10);
+  CHECK(enc->trainable());
+  CHECK_FALSE(enc->uses_true_context());
+  const auto text = [&](const char* key) {
+    const ConfigNode* v = n.find(key);
+    REQUIRE(v != nullptr);
+    return v->is_scalar() ? v->text() : v->describe();
+  };
+  CHECK(text("decoder_target") == "context");
+  CHECK(text("norm") == "layernorm");
+  CHECK(text("activation") == "gelu");
+  CHECK(std::stod(text("lr")) == Approx(3e-4));
+  const ConfigNode* h = n.find("hidden");
+  REQUIRE(h != nullptr);
+  REQUIRE(h->items().size() == 3);
+  CHECK(h->items()[0].text() == "512");
+  CHECK(h->items()[2].text() == "128");
+  const ConfigNode* dh = n.find("decoder_hidden");
+  REQUIRE(dh != nullptr);
+  REQUIRE(dh->items().size() == 2);
+  CHECK(dh->items()[0].text() == "256");
+
+  Rng rng(3);
+  const EncoderBatch b = synthetic_batch(5, rng);
+  Eigen::MatrixXf mean, log_std;
+  enc->encode(b.windows, b.contexts, mean, log_std);
+  CHECK(mean.rows() == 2);
+  CHECK(mean.cols() == 5);
+  CHECK(log_std.rows() == 2);
+  CHECK(mean.allFinite());
+  const auto m = enc->update(b, 0.1, rng);
+  for (const char* name : {"loss", "kl", "nll", "mi_estimate", "context_accuracy"})
+    CHECK(std::isfinite(metric(m, name)));
+}
+
+TEST_CASE("kl: invalid hyperparameters are config errors naming the key", "[kl]") {
+  bcpo::Registry reg({{BCPO_TEST_PLUGIN_DIR, "build tree"}});
+  const auto fails = [&](const std::string& yaml, const std::string& key) {
+    ConfigNode n = bcpo::parse_yaml("name: kl\n" + yaml, "a.yaml");
+    const auto msg = message_of<bcpo::ConfigError>([&] { (void)reg.make_encoder(n, args_for()); });
+    CHECK_THAT(msg, Catch::Contains(key) && Catch::Contains("a.yaml:2"));
+  };
+  fails("latent_dim: 0\n", "latent_dim");
+  fails("window: 0\n", "window");
+  fails("lr: 0\n", "lr");
+  fails("lr: -1e-3\n", "lr");
+  fails("decoder_target: reward\n", "decoder_target");
+  fails("decoder_hidden: [0]\n", "decoder_hidden");
+  fails("norm: batchnorm\n", "norm");
+  fails("max_grad_norm: -1\n", "max_grad_norm");
+  fails("latnt_dim: 3\n", "latent_dim");
+  // The context target needs context features.
+  ConfigNode n = bcpo::parse_yaml("name: kl\n" + kSmall, "a.yaml");
+  CHECK_THROWS_AS(reg.make_encoder(n, EncoderArgs{2, 1, bcpo::ContextSpace(), 1}), bcpo::Error);
+  ConfigNode ns = bcpo::parse_yaml("name: kl\ndecoder_target: next_state\n" + kSmall, "a.yaml");
+  CHECK_NOTHROW(reg.make_encoder(ns, EncoderArgs{2, 1, bcpo::ContextSpace(), 1}));
+}
+
+TEST_CASE("kl: the loss decreases on a fixed batch", "[kl]") {
+  KlEncoder enc = make_kl(args_for());
+  Rng data(2), rng(3);
+  const EncoderBatch b = synthetic_batch(64, data);
+  double first = 0, last = 0;
+  for (int i = 0; i < 60; ++i) {
+    Rng step_rng(7);  // the same noise each step: a deterministic objective
+    const double loss = metric(enc.update(b, 0.01, step_rng), "loss");
+    if (i == 0)
+      first = loss;
+    last = loss;
+  }
+  CHECK(last < first - 0.2);
+  CHECK(enc.update_count() == 60);
+}
+
+struct Learned {
+  double mi = 0, accuracy = 0;      // the update metrics, averaged over the last 20 updates
+  bcpo::nn::CentroidEstimate held;  // fresh episodes through encode() and the same estimator
+};
+
+// 1500 updates of batch 128 on s' = s + dt (c a + noise), c in {0.5, 1, 1.5, 2}.
+Learned learn_context(std::uint64_t seed) {
+  KlEncoder enc = make_kl(args_for(kObs, kAct, seed), kLearn);
+  Rng data(seed + 10), rng(seed + 11);
+  Learned out;
+  const int updates = 1500;
+  for (int i = 0; i < updates; ++i) {
+    const auto m = enc.update(synthetic_batch(128, data), 1e-3, rng);
+    if (i >= updates - 20) {
+      out.mi += metric(m, "mi_estimate") / 20;
+      out.accuracy += metric(m, "context_accuracy") / 20;
+    }
+  }
+  const EncoderBatch test = synthetic_batch(512, data);
+  bcpo::nn::CentroidMiEstimator estimator;
+  out.held = estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+  return out;
+}
+
+void check_learned(const Learned& r, std::uint64_t seed) {
+  INFO("seed " << seed << ": train mi " << r.mi << " acc " << r.accuracy << "; held-out mi "
+               << r.held.mi << " acc " << r.held.accuracy << "; log 4 = " << std::log(4.0));
+  WARN("kl seed " << seed << ": train mi " << r.mi << " acc " << r.accuracy << "; held-out mi "
+                  << r.held.mi << " acc " << r.held.accuracy);
+  CHECK(r.mi > 0.7 * std::log(4.0));
+  CHECK(r.accuracy > 0.8);
+  CHECK(r.held.mi > 0.7 * std::log(4.0));
+  CHECK(r.held.accuracy > 0.8);
+}
+
+TEST_CASE("kl: learns the context of synthetic dynamics", "[kl]") {
+  check_learned(learn_context(1), 1);
+}
+
+TEST_CASE("kl: learns the context across seeds", "[kl][slow]") {
+  for (std::uint64_t seed : {2, 3, 4, 5})
+    check_learned(learn_context(seed), seed);
+}
+
+TEST_CASE("kl: encode is deterministic, is the mean, and handles partial windows", "[kl]") {
+  KlEncoder enc = make_kl(args_for());
+  Rng data(4), rng(5);
+  enc.update(synthetic_batch(32, data), 0.1, rng);
+  const EncoderBatch b = synthetic_batch(16, data, 0.5);
+  Eigen::MatrixXf mean, log_std;
+  enc.encode(b.windows, b.contexts, mean, log_std);
+  const float* mean_data = mean.data();
+  const float* log_std_data = log_std.data();
+  const Eigen::MatrixXf mean1 = mean, log_std1 = log_std;
+  enc.encode(b.windows, b.contexts, mean, log_std);
+  CHECK(mean == mean1);
+  CHECK(log_std == log_std1);
+  CHECK(mean.data() == mean_data);  // no reallocation for the same batch size
+  CHECK(log_std.data() == log_std_data);
+  CHECK((log_std.array() >= -10.0f).all());
+  CHECK((log_std.array() <= 2.0f).all());
+  // The contexts argument is not read.
+  Eigen::MatrixXf mean2, log_std2;
+  enc.encode(b.windows, Eigen::MatrixXf::Constant(1, 16, 0.7f), mean2, log_std2);
+  CHECK(mean2 == mean1);
+  // A column alone encodes like in a batch (no coupling across samples).
+  WindowBatch one{b.windows.steps.col(3), b.windows.mask.col(3)};
+  CHECK((encode_mean(enc, one).col(0) - mean1.col(3)).cwiseAbs().maxCoeff() < 1e-5f);
+
+  // Partial windows: finite, and the mask matters (a zero-padded window with a full mask differs).
+  WindowBatch partial = one;
+  partial.steps.bottomRows(5 * (2 * kObs + kAct)).setZero();
+  partial.mask.bottomRows(5).setZero();
+  WindowBatch unmasked = partial;
+  unmasked.mask.setOnes();
+  const Eigen::MatrixXf p = encode_mean(enc, partial);
+  CHECK(p.allFinite());
+  CHECK(p != encode_mean(enc, unmasked));
+  // A window of zero length still encodes.
+  WindowBatch empty = partial;
+  empty.steps.setZero();
+  empty.mask.setZero();
+  CHECK(encode_mean(enc, empty).allFinite());
+}
+
+TEST_CASE("kl: a large beta shrinks the KL", "[kl]") {
+  KlEncoder small = make_kl(args_for());
+  KlEncoder large = make_kl(args_for());
+  Rng data(8), r1(1), r2(1);
+  double kl_small = 0, kl_large = 0;
+  for (int i = 0; i < 80; ++i) {
+    const EncoderBatch b = synthetic_batch(64, data);
+    kl_small = metric(small.update(b, 1e-3, r1), "kl");
+    kl_large = metric(large.update(b, 10.0, r2), "kl");
+  }
+  INFO("kl at beta 1e-3: " << kl_small << ", at beta 10: " << kl_large);
+  CHECK(kl_large < 0.5 * kl_small);
+  CHECK(kl_large < 0.5);
+}
+
+TEST_CASE("kl: the next_state decoder target trains", "[kl]") {
+  KlEncoder enc = make_kl(args_for(), kSmall + "decoder_target: next_state\n");
+  Rng data(9), rng(10);
+  double first = 0, last = 0;
+  for (int i = 0; i < 150; ++i) {
+    const double nll = metric(enc.update(synthetic_batch(64, data), 1e-3, rng), "nll");
+    if (i < 10)
+      first += nll / 10;
+    if (i >= 140)
+      last += nll / 10;
+  }
+  INFO("nll first " << first << " last " << last);
+  CHECK(last < first - 0.5);
+  // The next-state target needs no context labels.
+  EncoderBatch b = synthetic_batch(16, data);
+  b.contexts.resize(0, 0);
+  CHECK_NOTHROW(enc.update(b, 1e-3, rng));
+  b.next_observations.resize(kObs, 3);
+  CHECK_THROWS_AS(enc.update(b, 1e-3, rng), bcpo::Error);
+}
+
+TEST_CASE("kl: save and load round trip exactly", "[kl]") {
+  KlEncoder a = make_kl(args_for(kObs, kAct, 1));
+  Rng data(2), rng(3);
+  for (int i = 0; i < 3; ++i)
+    a.update(synthetic_batch(32, data), 0.1, rng);
+  std::stringstream saved;
+  a.save(saved);
+  KlEncoder b = make_kl(args_for(kObs, kAct, 99));
+  const EncoderBatch test = synthetic_batch(20, data);
+  REQUIRE(encode_mean(a, test.windows) != encode_mean(b, test.windows));
+  b.load(saved);
+  CHECK(b.update_count() == 3);
+  CHECK(encode_mean(a, test.windows) == encode_mean(b, test.windows));
+  // The next update is the same too (decoder and Adam state restored).
+  const EncoderBatch next = synthetic_batch(32, data);
+  Rng ua(7), ub(7);
+  const auto ma = a.update(next, 0.1, ua);
+  const std::vector<bcpo::Metric> copy(ma.begin(), ma.end());
+  const auto mb = b.update(next, 0.1, ub);
+  for (std::size_t i = 0; i < copy.size(); ++i)
+    CHECK(mb[i].value == copy[i].value);
+  CHECK(encode_mean(a, test.windows) == encode_mean(b, test.windows));
+}
+
+TEST_CASE("kl: wrong shapes, a mismatched or damaged state are refused", "[kl]") {
+  KlEncoder enc = make_kl(args_for());
+  Rng data(2), rng(3);
+  enc.update(synthetic_batch(16, data), 0.1, rng);
+  const EncoderBatch test = synthetic_batch(8, data);
+  const Eigen::MatrixXf before = encode_mean(enc, test.windows);
+
+  // Batches.
+  const auto bad_update = [&](const std::function<void(EncoderBatch&)>& damage) {
+    EncoderBatch b = synthetic_batch(16, data);
+    damage(b);
+    CHECK_THROWS_AS(enc.update(b, 0.1, rng), bcpo::Error);
+    CHECK(enc.update_count() == 1);
+  };
+  bad_update([](EncoderBatch& b) { b.windows.steps.conservativeResize(49, Eigen::NoChange); });
+  bad_update([](EncoderBatch& b) { b.windows.mask.conservativeResize(9, Eigen::NoChange); });
+  bad_update([](EncoderBatch& b) { b.weights.resize(3); });
+  bad_update([](EncoderBatch& b) { b.context_bins.resize(3); });
+  bad_update([](EncoderBatch& b) { b.context_bins[2] = kBins; });
+  bad_update([](EncoderBatch& b) { b.contexts.resize(2, 16); });
+  bad_update([](EncoderBatch& b) { b.windows = WindowBatch{}; });
+  CHECK_THROWS_AS(enc.update(synthetic_batch(8, data), std::nan(""), rng), bcpo::Error);
+  Eigen::MatrixXf mean, log_std;
+  WindowBatch wrong = test.windows;
+  wrong.mask.conservativeResize(Eigen::NoChange, 7);
+  CHECK_THROWS_AS(enc.encode(wrong, test.contexts, mean, log_std), bcpo::Error);
+
+  // States.
+  KlEncoder donor = make_kl(args_for(kObs, kAct, 5));
+  donor.update(synthetic_batch(16, data), 0.1, rng);
+  donor.update(synthetic_batch(16, data), 0.1, rng);
+  std::stringstream good;
+  donor.save(good);
+  const std::string bytes = good.str();
+  const auto rejected = [&](const std::string& state) {
+    std::istringstream in(state);
+    CHECK_THROWS_AS(enc.load(in), bcpo::Error);
+    CHECK(encode_mean(enc, test.windows) == before);
+    CHECK(enc.update_count() == 1);
+  };
+  for (const std::string& other :
+       {std::string("latent_dim: 3\n"), std::string("window: 5\n"), std::string("hidden: [64]\n"),
+        std::string("decoder_target: next_state\n"), std::string("decoder_hidden: [32]\n")}) {
+    std::string yaml = "lr: 1e-3\n" + other;
+    if (other.rfind("hidden", 0) != 0)
+      yaml += "hidden: [128, 128]\n";
+    if (other.rfind("decoder_hidden", 0) != 0)
+      yaml += "decoder_hidden: [64, 64]\n";
+    KlEncoder o = make_kl(args_for(), yaml);
+    std::stringstream out;
+    o.save(out);
+    rejected(out.str());
+  }
+  {
+    KlEncoder o = make_kl(args_for(3, kAct));
+    std::stringstream out;
+    o.save(out);
+    rejected(out.str());
+  }
+  rejected(bytes.substr(0, bytes.size() / 2));
+  rejected(bytes.substr(0, bytes.size() - 1));
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x40);
+  rejected(flipped);
+  rejected("");
+  rejected(rewrite_without(bytes, [](const std::string& n) { return n == "kl.updates"; }));
+  rejected(rewrite_without(bytes, [](const std::string& n) { return n == "kl.adam.steps"; }));
+  rejected(rewrite_without(
+      bytes, [](const std::string& n) { return n.rfind("kl.adam.v.decoder", 0) == 0; }));
+  rejected(
+      rewrite_without(bytes, [](const std::string& n) { return n.rfind("decoder.", 0) == 0; }));
+  std::istringstream in(bytes);
+  enc.load(in);
+  CHECK(enc.update_count() == 2);
+  CHECK(encode_mean(enc, test.windows) == encode_mean(donor, test.windows));
+}
+
+TEST_CASE("kl: a non-finite loss is an error naming the loss and the update", "[kl]") {
+  KlEncoder enc = make_kl(args_for());
+  Rng data(2), rng(3);
+  enc.update(synthetic_batch(16, data), 0.1, rng);
+  enc.update(synthetic_batch(16, data), 0.1, rng);
+  const EncoderBatch test = synthetic_batch(8, data);
+  const Eigen::MatrixXf before = encode_mean(enc, test.windows);
+  EncoderBatch b = synthetic_batch(16, data);
+  b.contexts(0, 4) = std::numeric_limits<float>::quiet_NaN();
+  const auto msg = message_of<bcpo::Error>([&] { enc.update(b, 0.1, rng); });
+  CHECK_THAT(msg, Catch::Contains("NLL") && Catch::Contains("update 2") && Catch::Contains("kl"));
+  CHECK(enc.update_count() == 2);
+  CHECK(encode_mean(enc, test.windows) == before);
+  EncoderBatch w = synthetic_batch(16, data);
+  w.windows.steps(3, 2) = std::numeric_limits<float>::infinity();
+  CHECK_THROWS_AS(enc.update(w, 0.1, rng), bcpo::Error);
+  CHECK(encode_mean(enc, test.windows) == before);
+}
