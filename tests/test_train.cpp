@@ -156,3 +156,25 @@ TEST_CASE("bcpo train runs SAC on MuJoCo Hopper end to end") {
   CHECK_THAT(read(dir / "metrics.csv"), Contains("context_kappa"));
 }
 #endif
+
+TEST_CASE("bcpo train runs the oracle and dr baselines; window encoders are refused clearly") {
+  const std::string cartpole = " " BCPO_SOURCE_DIR
+                               "/configs/cartpole_sac.yaml"
+                               " 'context.train={pole_mass: [0.075, 0.2], cart_mass: [0.75, 2.0]}'"
+                               " train.total_steps=600 train.warmup_steps=200 train.batch_size=64"
+                               " train.eval_every=0 train.eval_episodes=2 --quiet";
+  for (const std::string encoder : {"oracle", "dr"}) {
+    INFO(encoder);
+    const fs::path dir = temp_dir(encoder);
+    const Result r =
+        run("train" + cartpole + " encoder.name=" + encoder + " --out '" + dir.string() + "'");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK_THAT(read(dir / "config.yaml"), Contains("name: " + encoder));
+  }
+  const Result kl =
+      run("train" + cartpole + " encoder.name=kl --out '" + temp_dir("kl").string() + "'");
+  CHECK(kl.exit_code == 1);
+  CHECK_THAT(kl.output,
+             Contains("encoder 'kl' reads observation windows") && Contains("dr and oracle"));
+}

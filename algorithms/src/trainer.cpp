@@ -15,6 +15,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::string location_of(const ConfigNode& root, const char* key) {
+  const auto* e = root.find_entry(key);
+  return e ? e->key_location.str() : root.location().str();
+}
+
 std::string format_double(double v) {
   if (!std::isfinite(v))
     return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
@@ -113,13 +118,37 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   }
   action_.resize(run_.env->info().action_space.dim());
   const int latent_dim = run_.encoder ? run_.encoder->latent_dim() : 0;
-  if (latent_dim != 0) {
-    throw ConfigError(
-        "encoders with a latent (encoder.name with latent_dim > 0) need the BCPO "
-        "trainer, which is not built yet; drop the encoder section");
+  if (run_.encoder && run_.encoder->window_length() > 0) {
+    throw ConfigError(location_of(config_, "encoder") + ": encoder '" +
+                      config_.find("encoder")->find("name")->text() +
+                      "' reads observation windows, which needs the BCPO trainer (not built "
+                      "yet); this loop runs encoders without a window: dr and oracle");
   }
   latent_.resize(latent_dim);
   sample_.batch.latents.resize(latent_dim, options_.batch_size);
+}
+
+void Trainer::encode_contexts(const std::vector<const Context*>& contexts) {
+  // Encoders without a window (dr, oracle) see only the context, normalized over the train
+  // range; z is the mean of q(z | c).
+  const auto n = static_cast<Eigen::Index>(contexts.size());
+  context_matrix_.resize(static_cast<Eigen::Index>(run_.context_space.size()), n);
+  for (Eigen::Index b = 0; b < n; ++b) {
+    const std::vector<double> normalized = run_.context_space.normalize(*contexts[b]);
+    for (std::size_t i = 0; i < normalized.size(); ++i) {
+      context_matrix_(static_cast<Eigen::Index>(i), b) = static_cast<float>(normalized[i]);
+    }
+  }
+  no_windows_.steps.resize(0, n);
+  no_windows_.mask.resize(0, n);
+  run_.encoder->encode(no_windows_, context_matrix_, latent_mean_, latent_log_std_);
+}
+
+Eigen::VectorXf Trainer::latent_of(const Context& context) {
+  if (!run_.encoder || latent_.size() == 0)
+    return Eigen::VectorXf(0);
+  encode_contexts({&context});
+  return latent_mean_.col(0);
 }
 
 void Trainer::start_episode() {
@@ -127,6 +156,7 @@ void Trainer::start_episode() {
   run_.env->set_context(context_);
   run_.env->reset(observation_);
   buffer_.begin_episode(context_, run_.sampler->probability(context_));
+  latent_ = latent_of(context_);
   episode_return_ = 0;
   episode_length_ = 0;
 }
@@ -156,7 +186,20 @@ void Trainer::collect_step() {
 void Trainer::update_agent() {
   for (int u = 0; u < options_.updates_per_step; ++u) {
     buffer_.sample(options_.batch_size, replay_rng_, sample_);
-    sample_.batch.latents.resize(latent_.size(), options_.batch_size);
+    if (latent_.size() > 0) {
+      // z is recomputed from each transition's episode, never stored in the buffer.
+      sample_contexts_.clear();
+      for (const auto id : sample_.episode_ids) {
+        sample_context_storage_.push_back(buffer_.episode(buffer_.index_of(id)).context);
+      }
+      for (const auto& c : sample_context_storage_)
+        sample_contexts_.push_back(&c);
+      encode_contexts(sample_contexts_);
+      sample_context_storage_.clear();
+      sample_.batch.latents = latent_mean_;
+    } else {
+      sample_.batch.latents.resize(0, options_.batch_size);
+    }
     const MetricsView metrics = run_.agent->update(sample_.batch, update_rng_);
     ++summary_.updates;
     if (metric_names_.empty()) {
@@ -240,11 +283,11 @@ EvalResult Trainer::evaluate() {
   for (const Context& c : eval_contexts_) {
     run_.eval_env->set_context(c);
     run_.eval_env->reset(obs);
+    const Eigen::VectorXf z = latent_of(c);
     double total = 0;
     for (;;) {
       run_.agent->act({obs.data(), static_cast<std::size_t>(obs.size())},
-                      {latent_.data(), static_cast<std::size_t>(latent_.size())}, true, unused,
-                      action);
+                      {z.data(), static_cast<std::size_t>(z.size())}, true, unused, action);
       run_.eval_env->step(action, r);
       total += r.reward;
       obs = r.observation;

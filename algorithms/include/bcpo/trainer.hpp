@@ -9,6 +9,10 @@
 // policy is evaluated on `eval_episodes` contexts drawn once from the training distribution
 // (the same contexts each time, so evaluations compare).
 //
+// Encoders without an observation window (dr: no z; oracle: z from the true context) run in
+// this loop: z is computed per episode for acting and per sampled transition, from its
+// episode's context, for updates. Encoders that read windows need the BCPO trainer.
+//
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
 // episode), summary.json (totals and the final evaluation).
 #include <chrono>
@@ -60,6 +64,8 @@ class Trainer {
 
  private:
   void start_episode();
+  void encode_contexts(const std::vector<const Context*>& contexts);
+  Eigen::VectorXf latent_of(const Context& context);
   void collect_step();
   void update_agent();
   void finish_episode();
@@ -82,7 +88,11 @@ class Trainer {
   Eigen::VectorXf observation_;
   StepResult result_;
   std::vector<float> action_;
-  Eigen::VectorXf latent_;  // z of the episode (empty until encoders join)
+  Eigen::VectorXf latent_;  // z of the episode (empty for domain randomization)
+  Eigen::MatrixXf context_matrix_, latent_mean_, latent_log_std_;
+  WindowBatch no_windows_;
+  std::vector<const Context*> sample_contexts_;
+  std::vector<Context> sample_context_storage_;
   double episode_return_ = 0;
   int episode_length_ = 0;
 
