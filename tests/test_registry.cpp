@@ -57,7 +57,7 @@ TEST_CASE("an unknown name gives the kind, the folders searched and the closest 
     const std::string msg = e.what();
     CHECK_THAT(msg, Contains("no context sampler plugin named 'unifrom'"));
     CHECK_THAT(msg, Contains("did you mean 'uniform'?"));
-    CHECK_THAT(msg, Contains("available context samplers: uniform"));
+    CHECK_THAT(msg, Contains("available context samplers: ") && Contains(", uniform"));
     CHECK_THAT(msg, Contains(kBuilt.string() + " (build tree)"));
     CHECK_THAT(msg, Contains("/nonexistent/plugins (test, missing)"));
   }
