@@ -76,19 +76,29 @@ void Adam<T>::save(ArchiveWriter& out, const std::string& prefix) const {
 }
 
 template <typename T>
-void Adam<T>::load(const ArchiveReader& in, const std::string& prefix) {
-  constexpr std::uint8_t type = std::is_same_v<T, float> ? 1 : 2;
+std::string Adam<T>::check(const ArchiveReader& in, const std::string& prefix) const {
+  constexpr std::uint8_t type = std::is_same_v<T, float> ? kFloat32Record : kFloat64Record;
   std::string problems;
-  if (!in.has(prefix + ".steps"))
-    problems += "\n  missing '" + prefix + ".steps'";
+  const std::string steps = in.check(prefix + ".steps", kInt64Record, 1, 1);
+  if (!steps.empty()) {
+    problems += "\n  " + steps;
+  } else if (in.integer(prefix + ".steps") < 0) {
+    problems += "\n  negative step count in '" + prefix + ".steps'";
+  }
   for (std::size_t i = 0; i < params_.size(); ++i) {
     for (const char* which : {".m.", ".v."}) {
-      const std::string name = prefix + which + params_[i]->name;
-      const std::string why = in.check(name, type, m_[i].rows(), m_[i].cols());
+      const std::string why =
+          in.check(prefix + which + params_[i]->name, type, m_[i].rows(), m_[i].cols());
       if (!why.empty())
         problems += "\n  " + why;
     }
   }
+  return problems;
+}
+
+template <typename T>
+void Adam<T>::load(const ArchiveReader& in, const std::string& prefix) {
+  const std::string problems = check(in, prefix);
   if (!problems.empty()) {
     throw Error(in.source() + ": the optimizer state does not match this model:" + problems);
   }

@@ -20,7 +20,7 @@ static_assert(std::endian::native == std::endian::little, "archives are little-e
 namespace {
 
 constexpr char kMagic[8] = {'B', 'C', 'P', 'O', 'A', 'R', 'C', 'H'};
-constexpr std::uint8_t kFloat32 = 1, kFloat64 = 2, kInt64 = 3;
+constexpr std::uint8_t kFloat32 = kFloat32Record, kFloat64 = kFloat64Record, kInt64 = kInt64Record;
 
 const char* type_name(std::uint8_t t) {
   switch (t) {

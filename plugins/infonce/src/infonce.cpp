@@ -150,13 +150,13 @@ void InfoNceEncoder::load(std::istream& in) {
   problems += nn::check_integer_record(r, "infonce.action_dim", act_dim_);
   problems += nn::check_integer_record(r, "infonce.latent_dim", net_.latent_dim());
   problems += nn::check_integer_record(r, "infonce.window", net_.window());
-  const std::string updates = r.check("infonce.updates", 3, 1, 1);
+  const std::string updates = r.check("infonce.updates", bcpo::nn::kInt64Record, 1, 1);
   if (!updates.empty()) {
     problems += "\n  " + updates;
   } else if (r.integer("infonce.updates") < 0) {
     problems += "\n  negative update count in 'infonce.updates'";
   }
-  problems += nn::check_adam_records(r, opt_, "infonce.adam");
+  problems += opt_.check(r, "infonce.adam");
   if (!problems.empty()) {
     throw Error(r.source() +
                 ": the saved infonce encoder does not match this configuration:" + problems);

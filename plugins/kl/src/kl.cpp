@@ -218,13 +218,13 @@ void KlEncoder::load(std::istream& in) {
   problems +=
       nn::check_integer_record(r, "kl.decoder_target", static_cast<std::int64_t>(options_.target));
   problems += nn::check_integer_record(r, "kl.target_dim", target_dim_);
-  const std::string updates = r.check("kl.updates", 3, 1, 1);
+  const std::string updates = r.check("kl.updates", bcpo::nn::kInt64Record, 1, 1);
   if (!updates.empty()) {
     problems += "\n  " + updates;
   } else if (r.integer("kl.updates") < 0) {
     problems += "\n  negative update count in 'kl.updates'";
   }
-  problems += nn::check_adam_records(r, opt_, "kl.adam");
+  problems += opt_.check(r, "kl.adam");
   if (!problems.empty()) {
     throw Error(r.source() +
                 ": the saved kl encoder does not match this configuration:" + problems);

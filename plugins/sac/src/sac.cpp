@@ -67,27 +67,6 @@ Rng init_rng(std::uint64_t seed) {
   return Rng::derive(seed, "sac-init");
 }
 
-// What Adam::load would reject, checked without loading (its records are "<prefix>.steps",
-// "<prefix>.m.<name>" and "<prefix>.v.<name>", m and v shaped like the parameter).
-std::string check_adam_records(const nn::ArchiveReader& r, const nn::Adam<float>& opt,
-                               const std::string& prefix) {
-  std::string problems;
-  const std::string steps = r.check(prefix + ".steps", 3, 1, 1);
-  if (!steps.empty()) {
-    problems += "\n  " + steps;
-  } else if (r.integer(prefix + ".steps") < 0) {
-    problems += "\n  negative step count in '" + prefix + ".steps'";
-  }
-  for (const auto* p : opt.parameters()) {
-    for (const char* which : {".m.", ".v."}) {
-      const std::string why =
-          r.check(prefix + which + p->name, 1, p->value.rows(), p->value.cols());
-      if (!why.empty())
-        problems += "\n  " + why;
-    }
-  }
-  return problems;
-}
 }  // namespace
 
 Sac::Sac(const SacOptions& o, const AgentArgs& args)
@@ -328,15 +307,15 @@ void Sac::load(std::istream& in) {
   // Everything is checked before anything changes (Adam::load checks its own records first;
   // a failure there leaves the parameters loaded, so check the optimizers up front too).
   std::string problems;
-  const std::string updates = r.check("sac.updates", 3, 1, 1);
+  const std::string updates = r.check("sac.updates", bcpo::nn::kInt64Record, 1, 1);
   if (!updates.empty()) {
     problems += "\n  " + updates;
   } else if (r.integer("sac.updates") < 0) {
     problems += "\n  negative update count in 'sac.updates'";
   }
-  problems += check_adam_records(r, actor_opt_, "actor.adam");
-  problems += check_adam_records(r, critic_opt_, "critic.adam");
-  problems += check_adam_records(r, alpha_opt_, "alpha.adam");
+  problems += actor_opt_.check(r, "actor.adam");
+  problems += critic_opt_.check(r, "critic.adam");
+  problems += alpha_opt_.check(r, "alpha.adam");
   if (!problems.empty()) {
     throw Error(r.source() + ": the saved sac agent does not match this configuration:" + problems);
   }

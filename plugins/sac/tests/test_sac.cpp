@@ -113,7 +113,7 @@ std::string rewrite_without(const std::string& bytes,
   for (const auto& name : r.names()) {
     if (drop(name))
       continue;
-    if (r.check(name, 3, 1, 1).empty()) {
+    if (r.check(name, bcpo::nn::kInt64Record, 1, 1).empty()) {
       w.add_integer(name, r.integer(name));
     } else {
       const auto [rows, cols] = r.shape(name);

@@ -12,8 +12,8 @@ namespace bcpo::td3 {
 
 namespace {
 constexpr const char* kName = "td3";
-constexpr std::uint8_t kInt64Record = 3;
-constexpr std::uint8_t kFloat32Record = 1;
+using nn::kFloat32Record;
+using nn::kInt64Record;
 
 nn::MlpSpec sized(nn::MlpSpec spec, Eigen::Index in, Eigen::Index out) {
   spec.input_dim = in;
@@ -27,27 +27,6 @@ nn::Mlp<float> make_net(const nn::MlpSpec& spec, std::uint64_t seed, const char*
   return nn::Mlp<float>(spec, rng, name);
 }
 
-// What Adam::load would reject, checked without loading (its records are "<prefix>.steps",
-// "<prefix>.m.<name>" and "<prefix>.v.<name>", m and v shaped like the parameter).
-std::string check_adam_records(const nn::ArchiveReader& r, const nn::Adam<float>& opt,
-                               const std::string& prefix) {
-  std::string problems;
-  const std::string steps = r.check(prefix + ".steps", kInt64Record, 1, 1);
-  if (!steps.empty()) {
-    problems += "\n  " + steps;
-  } else if (r.integer(prefix + ".steps") < 0) {
-    problems += "\n  negative step count in '" + prefix + ".steps'";
-  }
-  for (const auto* p : opt.parameters()) {
-    for (const char* which : {".m.", ".v."}) {
-      const std::string why =
-          r.check(prefix + which + p->name, kFloat32Record, p->value.rows(), p->value.cols());
-      if (!why.empty())
-        problems += "\n  " + why;
-    }
-  }
-  return problems;
-}
 }  // namespace
 
 ConfigSchema config_schema() {
@@ -295,8 +274,8 @@ void Td3::load(std::istream& in) {
   } else if (r.integer("td3.updates") < 0) {
     problems += "\n  negative update count in 'td3.updates'";
   }
-  problems += check_adam_records(r, actor_opt_, "actor.adam");
-  problems += check_adam_records(r, critic_opt_, "critic.adam");
+  problems += actor_opt_.check(r, "actor.adam");
+  problems += critic_opt_.check(r, "critic.adam");
   if (!problems.empty()) {
     throw Error(r.source() + ": the saved td3 agent does not match this configuration:" + problems);
   }

@@ -69,7 +69,7 @@ inline void load_parameter_groups(const ArchiveReader& in,
   for (const auto& g : groups) {
     for (const auto* p : g.params) {
       const std::string why =
-          in.check(g.prefix + "." + p->name, 1, p->value.rows(), p->value.cols());
+          in.check(g.prefix + "." + p->name, kFloat32Record, p->value.rows(), p->value.cols());
       if (!why.empty())
         problems += "\n  " + why;
     }

@@ -36,6 +36,10 @@ class BCPO_API Adam {
 
   // Moments and step count, under `prefix` (e.g. "actor.adam").
   void save(ArchiveWriter& out, const std::string& prefix) const;
+  // What load() would refuse, without loading: "" when the records fit, else one line per
+  // problem (each starting "\n  "). Lets an agent check every part of a state before it
+  // changes any.
+  std::string check(const ArchiveReader& in, const std::string& prefix) const;
   void load(const ArchiveReader& in, const std::string& prefix);
 
  private:

@@ -20,6 +20,10 @@
 namespace bcpo::nn {
 
 inline constexpr std::uint32_t kArchiveFormatVersion = 1;
+// Record types, as ArchiveReader::check takes them.
+inline constexpr std::uint8_t kFloat32Record = 1;
+inline constexpr std::uint8_t kFloat64Record = 2;
+inline constexpr std::uint8_t kInt64Record = 3;
 
 class BCPO_API ArchiveWriter {
  public:

@@ -249,32 +249,10 @@ class CentroidMiEstimator {
   Eigen::VectorXd counts_, logits_;
 };
 
-// What Adam::load would reject, checked without loading (its records are "<prefix>.steps",
-// "<prefix>.m.<name>" and "<prefix>.v.<name>", m and v shaped like the parameter).
-inline std::string check_adam_records(const ArchiveReader& r, const Adam<float>& opt,
-                                      const std::string& prefix) {
-  std::string problems;
-  const std::string steps = r.check(prefix + ".steps", 3, 1, 1);
-  if (!steps.empty()) {
-    problems += "\n  " + steps;
-  } else if (r.integer(prefix + ".steps") < 0) {
-    problems += "\n  negative step count in '" + prefix + ".steps'";
-  }
-  for (const auto* p : opt.parameters()) {
-    for (const char* which : {".m.", ".v."}) {
-      const std::string why =
-          r.check(prefix + which + p->name, 1, p->value.rows(), p->value.cols());
-      if (!why.empty())
-        problems += "\n  " + why;
-    }
-  }
-  return problems;
-}
-
 // Checks integer records `key` == expected; returns the problems ("" when fine).
 inline std::string check_integer_record(const ArchiveReader& r, const std::string& key,
                                         std::int64_t expected) {
-  const std::string why = r.check(key, 3, 1, 1);
+  const std::string why = r.check(key, bcpo::nn::kInt64Record, 1, 1);
   if (!why.empty())
     return "\n  " + why;
   if (r.integer(key) != expected) {
