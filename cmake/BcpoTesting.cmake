@@ -10,6 +10,7 @@ function(bcpo_add_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "HAS_SLOW" "" "SOURCES;LIBRARIES;LABELS")
   add_executable(${name} ${arg_SOURCES} $<TARGET_OBJECTS:bcpo_catch_main>)
   target_link_libraries(${name} PRIVATE Catch2::Catch2 bcpo_core bcpo_warnings ${arg_LIBRARIES})
+  target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")
   target_compile_definitions(${name} PRIVATE
     BCPO_TEST_PLUGIN_DIR="${BCPO_BUILD_PLUGIN_DIR}"
     BCPO_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"

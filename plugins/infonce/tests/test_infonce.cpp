@@ -10,11 +10,14 @@
 
 #include <catch2/catch.hpp>
 
+#include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
 #include "infonce.hpp"
+
+using bcpo::test::rewrite_without;
 
 namespace {
 
@@ -171,28 +174,6 @@ Eigen::MatrixXf encode_mean(bcpo::Encoder& enc, const WindowBatch& w) {
   Eigen::MatrixXf mean, log_std;
   enc.encode(w, Eigen::MatrixXf(), mean, log_std);
   return mean;
-}
-
-std::string rewrite_without(const std::string& bytes,
-                            const std::function<bool(const std::string&)>& drop) {
-  std::istringstream in(bytes);
-  const auto r = bcpo::nn::ArchiveReader::read(in, "saved");
-  bcpo::nn::ArchiveWriter w;
-  for (const auto& name : r.names()) {
-    if (drop(name))
-      continue;
-    if (r.check(name, bcpo::nn::kInt64Record, 1, 1).empty()) {
-      w.add_integer(name, r.integer(name));
-    } else {
-      const auto [rows, cols] = r.shape(name);
-      bcpo::nn::Matrix<float> m(rows, cols);
-      r.get(name, m);
-      w.add(name, m);
-    }
-  }
-  std::ostringstream out;
-  w.write(out);
-  return out.str();
 }
 
 }  // namespace

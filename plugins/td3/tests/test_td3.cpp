@@ -10,12 +10,15 @@
 
 #include <catch2/catch.hpp>
 
+#include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/nn/distributions.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
 #include "td3.hpp"
+
+using bcpo::test::rewrite_without;
 
 namespace {
 
@@ -133,29 +136,6 @@ void check_polyak(bcpo::nn::Mlp<float>& target, const std::vector<MatrixF>& old_
     CHECK((t[i]->value - expected).cwiseAbs().maxCoeff() < 1e-6f);
     CHECK(t[i]->value != old_target[i]);
   }
-}
-
-// Rewrites an archive without the records for which `drop` is true.
-std::string rewrite_without(const std::string& bytes,
-                            const std::function<bool(const std::string&)>& drop) {
-  std::istringstream in(bytes);
-  const auto r = bcpo::nn::ArchiveReader::read(in, "saved");
-  bcpo::nn::ArchiveWriter w;
-  for (const auto& name : r.names()) {
-    if (drop(name))
-      continue;
-    if (r.check(name, bcpo::nn::kInt64Record, 1, 1).empty()) {
-      w.add_integer(name, r.integer(name));
-    } else {
-      const auto [rows, cols] = r.shape(name);
-      MatrixF m(rows, cols);
-      r.get(name, m);
-      w.add(name, m);
-    }
-  }
-  std::ostringstream out;
-  w.write(out);
-  return out.str();
 }
 
 // The critic loss of one update computed directly from the networks, replaying the agent's draws
