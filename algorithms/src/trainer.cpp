@@ -128,27 +128,22 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   sample_.batch.latents.resize(latent_dim, options_.batch_size);
 }
 
-void Trainer::encode_contexts(const std::vector<const Context*>& contexts) {
+void Trainer::encode_contexts(const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean) {
   // Encoders without a window (dr, oracle) see only the context, normalized over the train
-  // range; z is the mean of q(z | c).
-  const auto n = static_cast<Eigen::Index>(contexts.size());
-  context_matrix_.resize(static_cast<Eigen::Index>(run_.context_space.size()), n);
-  for (Eigen::Index b = 0; b < n; ++b) {
-    const std::vector<double> normalized = run_.context_space.normalize(*contexts[b]);
-    for (std::size_t i = 0; i < normalized.size(); ++i) {
-      context_matrix_(static_cast<Eigen::Index>(i), b) = static_cast<float>(normalized[i]);
-    }
-  }
-  no_windows_.steps.resize(0, n);
-  no_windows_.mask.resize(0, n);
-  run_.encoder->encode(no_windows_, context_matrix_, latent_mean_, latent_log_std_);
+  // range (one column per sample); z is the mean of q(z | c).
+  no_windows_.steps.resize(0, contexts.cols());
+  no_windows_.mask.resize(0, contexts.cols());
+  run_.encoder->encode(no_windows_, contexts, mean, latent_log_std_);
 }
 
 Eigen::VectorXf Trainer::latent_of(const Context& context) {
   if (!run_.encoder || latent_.size() == 0)
     return Eigen::VectorXf(0);
-  encode_contexts({&context});
-  return latent_mean_.col(0);
+  // Separate buffers from the batch path, so neither reallocates when the other runs.
+  episode_context_.resize(static_cast<Eigen::Index>(run_.context_space.size()), 1);
+  run_.context_space.normalize_into(context, episode_context_.data());
+  encode_contexts(episode_context_, episode_latent_);
+  return episode_latent_.col(0);
 }
 
 void Trainer::start_episode() {
@@ -188,15 +183,13 @@ void Trainer::update_agent() {
     buffer_.sample(options_.batch_size, replay_rng_, sample_);
     if (latent_.size() > 0) {
       // z is recomputed from each transition's episode, never stored in the buffer.
-      sample_contexts_.clear();
-      for (const auto id : sample_.episode_ids) {
-        sample_context_storage_.push_back(buffer_.episode(buffer_.index_of(id)).context);
+      context_matrix_.resize(static_cast<Eigen::Index>(run_.context_space.size()),
+                             options_.batch_size);
+      for (int b = 0; b < options_.batch_size; ++b) {
+        run_.context_space.normalize_into(buffer_.context_of(sample_.episode_ids[b]),
+                                          context_matrix_.col(b).data());
       }
-      for (const auto& c : sample_context_storage_)
-        sample_contexts_.push_back(&c);
-      encode_contexts(sample_contexts_);
-      sample_context_storage_.clear();
-      sample_.batch.latents = latent_mean_;
+      encode_contexts(context_matrix_, sample_.batch.latents);
     } else {
       sample_.batch.latents.resize(0, options_.batch_size);
     }

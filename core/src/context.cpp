@@ -87,6 +87,14 @@ std::vector<double> ContextSpace::normalize(const Context& context) const {
   return out;
 }
 
+void ContextSpace::normalize_into(const Context& context, float* out) const {
+  for (std::size_t i = 0; i < features_.size(); ++i) {
+    const Range& r = features_[i].train;
+    out[i] = static_cast<float>(r.width() > 0 ? 2.0 * (context.values[i] - r.low) / r.width() - 1.0
+                                              : 0.0);
+  }
+}
+
 std::string ContextSpace::format(const Context& context) const {
   std::ostringstream out;
   for (std::size_t i = 0; i < features_.size() && i < context.values.size(); ++i) {

@@ -64,7 +64,7 @@ class Trainer {
 
  private:
   void start_episode();
-  void encode_contexts(const std::vector<const Context*>& contexts);
+  void encode_contexts(const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean);
   Eigen::VectorXf latent_of(const Context& context);
   void collect_step();
   void update_agent();
@@ -89,10 +89,8 @@ class Trainer {
   StepResult result_;
   std::vector<float> action_;
   Eigen::VectorXf latent_;  // z of the episode (empty for domain randomization)
-  Eigen::MatrixXf context_matrix_, latent_mean_, latent_log_std_;
+  Eigen::MatrixXf context_matrix_, latent_log_std_, episode_context_, episode_latent_;
   WindowBatch no_windows_;
-  std::vector<const Context*> sample_contexts_;
-  std::vector<Context> sample_context_storage_;
   double episode_return_ = 0;
   int episode_length_ = 0;
 

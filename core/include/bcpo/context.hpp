@@ -60,6 +60,8 @@ class ContextSpace {
   void validate(const Context& context) const;
   // Maps each value to [-1, 1] over the feature's train range (the oracle's z).
   std::vector<double> normalize(const Context& context) const;
+  // The same into size() floats at `out`, without allocating (for per-batch use).
+  void normalize_into(const Context& context, float* out) const;
   // "pole_mass=0.1 pole_length=0.5 cart_mass=1"
   std::string format(const Context& context) const;
 

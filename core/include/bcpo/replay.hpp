@@ -59,6 +59,8 @@ class BCPO_API ReplayBuffer {
   };
   // The i-th stored episode, oldest first (0 <= i < episode_count()).
   EpisodeInfo episode(std::size_t index) const;
+  // The context label of a stored episode, without copying it (for per-batch use).
+  const Context& context_of(std::int64_t episode_id) const { return find(episode_id).context; }
   // Index (for episode()) of the episode with this id; throws if it was evicted.
   std::size_t index_of(std::int64_t episode_id) const;
 
