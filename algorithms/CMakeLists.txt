@@ -6,7 +6,10 @@ configure_file(src/embedded_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/embedded_
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_CONFIG}")
 
 add_library(bcpo_algorithms STATIC
+  src/contextual_policy.cpp
+  src/evaluation.cpp
   src/run_config.cpp
+  src/run_model.cpp
   src/trainer.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
 target_include_directories(bcpo_algorithms PUBLIC include)
@@ -21,3 +24,7 @@ target_link_libraries(bcpo PRIVATE bcpo_algorithms bcpo_bench CLI11::CLI11 fmt::
 target_include_directories(bcpo PRIVATE cli)
 set_target_properties(bcpo PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 install(TARGETS bcpo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# `bcpo plot` runs scripts/bcpo_plot.py: installed beside the program, else from this source tree.
+target_compile_definitions(bcpo PRIVATE BCPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BCPO_INSTALL_BINDIR="${CMAKE_INSTALL_BINDIR}" BCPO_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}")
+install(FILES "${PROJECT_SOURCE_DIR}/scripts/bcpo_plot.py" DESTINATION "${CMAKE_INSTALL_DATADIR}/bcpo")

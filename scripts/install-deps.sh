@@ -14,7 +14,7 @@ packages=(
   catch2
   libcli11-dev
   libspdlog-dev libfmt-dev
-  python3 python3-matplotlib python3-numpy
+  python3 python3-matplotlib python3-numpy python3-yaml
 )
 
 missing=()

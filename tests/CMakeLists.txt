@@ -61,3 +61,14 @@ add_test(NAME "install: third-party plugin builds against the installed SDK and 
     "${PROJECT_SOURCE_DIR}")
 set_tests_properties("install: third-party plugin builds against the installed SDK and loads by name"
   PROPERTIES LABELS "unit;integration" TIMEOUT 600)
+
+bcpo_add_test(test_eval SOURCES test_eval.cpp LIBRARIES bcpo_algorithms)
+target_compile_definitions(test_eval PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_eval bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_oracle bcpo_plugin_kl bcpo_plugin_dr)
+
+# `bcpo plot` on fabricated run folders (needs python3-matplotlib, which install-deps.sh installs).
+add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
+  COMMAND bash "${PROJECT_SOURCE_DIR}/tests/test_plot.sh" "$<TARGET_FILE:bcpo>")
+set_tests_properties("plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
+  PROPERTIES LABELS "unit;integration" TIMEOUT 120)

@@ -123,6 +123,15 @@ TEST_CASE("windows hold the first k steps as (s, a, s') with a mask, zero-padded
   CHECK(w.steps(1 * step + 4, 0) == 2.0f);
   CHECK(w.steps.col(0).segment(3 * step, 2 * step).isZero());
   CHECK(w.steps.col(1).segment(2 * step, 3 * step).isZero());
+  // A window starting at step 1: its first slot is the episode's step 1; 2 steps remain.
+  buffer.fill_window(0, k, 100, w, 1, 1);
+  CHECK(w.mask.col(1).sum() == 2);
+  CHECK(w.steps(0 * step + 1, 1) == 1.0f);
+  CHECK(w.steps(0 * step + 4, 1) == 2.0f);
+  // Past the end: an empty window, not a read out of bounds.
+  buffer.fill_window(0, k, 100, w, 1, 7);
+  CHECK(w.mask.col(1).sum() == 0);
+  CHECK_THROWS_AS(buffer.fill_window(0, k, 100, w, 1, -1), bcpo::Error);
 }
 
 TEST_CASE("bad use of the buffer is an error, not a crash") {

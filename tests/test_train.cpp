@@ -3,11 +3,14 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
@@ -157,24 +160,145 @@ TEST_CASE("bcpo train runs SAC on MuJoCo Hopper end to end") {
 }
 #endif
 
-TEST_CASE("bcpo train runs the oracle and dr baselines; window encoders are refused clearly") {
-  const std::string cartpole = " " BCPO_SOURCE_DIR
-                               "/configs/cartpole_sac.yaml"
-                               " 'context.train={pole_mass: [0.075, 0.2], cart_mass: [0.75, 2.0]}'"
-                               " train.total_steps=600 train.warmup_steps=200 train.batch_size=64"
-                               " train.eval_every=0 train.eval_episodes=2 --quiet";
-  for (const std::string encoder : {"oracle", "dr"}) {
+namespace {
+
+// A small CSV reader: the header's column names and the rows' cells as text.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::size_t column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    REQUIRE(it != header.end());
+    return static_cast<std::size_t>(it - header.begin());
+  }
+};
+
+Csv read_csv(const fs::path& path) {
+  Csv csv;
+  std::ifstream in(path);
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ','))
+      cells.push_back(cell);
+    if (!line.empty() && line.back() == ',')
+      cells.emplace_back();
+    if (first)
+      csv.header = cells;
+    else
+      csv.rows.push_back(cells);
+    first = false;
+  }
+  return csv;
+}
+
+// A number after "key": in summary.json.
+double json_value(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const auto at = json.find(needle);
+  REQUIRE(at != std::string::npos);
+  return std::stod(json.substr(at + needle.size()));
+}
+
+// CartPole with two varied features and small networks: quick enough for a unit test.
+const std::string kCartpole = " " BCPO_SOURCE_DIR
+                              "/configs/cartpole_sac.yaml"
+                              " 'context.train={pole_mass: [0.075, 0.2], cart_mass: [0.75, 2.0]}'"
+                              " agent.actor_hidden=[32,32] agent.critic_hidden=[32,32] "
+                              "train.total_steps=600 train.warmup_steps=200"
+                              " train.batch_size=64 train.eval_every=0 train.eval_episodes=2"
+                              " train.eval_grid_episodes=1 --quiet";
+const std::string kSmallEncoder =
+    " encoder.hidden=[32,32] train.encoder_batch_size=32 train.encoder_pretrain_steps=20"
+    " train.encoder_updates=5";
+
+}  // namespace
+
+TEST_CASE(
+    "bcpo train runs every encoder: the dr and oracle baselines and the kl and infonce "
+    "bottlenecks") {
+  for (const std::string encoder : {"oracle", "dr", "kl", "infonce"}) {
     INFO(encoder);
+    const bool window = encoder == "kl" || encoder == "infonce";
     const fs::path dir = temp_dir(encoder);
-    const Result r =
-        run("train" + cartpole + " encoder.name=" + encoder + " --out '" + dir.string() + "'");
+    const Result r = run("train" + kCartpole + " encoder.name=" + encoder +
+                         (window ? kSmallEncoder : "") + " --out '" + dir.string() + "'");
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     CHECK_THAT(read(dir / "config.yaml"), Contains("name: " + encoder));
+    const std::string summary = read(dir / "summary.json");
+    CHECK_THAT(summary, Contains("\"in_dist_return\": ") && Contains("\"ood_return\": "));
+    CHECK(fs::exists(dir / "model" / "agent.state"));
+    CHECK(fs::exists(dir / "model" / "config.yaml"));
+    CHECK(fs::exists(dir / "eval.csv"));
+    const Csv metrics = read_csv(dir / "metrics.csv");
+    const bool has_ib_columns = std::find(metrics.header.begin(), metrics.header.end(),
+                                          "mi_estimate") != metrics.header.end();
+    CHECK(has_ib_columns == window);
+    // Only trainable encoders are updated.
+    CHECK((json_value(summary, "encoder_updates") > 0) == window);
+    // The run's model evaluates as the trainer left it.
+    const Result eval = run("eval '" + dir.string() + "' --grid in --episodes 1");
+    INFO(eval.output);
+    CHECK(eval.exit_code == 0);
+    CHECK_THAT(eval.output, Contains("in_dist_return:"));
   }
-  const Result kl =
-      run("train" + cartpole + " encoder.name=kl --out '" + temp_dir("kl").string() + "'");
-  CHECK(kl.exit_code == 1);
-  CHECK_THAT(kl.output,
-             Contains("encoder 'kl' reads observation windows") && Contains("dr and oracle"));
+}
+
+TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl and beta") {
+  const fs::path dir = temp_dir("schedule");
+  const Result r = run("train" + kCartpole +
+                       " encoder.name=kl encoder.hidden=[32,32]"
+                       " train.encoder_batch_size=32 train.warmup_episodes=12"
+                       " train.encoder_pretrain_steps=7 train.encoder_updates=3"
+                       " train.updates_per_step=2 train.total_steps=900"
+                       " train.beta_start=0.01 train.beta_end=0.5 --out '" +
+                       dir.string() + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string summary = read(dir / "summary.json");
+  const auto warmup_end = static_cast<std::int64_t>(json_value(summary, "warmup_end_step"));
+  const Csv metrics = read_csv(dir / "metrics.csv");
+  const std::size_t step_col = metrics.column("step"), episode_col = metrics.column("episode");
+  const std::size_t beta_col = metrics.column("beta"), updates_col = metrics.column("updates");
+  // Warm-up lasts 200 steps and 12 complete episodes (CartPole's random episodes are short, so
+  // the episodes decide): it ends at the end of the 12th episode.
+  std::int64_t twelfth_end = -1;
+  for (const auto& row : metrics.rows) {
+    if (row[episode_col] == "12")
+      twelfth_end = std::stoll(row[step_col]);
+  }
+  CHECK(warmup_end >= 200);
+  CHECK(warmup_end == std::max<std::int64_t>(200, twelfth_end));
+  // N_rl = 2 agent updates per step from the end of the warm-up on.
+  CHECK(json_value(summary, "updates") == 2 * (900 - warmup_end + 1));
+  // P = 7 at the end of the warm-up, then N_enc = 3 after each episode that ended later.
+  std::int64_t later_episodes = 0;
+  for (const auto& row : metrics.rows) {
+    const std::int64_t step = std::stoll(row[step_col]);
+    if (step <= warmup_end) {
+      CHECK(row[beta_col].empty());
+      CHECK(row[updates_col] == "0");
+      continue;
+    }
+    ++later_episodes;
+    // beta is linear from beta_start at the end of the warm-up to beta_end at the last step.
+    const double expected = 0.01 + (0.5 - 0.01) * static_cast<double>(step - warmup_end) /
+                                       static_cast<double>(900 - warmup_end);
+    CHECK(std::stod(row[beta_col]) == Approx(expected).epsilon(1e-4));
+  }
+  REQUIRE(later_episodes > 0);
+  CHECK(json_value(summary, "encoder_updates") == 7 + 3 * later_episodes);
+}
+
+TEST_CASE("bcpo train refuses a malformed evaluation grid before it starts") {
+  const fs::path dir = temp_dir("grid");
+  const Result r =
+      run("train" + kCartpole + " train.eval_grid=2:1:0.5 --out '" + dir.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("eval_grid") && Contains("2:1:0.5"));
+  CHECK_FALSE(fs::exists(dir / "metrics.csv"));
 }

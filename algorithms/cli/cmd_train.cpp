@@ -38,7 +38,7 @@ const RegisterCommand command{
         std::function<void(const std::string&)> log;
         if (!*quiet)
           log = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
-        Trainer trainer(root, run, dir, log);
+        Trainer trainer(root, run, dir, log, &registry);
         const TrainSummary summary = trainer.run();
         fmt::print("run folder: {}\nfinal_eval_return: {:.2f}\nwall_seconds: {:.1f}\n",
                    dir.string(), summary.evaluations.back().mean(), summary.wall_seconds);

@@ -34,6 +34,48 @@ ConfigSchema train_schema() {
   s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
   s.integer("checkpoint_every", 0, "environment steps between checkpoints (0: only at the end)")
       .at_least(0);
+  s.integer("warmup_episodes", 0,
+            "W: complete random episodes before learning (warm-up also lasts warmup_steps)")
+      .at_least(0);
+  s.string("eval_grid", "ood",
+           "context grid of the final evaluation (in, ood, extreme or A:B:STEP scale factors)");
+  s.integer("eval_grid_episodes", 3, "episodes per grid point in the final evaluation (0: off)")
+      .at_least(0);
+  // The encoder schedule of BCPO (ignored for encoders that do not train: dr, oracle).
+  s.integer("encoder_pretrain_steps", 1000, "P: encoder updates at the end of the warm-up")
+      .at_least(0);
+  s.integer("encoder_updates", 50, "N_enc: encoder updates after each episode").at_least(0);
+  s.integer("encoder_batch_size", 256, "windows per encoder update").at_least(2);
+  s.integer("recent_episodes", 100, "M: encoder batches come from the newest M episodes")
+      .at_least(1);
+  s.number("importance_clip", 0.2,
+           "eps: importance weights of encoder samples are clipped to [1 - eps, 1 + eps]")
+      .at_least(0)
+      .at_most(1);
+  s.number("partial_windows", 0.25,
+           "fraction of encoder samples cut to a partial window (the policy acts on those while "
+           "t < k)")
+      .at_least(0)
+      .at_most(1);
+  s.number("beta_start", 1e-4, "IB weight beta at the end of the warm-up").at_least(0);
+  s.number("beta_end", 0.1, "IB weight beta at the end of the annealing").at_least(0);
+  s.integer("beta_anneal_steps", 0,
+            "environment steps of the linear beta annealing after warm-up (0: the rest of the "
+            "run)")
+      .at_least(0);
+  s.string("latent", "sample",
+           "z of the agent in training: a sample of q(z | O) (one per episode / batch) or its mean")
+      .one_of({"sample", "mean"});
+  s.integer("mi_bins", 8, "N: context bins of the I(C;Z) estimate (split over the varied features)")
+      .at_least(2)
+      .at_most(4096);
+  s.number("fano_delta", 0.1, "delta of the Fano bound (1 - delta) log N - log 2")
+      .at_least(0)
+      .at_most(1);
+  s.integer("window_patience", 20,
+            "episodes the I(C;Z) estimate may stay below the Fano bound before a warning (and "
+            "encoder.auto_window)")
+      .at_least(1);
   return s;
 }
 

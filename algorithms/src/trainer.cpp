@@ -8,6 +8,8 @@
 #include <fmt/core.h>
 
 #include "bcpo/error.hpp"
+#include "bcpo/evaluation.hpp"
+#include "bcpo/run_model.hpp"
 
 namespace bcpo {
 
@@ -15,15 +17,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string location_of(const ConfigNode& root, const char* key) {
-  const auto* e = root.find_entry(key);
-  return e ? e->key_location.str() : root.location().str();
-}
-
 std::string format_double(double v) {
   if (!std::isfinite(v))
     return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
   return fmt::format("{:.6g}", v);
+}
+
+std::string json_string(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\')
+      out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) {
+      out += fmt::format("\\u{:04x}", static_cast<int>(c));
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
 }
 
 std::string json_number(double v) {
@@ -37,12 +48,28 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   const ConfigSection train(*root.find("train"), "train");
   o.total_steps = train.integer("total_steps");
   o.warmup_steps = train.integer("warmup_steps");
+  o.warmup_episodes = train.integer("warmup_episodes");
   o.batch_size = static_cast<int>(train.integer("batch_size"));
   o.buffer_capacity = train.integer("buffer_capacity");
   o.updates_per_step = static_cast<int>(train.integer("updates_per_step"));
   o.eval_every = train.integer("eval_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
+  o.eval_grid = train.string("eval_grid");
+  o.eval_grid_episodes = static_cast<int>(train.integer("eval_grid_episodes"));
   o.log_every_seconds = train.number("log_every_seconds");
+  o.encoder_pretrain_steps = train.integer("encoder_pretrain_steps");
+  o.encoder_updates = static_cast<int>(train.integer("encoder_updates"));
+  o.encoder_batch_size = static_cast<int>(train.integer("encoder_batch_size"));
+  o.recent_episodes = static_cast<int>(train.integer("recent_episodes"));
+  o.importance_clip = train.number("importance_clip");
+  o.partial_windows = train.number("partial_windows");
+  o.beta_start = train.number("beta_start");
+  o.beta_end = train.number("beta_end");
+  o.beta_anneal_steps = train.integer("beta_anneal_steps");
+  o.sample_latent = train.string("latent") == "sample";
+  o.mi_bins = static_cast<int>(train.integer("mi_bins"));
+  o.fano_delta = train.number("fano_delta");
+  o.window_patience = static_cast<int>(train.integer("window_patience"));
   if (o.batch_size > o.warmup_steps && o.warmup_steps < o.total_steps) {
     train.fail("batch_size", "a batch of " + std::to_string(o.batch_size) +
                                  " is larger than the buffer's content at the first update (" +
@@ -85,19 +112,17 @@ fs::path prepare_run_dir(const ConfigNode& resolved, const std::optional<fs::pat
 }
 
 Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
-                 std::function<void(const std::string&)> log)
+                 std::function<void(const std::string&)> log, const Registry* registry)
     : config_(std::move(resolved)),
       run_(std::move(run)),
       dir_(std::move(run_dir)),
       log_(std::move(log)),
+      registry_(registry),
       options_(TrainOptions::from_config(config_)),
       buffer_(static_cast<int>(run_.env->info().observation_space.dim()),
               static_cast<int>(run_.env->info().action_space.dim()), options_.buffer_capacity),
-      env_rng_(0),
-      action_rng_(0),
-      replay_rng_(0),
-      update_rng_(0),
-      context_rng_(0) {
+      obs_dim_(static_cast<int>(run_.env->info().observation_space.dim())),
+      act_dim_(static_cast<int>(run_.env->info().action_space.dim())) {
   if (!run_.agent) {
     throw ConfigError(config_.location().str() +
                       ": the config has no 'agent' section; training "
@@ -110,89 +135,194 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   replay_rng_ = Rng::derive(seed, "replay");
   update_rng_ = Rng::derive(seed, "updates");
   context_rng_ = Rng::derive(seed, "contexts");
+  encoder_rng_ = Rng::derive(seed, "encoder");
+  latent_rng_ = Rng::derive(seed, "latents");
   run_.env->seed(env_rng_.next_u64());
   run_.eval_env->seed(Rng::derive(seed, "eval-env").next_u64());
   Rng eval_contexts = Rng::derive(seed, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i) {
     eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
   }
-  action_.resize(run_.env->info().action_space.dim());
-  const int latent_dim = run_.encoder ? run_.encoder->latent_dim() : 0;
-  if (run_.encoder && run_.encoder->window_length() > 0) {
-    throw ConfigError(location_of(config_, "encoder") + ": encoder '" +
-                      config_.find("encoder")->find("name")->text() +
-                      "' reads observation windows, which needs the BCPO trainer (not built "
-                      "yet); this loop runs encoders without a window: dr and oracle");
+  if (options_.eval_grid_episodes > 0) {
+    try {
+      make_context_grid(run_.context_space, options_.eval_grid);
+    } catch (const Error& e) {
+      ConfigSection(*config_.find("train"), "train").fail("eval_grid", e.what());
+    }
   }
-  latent_.resize(latent_dim);
-  sample_.batch.latents.resize(latent_dim, options_.batch_size);
+  action_.resize(act_dim_);
+  if (run_.encoder) {
+    latent_dim_ = run_.encoder->latent_dim();
+    window_ = run_.encoder->window_length();
+    trainable_encoder_ = run_.encoder->trainable();
+  }
+  const ConfigNode* encoder_section = config_.find("encoder");
+  const ConfigNode* auto_window = encoder_section ? encoder_section->find("auto_window") : nullptr;
+  if (auto_window && auto_window->text() == "true" && registry_ == nullptr) {
+    throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
+  }
+  policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
+                                               run_.context_space, obs_dim_, act_dim_);
+  eval_policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
+                                                    run_.context_space, obs_dim_, act_dim_);
+  sample_.batch.latents.resize(latent_dim_, options_.batch_size);
+
+  // Context bins of the I(C; Z) estimate: the varied features' train ranges cut evenly, about
+  // mi_bins cells in all.
+  for (std::size_t i = 0; i < run_.context_space.size(); ++i) {
+    if (run_.context_space[i].train.width() > 0)
+      active_features_.push_back(i);
+  }
+  if (!active_features_.empty()) {
+    const double per = std::pow(static_cast<double>(options_.mi_bins),
+                                1.0 / static_cast<double>(active_features_.size()));
+    bins_per_feature_ = std::max(2, static_cast<int>(std::lround(per)));
+    num_bins_ = 1;
+    for (std::size_t i = 0; i < active_features_.size(); ++i)
+      num_bins_ *= bins_per_feature_;
+  }
+  fano_bound_ =
+      (1.0 - options_.fano_delta) * std::log(static_cast<double>(num_bins_)) - std::log(2.0);
 }
 
-void Trainer::encode_contexts(const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean) {
-  // Encoders without a window (dr, oracle) see only the context, normalized over the train
-  // range (one column per sample); z is the mean of q(z | c).
-  no_windows_.steps.resize(0, contexts.cols());
-  no_windows_.mask.resize(0, contexts.cols());
-  run_.encoder->encode(no_windows_, contexts, mean, latent_log_std_);
+double Trainer::beta_at(std::int64_t step) const {
+  const std::int64_t span = options_.beta_anneal_steps > 0
+                                ? options_.beta_anneal_steps
+                                : std::max<std::int64_t>(options_.total_steps - learning_start_, 1);
+  const double progress =
+      std::clamp(static_cast<double>(step - learning_start_) / static_cast<double>(span), 0.0, 1.0);
+  return options_.beta_start + (options_.beta_end - options_.beta_start) * progress;
 }
 
-Eigen::VectorXf Trainer::latent_of(const Context& context) {
-  if (!run_.encoder || latent_.size() == 0)
-    return Eigen::VectorXf(0);
-  // Separate buffers from the batch path, so neither reallocates when the other runs.
-  episode_context_.resize(static_cast<Eigen::Index>(run_.context_space.size()), 1);
-  run_.context_space.normalize_into(context, episode_context_.data());
-  encode_contexts(episode_context_, episode_latent_);
-  return episode_latent_.col(0);
+bool Trainer::in_warmup() const {
+  return step_ < options_.warmup_steps || episodes_ < options_.warmup_episodes;
 }
 
 void Trainer::start_episode() {
   context_ = run_.sampler->sample(context_rng_);
   run_.env->set_context(context_);
   run_.env->reset(observation_);
-  buffer_.begin_episode(context_, run_.sampler->probability(context_));
-  latent_ = latent_of(context_);
+  const std::int64_t id = buffer_.begin_episode(context_, run_.sampler->probability(context_));
+  if (window_ > 0) {
+    if (cache_.empty())
+      cache_first_id_ = id;
+    cache_.emplace_back();
+  }
+  policy_->begin(context_, options_.sample_latent, latent_rng_);
   episode_return_ = 0;
   episode_length_ = 0;
 }
 
 void Trainer::collect_step() {
   const BoxSpace& space = run_.env->info().action_space;
-  if (step_ < options_.warmup_steps) {
+  if (!learning_) {
     for (std::size_t i = 0; i < action_.size(); ++i) {
       action_[i] = static_cast<float>(action_rng_.uniform(space.low[i], space.high[i]));
     }
   } else {
-    run_.agent->act({observation_.data(), static_cast<std::size_t>(observation_.size())},
-                    {latent_.data(), static_cast<std::size_t>(latent_.size())}, false, action_rng_,
-                    action_);
+    policy_->act({observation_.data(), static_cast<std::size_t>(observation_.size())}, false,
+                 action_rng_, action_);
   }
   run_.env->step(action_, result_);
-  buffer_.add({observation_.data(), static_cast<std::size_t>(observation_.size())}, action_,
-              result_.reward,
-              {result_.observation.data(), static_cast<std::size_t>(result_.observation.size())},
-              result_.terminated);
+  const std::span<const float> obs(observation_.data(), static_cast<std::size_t>(obs_dim_));
+  const std::span<const float> next(result_.observation.data(),
+                                    static_cast<std::size_t>(result_.observation.size()));
+  buffer_.add(obs, action_, result_.reward, next, result_.terminated);
+  policy_->record(obs, action_, next);
   episode_return_ += result_.reward;
   ++episode_length_;
   observation_ = result_.observation;
   ++step_;
 }
 
+void Trainer::end_warmup() {
+  learning_ = true;
+  learning_start_ = step_;
+  summary_.warmup_end_step = step_;
+  if (trainable_encoder_ && options_.encoder_pretrain_steps > 0) {
+    pretrain_encoder(options_.encoder_pretrain_steps);
+    if (log_) {
+      log_(fmt::format(
+          "step {}: warm-up over ({} episodes); encoder pretrained for {} updates, "
+          "I(C;Z) estimate {:.3f} nats (Fano bound {:.3f}, {} bins)",
+          step_, episodes_, options_.encoder_pretrain_steps, mi_estimate_, fano_bound_, num_bins_));
+    }
+  }
+}
+
+void Trainer::fill_batch_latents() {
+  const int batch = options_.batch_size;
+  if (latent_dim_ == 0) {
+    sample_.batch.latents.resize(0, batch);
+    return;
+  }
+  const auto context_rows = static_cast<Eigen::Index>(run_.context_space.size());
+  if (window_ == 0) {
+    // Window-free encoders (oracle) see the context, normalized over the train range; z is the
+    // mean of q(z | c).
+    context_matrix_.resize(context_rows, batch);
+    for (int b = 0; b < batch; ++b) {
+      run_.context_space.normalize_into(buffer_.context_of(sample_.episode_ids[b]),
+                                        context_matrix_.col(b).data());
+    }
+    no_windows_.steps.resize(0, batch);
+    no_windows_.mask.resize(0, batch);
+    run_.encoder->encode(no_windows_, context_matrix_, sample_.batch.latents, latent_log_std_);
+    return;
+  }
+  // Window encoders: drop the entries of evicted episodes, encode the stale ones of this batch
+  // in one call, then read every sample's z from the cache.
+  const std::int64_t oldest = buffer_.episode_id(0);
+  while (!cache_.empty() && cache_first_id_ < oldest) {
+    cache_.pop_front();
+    ++cache_first_id_;
+  }
+  stale_ids_.clear();
+  for (int b = 0; b < batch; ++b) {
+    const std::int64_t id = sample_.episode_ids[b];
+    CachedLatent& entry = cache_[static_cast<std::size_t>(id - cache_first_id_)];
+    const int want = std::min(window_, buffer_.length_of(id));
+    if (entry.version != encoder_version_ || entry.steps != want) {
+      entry.version = encoder_version_;
+      entry.steps = want;  // marks it pending, so a repeated id is encoded once
+      stale_ids_.push_back(id);
+    }
+  }
+  if (!stale_ids_.empty()) {
+    const auto n = static_cast<Eigen::Index>(stale_ids_.size());
+    stale_windows_.steps.resize(static_cast<Eigen::Index>(window_) * (2 * obs_dim_ + act_dim_), n);
+    stale_windows_.mask.resize(window_, n);
+    stale_contexts_.resize(context_rows, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      buffer_.fill_window(stale_ids_[j], window_, window_, stale_windows_, j);
+      run_.context_space.normalize_into(buffer_.context_of(stale_ids_[j]),
+                                        stale_contexts_.col(j).data());
+    }
+    run_.encoder->encode(stale_windows_, stale_contexts_, stale_mean_, stale_log_std_);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      CachedLatent& entry = cache_[static_cast<std::size_t>(stale_ids_[j] - cache_first_id_)];
+      entry.mean = stale_mean_.col(j);
+      entry.log_std = stale_log_std_.col(j);
+    }
+  }
+  sample_.batch.latents.resize(latent_dim_, batch);
+  for (int b = 0; b < batch; ++b) {
+    const CachedLatent& entry =
+        cache_[static_cast<std::size_t>(sample_.episode_ids[b] - cache_first_id_)];
+    auto z = sample_.batch.latents.col(b);
+    z = entry.mean;
+    if (options_.sample_latent) {
+      // Fresh noise per batch: the same distribution as re-encoding and sampling each batch.
+      for (int d = 0; d < latent_dim_; ++d)
+        z[d] += std::exp(entry.log_std[d]) * static_cast<float>(latent_rng_.normal());
+    }
+  }
+}
+
 void Trainer::update_agent() {
   for (int u = 0; u < options_.updates_per_step; ++u) {
     buffer_.sample(options_.batch_size, replay_rng_, sample_);
-    if (latent_.size() > 0) {
-      // z is recomputed from each transition's episode, never stored in the buffer.
-      context_matrix_.resize(static_cast<Eigen::Index>(run_.context_space.size()),
-                             options_.batch_size);
-      for (int b = 0; b < options_.batch_size; ++b) {
-        run_.context_space.normalize_into(buffer_.context_of(sample_.episode_ids[b]),
-                                          context_matrix_.col(b).data());
-      }
-      encode_contexts(context_matrix_, sample_.batch.latents);
-    } else {
-      sample_.batch.latents.resize(0, options_.batch_size);
-    }
+    fill_batch_latents();
     const MetricsView metrics = run_.agent->update(sample_.batch, update_rng_);
     ++summary_.updates;
     if (metric_names_.empty()) {
@@ -205,10 +335,193 @@ void Trainer::update_agent() {
   }
 }
 
+int Trainer::context_bin(const Context& context) const {
+  int cell = 0;
+  for (std::size_t i : active_features_) {
+    const Range& r = run_.context_space[i].train;
+    const double u = (context.values[i] - r.low) / r.width();
+    const int bin =
+        std::clamp(static_cast<int>(std::floor(u * bins_per_feature_)), 0, bins_per_feature_ - 1);
+    cell = cell * bins_per_feature_ + bin;
+  }
+  return cell;
+}
+
+void Trainer::build_encoder_batch() {
+  const int batch = options_.encoder_batch_size;
+  const int k = window_;
+  const Eigen::Index step_rows = static_cast<Eigen::Index>(k) * (2 * obs_dim_ + act_dim_);
+  // The newest M episodes with at least one step (the one being collected included when the
+  // warm-up ended inside it).
+  recent_ids_.clear();
+  for (std::size_t i = buffer_.episode_count();
+       i-- > 0 && static_cast<int>(recent_ids_.size()) < options_.recent_episodes;) {
+    const std::int64_t id = buffer_.episode_id(i);
+    if (buffer_.length_of(id) > 0)
+      recent_ids_.push_back(id);
+  }
+  if (recent_ids_.empty())
+    throw Error("trainer: no episode with a step to train the encoder on");
+  EncoderBatch& e = encoder_batch_;
+  e.windows.steps.resize(step_rows, batch);
+  e.windows.mask.resize(k, batch);
+  const bool positives = run_.encoder->needs_positives();
+  if (positives) {
+    e.positives.steps.resize(step_rows, batch);
+    e.positives.mask.resize(k, batch);
+  } else {
+    e.positives.steps.resize(0, 0);
+    e.positives.mask.resize(0, 0);
+  }
+  e.contexts.resize(static_cast<Eigen::Index>(run_.context_space.size()), batch);
+  e.context_bins.resize(batch);
+  e.num_bins = num_bins_;
+  e.weights.resize(batch);
+  e.observations.resize(obs_dim_, batch);
+  e.actions.resize(act_dim_, batch);
+  e.next_observations.resize(obs_dim_, batch);
+  const double eps = options_.importance_clip;
+  for (int b = 0; b < batch; ++b) {
+    const std::int64_t id = recent_ids_[encoder_rng_.below(recent_ids_.size())];
+    const int length = buffer_.length_of(id);
+    const Context& context = buffer_.context_of(id);
+    int steps = k;
+    if (k > 1 && options_.partial_windows > 0 && encoder_rng_.uniform() < options_.partial_windows)
+      steps = 1 + static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(k - 1)));
+    buffer_.fill_window(id, k, steps, e.windows, b);
+    const int bin = context_bin(context);
+    if (positives) {
+      if (length >= 2 * k) {
+        // Another window of the same episode, disjoint from O_k: the same dynamics.
+        const int first =
+            k +
+            static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(length - 2 * k + 1)));
+        buffer_.fill_window(id, k, k, e.positives, b, first);
+      } else {
+        // A short episode: O_k of another recent episode of the same context bin, if any.
+        std::int64_t other = id;
+        for (int attempt = 0; attempt < 16; ++attempt) {
+          const std::int64_t candidate = recent_ids_[encoder_rng_.below(recent_ids_.size())];
+          if (candidate != id && context_bin(buffer_.context_of(candidate)) == bin) {
+            other = candidate;
+            break;
+          }
+        }
+        buffer_.fill_window(other, k, k, e.positives, b);
+      }
+    }
+    run_.context_space.normalize_into(context, e.contexts.col(b).data());
+    e.context_bins[b] = bin;
+    const double then = buffer_.sampler_probability_of(id);
+    const double now = run_.sampler->probability(context);
+    const double w = then > 0 ? now / then : 1.0;
+    e.weights[b] = static_cast<float>(std::clamp(w, 1.0 - eps, 1.0 + eps));
+    const int step = static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(length)));
+    buffer_.fill_transition(id, step, e.observations, e.actions, e.next_observations, b);
+  }
+}
+
+void Trainer::update_encoder(int updates, double beta) {
+  if (updates <= 0)
+    return;
+  std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
+  for (int u = 0; u < updates; ++u) {
+    build_encoder_batch();
+    const MetricsView metrics = run_.encoder->update(encoder_batch_, beta, encoder_rng_);
+    if (encoder_metric_names_.empty()) {
+      for (std::size_t i = 0; i < metrics.size(); ++i) {
+        const std::string name(metrics[i].name);
+        encoder_metric_names_.push_back(name);
+        if (name == "loss")
+          loss_index_ = static_cast<int>(i);
+        if (name == "kl")
+          kl_index_ = static_cast<int>(i);
+        // Comparable across encoders: the centroid estimate over the context bins.
+        if (name == "centroid_mi" || (name == "mi_estimate" && mi_index_ < 0))
+          mi_index_ = static_cast<int>(i);
+      }
+      encoder_metric_sums_.assign(metrics.size(), 0.0);
+    }
+    for (std::size_t i = 0; i < metrics.size() && i < encoder_metric_sums_.size(); ++i)
+      encoder_metric_sums_[i] += metrics[i].value;
+  }
+  encoder_metrics_.resize(encoder_metric_sums_.size());
+  for (std::size_t i = 0; i < encoder_metric_sums_.size(); ++i)
+    encoder_metrics_[i] = encoder_metric_sums_[i] / updates;
+  summary_.encoder_updates += updates;
+  ++encoder_version_;  // every cached encoding is stale now
+  beta_ = beta;
+  if (mi_index_ >= 0)
+    mi_estimate_ = encoder_metrics_[static_cast<std::size_t>(mi_index_)];
+}
+
+void Trainer::pretrain_encoder(std::int64_t updates) {
+  for (std::int64_t done = 0; done < updates;) {
+    const int chunk = static_cast<int>(std::min<std::int64_t>(updates - done, 1000));
+    update_encoder(chunk, options_.beta_start);
+    done += chunk;
+  }
+}
+
+void Trainer::check_sufficiency() {
+  if (mi_index_ < 0)
+    return;
+  below_bound_ = mi_estimate_ < fano_bound_ ? below_bound_ + 1 : 0;
+  if (below_bound_ < options_.window_patience)
+    return;
+  const ConfigNode* section = config_.find("encoder");
+  const ConfigNode* auto_window = section ? section->find("auto_window") : nullptr;
+  const ConfigNode* max_window = section ? section->find("max_window") : nullptr;
+  const bool grow = auto_window && auto_window->text() == "true" && max_window &&
+                    window_ < *parse_integer(*max_window);
+  if (!warned_window_) {
+    const std::string message = fmt::format(
+        "warning: step {}: the I(C;Z) estimate ({:.3f} nats) stayed below the Fano bound "
+        "({:.3f} nats: {} context bins, delta {}) for {} episodes with a window of k = {}; "
+        "the window may not carry enough information about the context{}",
+        step_, mi_estimate_, fano_bound_, num_bins_, options_.fano_delta, below_bound_, window_,
+        grow ? ": doubling k" : " (encoder.auto_window: true grows k)");
+    warnings_.push_back(message);
+    if (log_)
+      log_(message);
+    warned_window_ = true;
+  }
+  if (grow)
+    grow_window();
+}
+
+void Trainer::grow_window() {
+  ConfigNode& section = *config_.find("encoder");
+  const auto max_window = static_cast<int>(*parse_integer(*section.find("max_window")));
+  const int k = std::min(2 * window_, max_window);
+  section.set("window", ConfigNode::scalar(std::to_string(k), section.location()),
+              section.location());
+  const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));
+  EncoderArgs args{obs_dim_, act_dim_, run_.context_space, seed};
+  ConfigNode copy = section;
+  run_.encoder = registry_->make_encoder(copy, args, "encoder");
+  window_ = run_.encoder->window_length();
+  policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
+                                               run_.context_space, obs_dim_, act_dim_);
+  eval_policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
+                                                    run_.context_space, obs_dim_, act_dim_);
+  ++encoder_version_;
+  below_bound_ = 0;
+  warned_window_ = false;
+  if (log_)
+    log_(fmt::format("step {}: encoder rebuilt with a window of k = {}", step_, window_));
+  pretrain_encoder(options_.encoder_pretrain_steps);
+}
+
 void Trainer::finish_episode() {
   run_.sampler->observe(context_, episode_return_);
+  last_return_ = episode_return_;
   buffer_.end_episode();
   ++episodes_;
+  if (learning_ && trainable_encoder_ && options_.encoder_updates > 0) {
+    update_encoder(options_.encoder_updates, beta_at(step_));
+    check_sufficiency();
+  }
   write_metrics_row();
 }
 
@@ -220,25 +533,36 @@ void Trainer::write_metrics_row() {
       interval > 0 ? static_cast<double>(step_ - last_row_step_) / interval : 0.0;
   last_row_time_ = now;
   last_row_step_ = step_;
-  std::vector<std::string> row{std::to_string(step_), std::to_string(episodes_),
-                               format_double(episode_return_), std::to_string(episode_length_)};
+  MetricsRow row;
+  row.base = {std::to_string(step_), std::to_string(episodes_), format_double(episode_return_),
+              std::to_string(episode_length_)};
   for (double v : context_.values)
-    row.push_back(format_double(v));
-  row.push_back(format_double(steps_per_second));
-  row.push_back(std::to_string(summary_.updates));
-  std::vector<std::string> metrics;
+    row.base.push_back(format_double(v));
+  row.base.push_back(format_double(steps_per_second));
+  row.base.push_back(std::to_string(summary_.updates));
   for (const auto& [name, value] : last_metrics_)
-    metrics.push_back(format_double(value));
-  for (auto& m : metrics)
-    row.push_back(m);
+    row.agent.push_back(format_double(value));
+  if (!encoder_metrics_.empty()) {
+    const auto at = [&](int i) {
+      return i >= 0 ? format_double(encoder_metrics_[static_cast<std::size_t>(i)])
+                    : std::string("nan");
+    };
+    row.encoder = {format_double(beta_), std::to_string(window_), at(loss_index_),
+                   at(kl_index_),        at(mi_index_),           format_double(fano_bound_)};
+    for (double v : encoder_metrics_)
+      row.encoder.push_back(format_double(v));
+  }
   pending_rows_.push_back(std::move(row));
   flush_rows(false);
 }
 
 void Trainer::flush_rows(bool final) {
-  // The header names the agent's metrics, known after the first update; rows wait until then
-  // (or until the end of a run too short to update).
-  if (!header_written_ && metric_names_.empty() && !final)
+  // The header names the agent's and the encoder's metrics, known after their first updates;
+  // rows wait until then (or until the end of a run too short to update).
+  const bool encoder_columns =
+      trainable_encoder_ && (options_.encoder_pretrain_steps > 0 || options_.encoder_updates > 0);
+  if (!header_written_ && !final &&
+      (metric_names_.empty() || (encoder_columns && encoder_metric_names_.empty())))
     return;
   const fs::path path = dir_ / "metrics.csv";
   std::ofstream out(path, header_written_ ? std::ios::app : std::ios::trunc);
@@ -249,16 +573,28 @@ void Trainer::flush_rows(bool final) {
     out << ",steps_per_second,updates";
     for (const auto& name : metric_names_)
       out << ',' << name;
+    if (!encoder_metric_names_.empty()) {
+      out << ",beta,window,ib_loss,ib_kl,mi_estimate,fano_bound";
+      for (const auto& name : encoder_metric_names_)
+        out << ",encoder_" << name;
+    }
     out << '\n';
     header_written_ = true;
+    header_encoder_columns_ = encoder_metric_names_.empty() ? 0 : 6 + encoder_metric_names_.size();
   }
-  const std::size_t columns = 6 + run_.context_space.size() + metric_names_.size();
   for (const auto& r : pending_rows_) {
-    for (std::size_t i = 0; i < r.size(); ++i)
-      out << (i ? "," : "") << r[i];
+    bool first = true;
+    const auto cell = [&](const std::string& v) {
+      out << (first ? "" : ",") << v;
+      first = false;
+    };
+    for (const auto& v : r.base)
+      cell(v);
     // Rows from before the first update have no metrics: pad them.
-    for (std::size_t i = r.size(); i < columns; ++i)
-      out << ',';
+    for (std::size_t i = 0; i < metric_names_.size(); ++i)
+      cell(i < r.agent.size() ? r.agent[i] : std::string());
+    for (std::size_t i = 0; i < header_encoder_columns_; ++i)
+      cell(i < r.encoder.size() ? r.encoder[i] : std::string());
     out << '\n';
   }
   pending_rows_.clear();
@@ -272,16 +608,17 @@ EvalResult Trainer::evaluate() {
   Eigen::VectorXf obs;
   StepResult r;
   std::vector<float> action(action_.size());
-  Rng unused(0);  // deterministic actions draw nothing
+  Rng unused(0);  // deterministic actions and z = the mean draw nothing
   for (const Context& c : eval_contexts_) {
     run_.eval_env->set_context(c);
     run_.eval_env->reset(obs);
-    const Eigen::VectorXf z = latent_of(c);
+    eval_policy_->begin(c, false, unused);
     double total = 0;
     for (;;) {
-      run_.agent->act({obs.data(), static_cast<std::size_t>(obs.size())},
-                      {z.data(), static_cast<std::size_t>(z.size())}, true, unused, action);
+      eval_policy_->act({obs.data(), static_cast<std::size_t>(obs.size())}, true, unused, action);
       run_.eval_env->step(action, r);
+      eval_policy_->record({obs.data(), static_cast<std::size_t>(obs.size())}, action,
+                           {r.observation.data(), static_cast<std::size_t>(r.observation.size())});
       total += r.reward;
       obs = r.observation;
       if (r.done())
@@ -292,24 +629,31 @@ EvalResult Trainer::evaluate() {
   return result;
 }
 
+void Trainer::log_progress(double now) {
+  std::string line =
+      fmt::format("step {}/{} ({:.0f}%): {:.0f} steps/s, {} episodes, last return {:.1f}", step_,
+                  options_.total_steps, 100.0 * step_ / options_.total_steps, step_ / now,
+                  episodes_, last_return_);
+  if (std::isfinite(mi_estimate_))
+    line +=
+        fmt::format(", I(C;Z) {:.2f}/{:.2f} nats, beta {:.3g}", mi_estimate_, fano_bound_, beta_);
+  log_(line);
+}
+
 TrainSummary Trainer::run() {
-  {
-    std::ofstream config(dir_ / "config.yaml");
-    config << to_yaml(config_);
-    if (!config)
-      throw Error((dir_ / "config.yaml").string() + ": write failed");
-  }
+  write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
   start_ = std::chrono::steady_clock::now();
   start_episode();
   while (step_ < options_.total_steps) {
     collect_step();
-    if (step_ >= options_.warmup_steps)
-      update_agent();
-    if (result_.done()) {
+    if (result_.done())
       finish_episode();
-      if (step_ < options_.total_steps)
-        start_episode();
-    }
+    if (!learning_ && !in_warmup())
+      end_warmup();
+    if (learning_)
+      update_agent();
+    if (result_.done() && step_ < options_.total_steps)
+      start_episode();
     const double now =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (options_.eval_every > 0 && step_ % options_.eval_every == 0 &&
@@ -322,9 +666,7 @@ TrainSummary Trainer::run() {
     }
     if (log_ && now - last_log_time_ >= options_.log_every_seconds) {
       last_log_time_ = now;
-      log_(fmt::format("step {}/{} ({:.0f}%): {:.0f} steps/s, {} episodes, last return {:.1f}",
-                       step_, options_.total_steps, 100.0 * step_ / options_.total_steps,
-                       step_ / now, episodes_, episode_return_));
+      log_progress(now);
     }
   }
   if (!result_.done()) {
@@ -333,10 +675,24 @@ TrainSummary Trainer::run() {
   }
   flush_rows(true);
   summary_.evaluations.push_back(evaluate());
+  summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
+  summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
+  if (options_.eval_grid_episodes > 0) {
+    const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));
+    const GridSummary grid =
+        evaluate_grid(*run_.eval_env, *run_.agent, run_.encoder.get(), run_.context_space,
+                      make_context_grid(run_.context_space, options_.eval_grid),
+                      options_.eval_grid_episodes, seed);
+    summary_.in_dist_return = grid.in_dist_return;
+    summary_.ood_return = grid.ood_return;
+    write_eval_csv(dir_ / "eval.csv", run_.context_space, grid);
+  }
   summary_.total_steps = step_;
   summary_.episodes = episodes_;
+  summary_.encoder_window = window_;
   summary_.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
   write_summary();
   if (log_) {
     log_(fmt::format("done: {} steps in {:.1f} s; final evaluation return {:.1f} over {} episodes",
@@ -353,10 +709,17 @@ void Trainer::write_summary() const {
   json << "  \"total_steps\": " << summary_.total_steps << ",\n";
   json << "  \"episodes\": " << summary_.episodes << ",\n";
   json << "  \"updates\": " << summary_.updates << ",\n";
+  json << "  \"encoder_updates\": " << summary_.encoder_updates << ",\n";
+  json << "  \"warmup_end_step\": " << summary_.warmup_end_step << ",\n";
+  json << "  \"encoder_window\": " << summary_.encoder_window << ",\n";
   json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds) << ",\n";
   json << "  \"steps_per_second\": "
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds) << ",\n";
   json << "  \"final_eval_return\": " << json_number(last.mean()) << ",\n";
+  json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return) << ",\n";
+  json << "  \"ood_return\": " << json_number(summary_.ood_return) << ",\n";
+  json << "  \"mi_estimate\": " << json_number(mi_estimate_) << ",\n";
+  json << "  \"fano_bound\": " << json_number(fano_bound_) << ",\n";
   json << "  \"eval_returns\": [";
   for (std::size_t i = 0; i < last.returns.size(); ++i) {
     json << (i ? ", " : "") << json_number(last.returns[i]);
@@ -366,17 +729,12 @@ void Trainer::write_summary() const {
     json << (i ? ", " : "") << "{\"step\": " << summary_.evaluations[i].step
          << ", \"mean_return\": " << json_number(summary_.evaluations[i].mean()) << "}";
   }
+  json << "],\n  \"warnings\": [";
+  for (std::size_t i = 0; i < warnings_.size(); ++i)
+    json << (i ? ", " : "") << json_string(warnings_[i]);
   json << "]\n}\n";
   // Written whole to a temporary file and renamed: a reader never sees half a summary.
-  const fs::path path = dir_ / "summary.json";
-  const fs::path tmp = dir_ / "summary.json.tmp";
-  {
-    std::ofstream out(tmp);
-    out << json.str();
-    if (!out)
-      throw Error(tmp.string() + ": write failed");
-  }
-  fs::rename(tmp, path);
+  write_file_atomically(dir_ / "summary.json", json.str());
 }
 
 }  // namespace bcpo

@@ -147,16 +147,20 @@ ReplayBuffer::EpisodeInfo ReplayBuffer::episode(std::size_t index) const {
 }
 
 void ReplayBuffer::fill_window(std::int64_t episode_id, int k, int steps, WindowBatch& out,
-                               Eigen::Index column) const {
+                               Eigen::Index column, int first) const {
   const Episode& e = find(episode_id);
+  if (first < 0) {
+    throw Error("replay buffer: window of episode " + std::to_string(episode_id) +
+                " starts at step " + std::to_string(first));
+  }
   const int step_size = 2 * observation_dim_ + action_dim_;
-  const int present = std::min({k, steps, e.length});
+  const int present = std::max(0, std::min({k, steps, e.length - first}));
   auto col = out.steps.col(column);
   for (int t = 0; t < present; ++t) {
-    col.segment(t * step_size, observation_dim_) = e.observations.col(t);
-    col.segment(t * step_size + observation_dim_, action_dim_) = e.actions.col(t);
+    col.segment(t * step_size, observation_dim_) = e.observations.col(first + t);
+    col.segment(t * step_size + observation_dim_, action_dim_) = e.actions.col(first + t);
     col.segment(t * step_size + observation_dim_ + action_dim_, observation_dim_) =
-        e.next_observations.col(t);
+        e.next_observations.col(first + t);
     out.mask(t, column) = 1.0f;
   }
   for (int t = present; t < k; ++t) {

@@ -1,27 +1,43 @@
 #pragma once
-// The off-policy training loop, written as small steps (collect, update, evaluate, log) so that
-// the BCPO trainer can extend it rather than fork it.
+// The training loop of every method: BCPO (window encoders kl, infonce), its baselines (dr, oracle)
+// and a plain agent (no encoder) run through the same steps; what differs is the encoder.
 //
-// Per environment step: act (uniform random actions during warm-up, the agent's stochastic
-// policy after), step the env, store the transition in the episode-aware replay buffer; once
-// warm-up is over, `updates_per_step` agent updates on uniform minibatches. Episodes draw their
-// context from the ContextSampler. Every `eval_every` steps and at the end, the deterministic
-// policy is evaluated on `eval_episodes` contexts drawn once from the training distribution
-// (the same contexts each time, so evaluations compare).
+//  1. Warm-up: uniform random actions until `warmup_steps` steps and `warmup_episodes` complete
+//     episodes are in the buffer; then `encoder_pretrain_steps` encoder updates (trainable
+//     encoders only) at beta_start.
+//  2. Each iteration is one episode: the context from the ContextSampler; the agent acts on
+//     [s, z], z from ContextualPolicy (the partial window while t < k, then O_k; a sample of q
+//     with one eps per episode when `latent: sample`, its mean otherwise); after warm-up,
+//     `updates_per_step` (N_rl) agent updates per environment step on uniform minibatches.
+//  3. After each episode (after warm-up): `encoder_updates` (N_enc) encoder updates on windows of
+//     the newest `recent_episodes` (M) episodes, importance weights (sampler density now over the
+//     density at collection) clipped to [1 - importance_clip, 1 + importance_clip], beta annealed
+//     linearly from beta_start to beta_end over `beta_anneal_steps` steps after warm-up.
+//  4. z of a minibatch is recomputed with the current encoder, never stored: the encodings
+//     (mu, log sigma) of stored windows are cached per episode with the encoder's version and
+//     recomputed only when the encoder changed since (or the episode's window grew).
+//  5. Diagnostics per episode in metrics.csv: beta, window k, L_IB, KL, the I(C;Z) estimate over
+//     the context bins and the Fano bound (1 - delta) log N - log 2. When the estimate stays
+//     below the bound for `window_patience` episodes a warning is logged and, with
+//     `encoder.auto_window: true`, the encoder is rebuilt with a doubled window and pretrained.
 //
-// Encoders without an observation window (dr: no z; oracle: z from the true context) run in
-// this loop: z is computed per episode for acting and per sampled transition, from its
-// episode's context, for updates. Encoders that read windows need the BCPO trainer.
+// Evaluations every `eval_every` steps on `eval_episodes` contexts drawn once from the training
+// distribution (deterministic policy, z = the encoder mean); at the end, also over the context
+// grid `eval_grid` (in_dist_return and ood_return in summary.json, eval.csv).
 //
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
-// episode), summary.json (totals and the final evaluation).
+// episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv.
 #include <chrono>
+#include <deque>
 #include <filesystem>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "bcpo/contextual_policy.hpp"
 #include "bcpo/replay.hpp"
 #include "bcpo/run_config.hpp"
 
@@ -30,12 +46,30 @@ namespace bcpo {
 struct TrainOptions {
   std::int64_t total_steps = 20000;
   std::int64_t warmup_steps = 1000;
+  std::int64_t warmup_episodes = 0;
   int batch_size = 128;
   std::int64_t buffer_capacity = 500000;
   int updates_per_step = 1;
   std::int64_t eval_every = 5000;
   int eval_episodes = 10;
+  std::string eval_grid = "ood";
+  int eval_grid_episodes = 3;
   double log_every_seconds = 10.0;
+
+  // The encoder schedule (trainable encoders only).
+  std::int64_t encoder_pretrain_steps = 1000;
+  int encoder_updates = 50;
+  int encoder_batch_size = 256;
+  int recent_episodes = 100;
+  double importance_clip = 0.2;
+  double partial_windows = 0.25;
+  double beta_start = 1e-4;
+  double beta_end = 0.1;
+  std::int64_t beta_anneal_steps = 0;  // 0: until the end of the run
+  bool sample_latent = true;
+  int mi_bins = 8;
+  double fano_delta = 0.1;
+  int window_patience = 20;
 
   // Reads the validated `train` section; cross-key problems are ConfigErrors with the key.
   static TrainOptions from_config(const ConfigNode& root);
@@ -51,57 +85,113 @@ struct TrainSummary {
   std::int64_t total_steps = 0;
   std::int64_t episodes = 0;
   std::int64_t updates = 0;
+  std::int64_t encoder_updates = 0;
+  std::int64_t warmup_end_step = 0;
+  int encoder_window = 0;
   double wall_seconds = 0;
+  double in_dist_return = 0;  // NaN when the grid evaluation is off or has no such point
+  double ood_return = 0;
   std::vector<EvalResult> evaluations;  // the last one is the final evaluation
 };
 
 class Trainer {
  public:
-  // `log` receives progress lines (nullptr: quiet).
+  // `log` receives progress lines (nullptr: quiet). `registry` (may be null) is needed only to
+  // rebuild the encoder with `encoder.auto_window`.
   Trainer(ConfigNode resolved, RunComponents run, std::filesystem::path run_dir,
-          std::function<void(const std::string&)> log);
+          std::function<void(const std::string&)> log, const Registry* registry = nullptr);
   TrainSummary run();
 
+  // The beta of the encoder updates at environment step `step`.
+  double beta_at(std::int64_t step) const;
+
  private:
+  bool in_warmup() const;
   void start_episode();
-  void encode_contexts(const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean);
-  Eigen::VectorXf latent_of(const Context& context);
   void collect_step();
+  void end_warmup();
   void update_agent();
+  void fill_batch_latents();
   void finish_episode();
+  void pretrain_encoder(std::int64_t updates);
+  void update_encoder(int updates, double beta);
+  void build_encoder_batch();
+  int context_bin(const Context& context) const;
+  void check_sufficiency();
+  void grow_window();
   EvalResult evaluate();
   void write_metrics_row();
   void flush_rows(bool final);
   void write_summary() const;
+  void log_progress(double now);
+
+  struct CachedLatent {
+    std::int64_t version = -1;  // encoder version of the entry; -1: never encoded
+    int steps = 0;              // window steps it encoded
+    Eigen::VectorXf mean, log_std;
+  };
 
   ConfigNode config_;
   RunComponents run_;
   std::filesystem::path dir_;
   std::function<void(const std::string&)> log_;
+  const Registry* registry_;
   TrainOptions options_;
   ReplayBuffer buffer_;
-  Rng env_rng_, action_rng_, replay_rng_, update_rng_, context_rng_;
+  Rng env_rng_, action_rng_, replay_rng_, update_rng_, context_rng_, encoder_rng_, latent_rng_;
   std::vector<Context> eval_contexts_;
+  int obs_dim_, act_dim_, latent_dim_ = 0, window_ = 0;
+  bool trainable_encoder_ = false;
+  std::unique_ptr<ContextualPolicy> policy_, eval_policy_;
 
   // The episode being collected.
   Context context_;
   Eigen::VectorXf observation_;
   StepResult result_;
   std::vector<float> action_;
-  Eigen::VectorXf latent_;  // z of the episode (empty for domain randomization)
-  Eigen::MatrixXf context_matrix_, latent_log_std_, episode_context_, episode_latent_;
-  WindowBatch no_windows_;
   double episode_return_ = 0;
+  double last_return_ = std::numeric_limits<double>::quiet_NaN();  // of the last full episode
   int episode_length_ = 0;
 
   std::int64_t step_ = 0;
   std::int64_t episodes_ = 0;
+  bool learning_ = false;  // warm-up is over
+  std::int64_t learning_start_ = 0;
   std::vector<std::pair<std::string, double>> last_metrics_;
   ReplaySample sample_;
   TrainSummary summary_;
 
-  // metrics.csv: rows wait until the agent's metric names are known (the first update).
-  std::vector<std::vector<std::string>> pending_rows_;
+  // z of minibatches: window-free encoders from the contexts; window encoders from the cache.
+  Eigen::MatrixXf context_matrix_, latent_log_std_, eps_;
+  WindowBatch no_windows_, stale_windows_;
+  Eigen::MatrixXf stale_contexts_, stale_mean_, stale_log_std_;
+  std::vector<std::int64_t> stale_ids_;
+  std::deque<CachedLatent> cache_;  // cache_[id - cache_first_id_]
+  std::int64_t cache_first_id_ = 0;
+  std::int64_t encoder_version_ = 0;
+
+  // Encoder updates.
+  EncoderBatch encoder_batch_;
+  std::vector<std::int64_t> recent_ids_;
+  int bins_per_feature_ = 1, num_bins_ = 1;
+  std::vector<std::size_t> active_features_;
+  std::vector<std::string> encoder_metric_names_;
+  std::vector<double> encoder_metric_sums_, encoder_metrics_;
+  int mi_index_ = -1, loss_index_ = -1, kl_index_ = -1;
+  double beta_ = 0;
+  double mi_estimate_ = std::numeric_limits<double>::quiet_NaN();
+  double fano_bound_ = 0;
+  int below_bound_ = 0;
+  bool warned_window_ = false;
+
+  std::vector<std::string> warnings_;
+
+  // metrics.csv: rows wait until the metric names are known (the first updates).
+  struct MetricsRow {
+    std::vector<std::string> base, agent, encoder;
+  };
+  std::vector<MetricsRow> pending_rows_;
+  std::size_t header_encoder_columns_ = 0;
   bool header_written_ = false;
   std::vector<std::string> metric_names_;
   double last_row_time_ = 0;

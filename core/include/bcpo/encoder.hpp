@@ -12,6 +12,8 @@
 //    trainer passes the true context so that the oracle baseline fits the same interface.
 //  - trainable() encoders are updated by update(), one gradient step on L_IB with the current
 //    beta; the others return no metrics and are never scheduled.
+//  - needs_positives(): the encoder's update() reads EncoderBatch::positives (a second window of
+//    each sample's context); the trainer fills them only for such encoders.
 //  - save()/load() as for Agent.
 #include <cstdint>
 #include <iosfwd>
@@ -41,6 +43,7 @@ class BCPO_API Encoder {
   virtual int window_length() const = 0;
   virtual bool trainable() const = 0;
   virtual bool uses_true_context() const { return false; }
+  virtual bool needs_positives() const { return false; }
 
   // contexts: context_dim x B normalized to [-1, 1] over the train range.
   virtual void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts,

@@ -61,13 +61,21 @@ class BCPO_API ReplayBuffer {
   EpisodeInfo episode(std::size_t index) const;
   // The context label of a stored episode, without copying it (for per-batch use).
   const Context& context_of(std::int64_t episode_id) const { return find(episode_id).context; }
+  int length_of(std::int64_t episode_id) const { return find(episode_id).length; }
+  double sampler_probability_of(std::int64_t episode_id) const {
+    return find(episode_id).sampler_probability;
+  }
+  // Id of the i-th stored episode, oldest first, without copying its context.
+  std::int64_t episode_id(std::size_t index) const { return episodes_.at(index).id; }
   // Index (for episode()) of the episode with this id; throws if it was evicted.
   std::size_t index_of(std::int64_t episode_id) const;
 
-  // Writes the first min(k, steps, length) steps of the episode with this id as (s, a, s')
-  // into column `column` of `out` (sized k * (2 obs + act) x B by the caller), with the mask.
-  void fill_window(std::int64_t episode_id, int k, int steps, WindowBatch& out,
-                   Eigen::Index column) const;
+  // Writes min(k, steps, length - first) steps of the episode with this id, starting at step
+  // `first`, as (s, a, s') into column `column` of `out` (sized k * (2 obs + act) x B by the
+  // caller), with the mask. first = 0 is the window O_k the encoders read; a later `first`
+  // gives another window of the same episode (contrastive positives).
+  void fill_window(std::int64_t episode_id, int k, int steps, WindowBatch& out, Eigen::Index column,
+                   int first = 0) const;
   // One transition of an episode (obs, action, next obs) into a column of each matrix.
   void fill_transition(std::int64_t episode_id, int step, Eigen::MatrixXf& observations,
                        Eigen::MatrixXf& actions, Eigen::MatrixXf& next_observations,

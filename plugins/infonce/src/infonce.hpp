@@ -33,6 +33,7 @@ class InfoNceEncoder final : public Encoder {
   int window_length() const override { return net_.window(); }
   bool trainable() const override { return true; }
   bool uses_true_context() const override { return false; }
+  bool needs_positives() const override { return true; }
 
   void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean,
               Eigen::MatrixXf& log_std) override;

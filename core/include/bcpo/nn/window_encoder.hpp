@@ -32,6 +32,11 @@ inline void declare_window_encoder_keys(ConfigSchema& s) {
       .at_least(1)
       .at_most(100000);
   s.number("lr", 3e-4, "learning rate (Adam) of every network of the encoder").greater_than(0);
+  // Read by the trainer, not the encoder: it rebuilds the encoder with a longer window.
+  s.boolean("auto_window", false,
+            "trainer: double k (up to max_window) when the I(C;Z) estimate stays below the "
+            "Fano bound");
+  s.integer("max_window", 40, "trainer: the largest k auto_window may reach").at_least(1);
   s.number("max_grad_norm", 0.0, "clip the global gradient norm (0: off)").at_least(0);
   declare_mlp_keys(s, "", {512, 512, 128}, Norm::layernorm, Activation::gelu, "encoder trunk");
 }

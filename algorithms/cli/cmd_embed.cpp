@@ -1,0 +1,132 @@
+// bcpo embed RUN_DIR [--grid in|ood|extreme|A:B:STEP] [--episodes N] [--seed S]: the latent z
+// the trained encoder infers at each grid context, one row per episode, in RUN_DIR/embedding.csv
+// (for plotting the learned embedding against the true context).
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "bcpo/contextual_policy.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/evaluation.hpp"
+#include "bcpo/rng.hpp"
+#include "bcpo/run_model.hpp"
+#include "command.hpp"
+
+namespace bcpo::cli {
+namespace {
+
+struct EmbedOptions {
+  std::string run_dir;
+  std::string grid = "ood";
+  int episodes = 20;
+  std::uint64_t seed = 0;
+};
+
+std::string encoder_name(const ConfigNode& config) {
+  const ConfigNode* section = config.find("encoder");
+  const ConfigNode* name = section != nullptr ? section->find("name") : nullptr;
+  return name != nullptr && name->is_scalar() ? name->text() : std::string("?");
+}
+
+int run_embed(const EmbedOptions& o) {
+  if (o.episodes < 1)
+    throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
+  const std::filesystem::path dir(o.run_dir);
+  RunModel model = load_run_model(dir);
+  Encoder* encoder = model.run.encoder.get();
+  if (encoder == nullptr)
+    throw Error(dir.string() + ": the run has no encoder (no encoder section): nothing to embed");
+  if (encoder->latent_dim() == 0) {
+    throw Error(fmt::format("encoder '{}' has no latent (latent_dim 0): nothing to embed",
+                            encoder_name(model.config)));
+  }
+  const ContextSpace& space = model.run.context_space;
+  const std::vector<GridPoint> grid = make_context_grid(space, o.grid);
+  Env& env = *model.run.eval_env;
+  const EnvInfo& info = env.info();
+  const int action_dim = static_cast<int>(info.action_space.dim());
+  ContextualPolicy policy(model.run.agent.get(), encoder, space,
+                          static_cast<int>(info.observation_space.dim()), action_dim);
+
+  // The same reset seeds at every point, as in `bcpo eval`.
+  Rng rng = Rng::derive(o.seed, "embed");
+  std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(o.episodes));
+  for (auto& s : episode_seeds)
+    s = rng.next_u64();
+  Rng act_rng = rng.split();
+
+  std::string text;
+  for (const ContextFeature& f : space.features())
+    text += fmt::format("context_{},", f.name);
+  text += "in_train,episode";
+  for (int i = 0; i < policy.latent_dim(); ++i)
+    text += fmt::format(",z{}", i);
+  text += '\n';
+
+  Eigen::VectorXf observation;
+  StepResult result;
+  std::vector<float> action(static_cast<std::size_t>(action_dim));
+  const long long step_limit =
+      info.max_steps > 0 ? static_cast<long long>(info.max_steps) + 1 : 100'000'000LL;
+  std::size_t rows = 0;
+  for (const GridPoint& point : grid) {
+    for (std::size_t e = 0; e < episode_seeds.size(); ++e) {
+      env.set_context(point.context);
+      env.seed(episode_seeds[e]);
+      env.reset(observation);
+      policy.begin(point.context, /*sample=*/false, act_rng);
+      // A window encoder's z is final once its window is full (or the episode ended first);
+      // a window-free one's is known at the start.
+      for (long long t = 0; policy.steps_recorded() < policy.window_length(); ++t) {
+        if (t >= step_limit) {
+          throw Error(fmt::format("embed: the {} env ran {} steps without ending an episode",
+                                  info.task, t));
+        }
+        const std::span<const float> obs(observation.data(),
+                                         static_cast<std::size_t>(observation.size()));
+        policy.act(obs, /*deterministic=*/true, act_rng, action);
+        env.step(action, result);
+        policy.record(obs, action,
+                      std::span<const float>(result.observation.data(),
+                                             static_cast<std::size_t>(result.observation.size())));
+        if (result.done())
+          break;
+        observation = result.observation;
+      }
+      for (double v : point.context.values)
+        text += fmt::format("{:.6g},", v);
+      text += fmt::format("{},{}", point.in_train ? 1 : 0, e);
+      for (float z : policy.latent())
+        text += fmt::format(",{:.7g}", z);
+      text += '\n';
+      ++rows;
+    }
+  }
+  const std::filesystem::path csv = dir / "embedding.csv";
+  write_file_atomically(csv, text);
+  fmt::print("embedding_csv: {}\nrows: {} ({} points x {} episodes)\nlatent_dim: {}\n",
+             csv.string(), rows, grid.size(), o.episodes, policy.latent_dim());
+  return 0;
+}
+
+const RegisterCommand command{
+    "embed", "Write the encoder's latent z over a grid of contexts (RUN_DIR/embedding.csv)",
+    [](CLI::App& app) -> Action {
+      auto o = std::make_shared<EmbedOptions>();
+      app.add_option("run_dir", o->run_dir, "Run folder of a finished `bcpo train`")->required();
+      app.add_option("--grid", o->grid,
+                     "in, ood, extreme (9 points of each feature's range) or A:B:STEP (scale "
+                     "factors of each feature's default)")
+          ->capture_default_str();
+      app.add_option("--episodes", o->episodes, "Episodes per grid point")->capture_default_str();
+      app.add_option("--seed", o->seed, "Seed of the episodes' resets")->capture_default_str();
+      return [o]() -> int { return run_embed(*o); };
+    }};
+
+}  // namespace
+}  // namespace bcpo::cli

@@ -1,0 +1,67 @@
+#pragma once
+// Acting in one episode with an agent and a context encoder: the latent z the agent sees at each
+// step. Shared by the trainer (collection and evaluation), `bcpo eval` and `bcpo embed`, so every
+// place that acts computes z the same way.
+//
+// - Window encoders (kl, infonce; window_length() = k > 0): while t < k the encoder reads the
+//   partial window of the steps so far (zero-padded, masked; at t = 0 an empty window); from
+//   t = k on, z is that of the full window O_k and stays fixed for the rest of the episode.
+// - Window-free encoders (oracle): z from the episode's true context, normalized over the train
+//   range. dr and a missing encoder: z is empty.
+// - z is the mean of q(z | O) when `sample` is false (evaluation); otherwise mu + sigma * eps with
+//   one eps drawn per episode, so an episode acts on one consistent draw of the latent.
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bcpo/agent.hpp"
+#include "bcpo/batch.hpp"
+#include "bcpo/context.hpp"
+#include "bcpo/encoder.hpp"
+#include "bcpo/rng.hpp"
+
+namespace bcpo {
+
+class ContextualPolicy {
+ public:
+  // `encoder` may be null (no z). The pointers must outlive this object.
+  ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space, int observation_dim,
+                   int action_dim);
+
+  int latent_dim() const { return latent_dim_; }
+  int window_length() const { return window_; }
+
+  // Starts an episode at `context`; draws the episode's eps from `rng` when `sample`.
+  void begin(const Context& context, bool sample, Rng& rng);
+  // The agent's action for `observation` with the current z (deterministic: the policy's mode).
+  void act(std::span<const float> observation, bool deterministic, Rng& rng,
+           std::span<float> action);
+  // Records the step just taken; while the window fills, z is recomputed.
+  void record(std::span<const float> observation, std::span<const float> action,
+              std::span<const float> next_observation);
+
+  // The z the next act() uses.
+  std::span<const float> latent() const {
+    return {latent_.data(), static_cast<std::size_t>(latent_.size())};
+  }
+  // The mean and log std of q for the current window (empty for window-free encoders).
+  const Eigen::MatrixXf& latent_mean() const { return mean_; }
+  const Eigen::MatrixXf& latent_log_std() const { return log_std_; }
+  int steps_recorded() const { return recorded_; }
+
+ private:
+  void refresh();
+
+  Agent* agent_;
+  Encoder* encoder_;
+  const ContextSpace* space_;
+  int observation_dim_, action_dim_, latent_dim_ = 0, window_ = 0;
+  bool sample_ = false;
+  int recorded_ = 0;
+  WindowBatch window_batch_;  // one column
+  Eigen::MatrixXf context_, mean_, log_std_;
+  Eigen::VectorXf latent_, eps_;
+};
+
+}  // namespace bcpo

@@ -1,0 +1,59 @@
+#pragma once
+// Evaluation over a grid of contexts, shared by `bcpo eval`, the final evaluation of
+// `bcpo train` (in_dist_return / ood_return in summary.json) and `bcpo embed`.
+//
+// Grids (make_context_grid):
+//  - "ood" (the default), "in", "extreme": each feature's OOD / train / extreme range cut into
+//    9 points (8 equal steps); for the locomotion kappa, "ood" is 0.5, 0.75, ..., 2.5.
+//  - "A:B:STEP": scale factors A, A + STEP, ..., B (B included when on the grid) times each
+//    feature's default value (for kappa, whose default is 1, the values themselves).
+//  With one context feature the grid is its list of values; with several (CartPole), each feature
+//  is varied along its list while the others stay at their defaults (one axis at a time), and the
+//  default context is listed once.
+//  A point is in-distribution when every feature lies inside this run's train range.
+//
+// Evaluation: deterministic policy, z = the encoder mean (ContextualPolicy with sample = false),
+// `episodes` episodes per point from resets drawn from `seed`.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bcpo/agent.hpp"
+#include "bcpo/context.hpp"
+#include "bcpo/encoder.hpp"
+#include "bcpo/env.hpp"
+
+namespace bcpo {
+
+struct GridPoint {
+  Context context;
+  bool in_train = false;
+};
+
+// Throws bcpo::Error naming the grid text when it is malformed or yields no point, or a point
+// outside a feature's valid range.
+std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::string& grid);
+
+struct GridResult {
+  GridPoint point;
+  std::vector<double> returns;
+  double mean() const;
+  double stddev() const;  // population standard deviation over the episodes
+};
+
+struct GridSummary {
+  std::vector<GridResult> points;
+  double in_dist_return = 0;  // mean over in-distribution points (NaN when none)
+  double ood_return = 0;      // mean over the other points (NaN when none)
+};
+
+GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
+                          const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed);
+
+// eval.csv: one row per point: the context values (a column per feature), in_train (0/1),
+// return_mean, return_std, episodes.
+void write_eval_csv(const std::filesystem::path& path, const ContextSpace& space,
+                    const GridSummary& summary);
+
+}  // namespace bcpo

@@ -1,0 +1,76 @@
+#include "bcpo/contextual_policy.hpp"
+
+#include "bcpo/error.hpp"
+
+namespace bcpo {
+
+ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space,
+                                   int observation_dim, int action_dim)
+    : agent_(agent),
+      encoder_(encoder),
+      space_(&space),
+      observation_dim_(observation_dim),
+      action_dim_(action_dim) {
+  if (agent_ == nullptr)
+    throw Error("ContextualPolicy: no agent");
+  if (encoder_ != nullptr) {
+    latent_dim_ = encoder_->latent_dim();
+    window_ = encoder_->window_length();
+  }
+  const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;
+  window_batch_.steps.setZero(window_ * step_size, 1);
+  window_batch_.mask.setZero(window_, 1);
+  context_.setZero(static_cast<Eigen::Index>(space.size()), 1);
+  latent_.setZero(latent_dim_);
+  eps_.setZero(latent_dim_);
+}
+
+void ContextualPolicy::begin(const Context& context, bool sample, Rng& rng) {
+  sample_ = sample;
+  recorded_ = 0;
+  if (latent_dim_ == 0)
+    return;
+  if (sample_) {
+    for (Eigen::Index i = 0; i < eps_.size(); ++i)
+      eps_[i] = static_cast<float>(rng.normal());
+  }
+  window_batch_.steps.setZero();
+  window_batch_.mask.setZero();
+  space_->normalize_into(context, context_.data());
+  refresh();
+}
+
+void ContextualPolicy::refresh() {
+  encoder_->encode(window_batch_, context_, mean_, log_std_);
+  if (mean_.rows() != latent_dim_ || mean_.cols() != 1) {
+    throw Error("encoder returned a " + std::to_string(mean_.rows()) + "x" +
+                std::to_string(mean_.cols()) + " mean for one window; its latent_dim() is " +
+                std::to_string(latent_dim_));
+  }
+  latent_ = mean_.col(0);
+  if (sample_)
+    latent_.array() += log_std_.col(0).array().exp() * eps_.array();
+}
+
+void ContextualPolicy::act(std::span<const float> observation, bool deterministic, Rng& rng,
+                           std::span<float> action) {
+  agent_->act(observation, latent(), deterministic, rng, action);
+}
+
+void ContextualPolicy::record(std::span<const float> observation, std::span<const float> action,
+                              std::span<const float> next_observation) {
+  const int t = recorded_++;
+  if (latent_dim_ == 0 || t >= window_)
+    return;
+  // The step's slot in the flattened window: (s, a, s').
+  const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;
+  float* slot = window_batch_.steps.data() + t * step_size;
+  std::copy(observation.begin(), observation.end(), slot);
+  std::copy(action.begin(), action.end(), slot + observation_dim_);
+  std::copy(next_observation.begin(), next_observation.end(),
+            slot + observation_dim_ + action_dim_);
+  window_batch_.mask(t, 0) = 1.0f;
+  refresh();
+}
+
+}  // namespace bcpo

@@ -1,0 +1,265 @@
+#include "bcpo/evaluation.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#include "bcpo/contextual_policy.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/rng.hpp"
+#include "bcpo/run_model.hpp"
+
+namespace bcpo {
+
+namespace {
+
+constexpr int kNamedGridSteps = 8;  // 9 points per feature
+
+// A tolerance for comparing grid values computed by floating-point steps with range bounds and
+// defaults: relative to the magnitude of the numbers involved.
+double tolerance(double a, double b) {
+  return 1e-9 * std::max({1.0, std::abs(a), std::abs(b)});
+}
+
+bool contains_tolerant(const Range& r, double x) {
+  return x >= r.low - tolerance(r.low, x) && x <= r.high + tolerance(r.high, x);
+}
+
+std::string format_value(double x) {
+  return fmt::format("{:.6g}", x);
+}
+
+double parse_number(std::string_view text, const std::string& grid, const char* what) {
+  // std::from_chars for double is not available everywhere: strtod on a copy, fully consumed.
+  const std::string s(text);
+  if (s.empty()) {
+    throw Error(fmt::format("grid '{}': the {} is empty (expected A:B:STEP, e.g. 0.5:2.5:0.25)",
+                            grid, what));
+  }
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || !std::isfinite(x)) {
+    throw Error(fmt::format(
+        "grid '{}': the {} '{}' is not a finite number (expected A:B:STEP, e.g. 0.5:2.5:0.25)",
+        grid, what, s));
+  }
+  return x;
+}
+
+// The scale factors A, A + STEP, ..., B of an "A:B:STEP" grid.
+std::vector<double> parse_scale_grid(const std::string& grid) {
+  const auto first = grid.find(':');
+  const auto second = first == std::string::npos ? std::string::npos : grid.find(':', first + 1);
+  if (first == std::string::npos || second == std::string::npos ||
+      grid.find(':', second + 1) != std::string::npos) {
+    throw Error(fmt::format(
+        "grid '{}': unknown grid; expected 'in', 'ood', 'extreme' or A:B:STEP (scale factors of "
+        "each feature's default, e.g. 0.5:2.5:0.25)",
+        grid));
+  }
+  const std::string_view g(grid);
+  const double a = parse_number(g.substr(0, first), grid, "start A");
+  const double b = parse_number(g.substr(first + 1, second - first - 1), grid, "end B");
+  const double step = parse_number(g.substr(second + 1), grid, "step STEP");
+  if (step <= 0) {
+    throw Error(fmt::format("grid '{}': the step must be > 0, got {}", grid, format_value(step)));
+  }
+  if (a > b) {
+    throw Error(
+        fmt::format("grid '{}': the start {} is greater than the end {} (A:B:STEP needs "
+                    "A <= B)",
+                    grid, format_value(a), format_value(b)));
+  }
+  const double count = std::floor((b - a) / step + 1e-9);
+  constexpr double kMaxPoints = 10000;
+  if (count + 1 > kMaxPoints) {
+    throw Error(fmt::format("grid '{}': {} points per feature; at most {} are allowed", grid,
+                            count + 1, kMaxPoints));
+  }
+  std::vector<double> scales;
+  for (int i = 0; i <= static_cast<int>(count); ++i)
+    scales.push_back(a + i * step);
+  return scales;
+}
+
+bool in_train_range(const ContextSpace& space, const Context& context) {
+  for (std::size_t f = 0; f < space.size(); ++f) {
+    if (!contains_tolerant(space[f].train, context.values[f]))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::string& grid) {
+  // Each feature's list of values.
+  std::vector<std::vector<double>> values(space.size());
+  const Range ContextFeature::*named = nullptr;
+  if (grid == "in")
+    named = &ContextFeature::train;
+  else if (grid == "ood")
+    named = &ContextFeature::ood;
+  else if (grid == "extreme")
+    named = &ContextFeature::extreme;
+
+  if (named != nullptr) {
+    for (std::size_t f = 0; f < space.size(); ++f) {
+      const Range& r = space[f].*named;
+      for (int i = 0; i <= kNamedGridSteps; ++i)
+        values[f].push_back(i == kNamedGridSteps ? r.high
+                                                 : r.low + r.width() * i / kNamedGridSteps);
+    }
+  } else {
+    const std::vector<double> scales = parse_scale_grid(grid);
+    for (std::size_t f = 0; f < space.size(); ++f) {
+      for (double s : scales)
+        values[f].push_back(s * space[f].default_value);
+    }
+  }
+
+  // Snap values that only differ from the default by rounding onto it (so the default context is
+  // recognised and listed once), and refuse values outside a feature's valid range.
+  for (std::size_t f = 0; f < space.size(); ++f) {
+    const ContextFeature& feature = space[f];
+    for (double& v : values[f]) {
+      if (std::abs(v - feature.default_value) <= tolerance(v, feature.default_value))
+        v = feature.default_value;
+      if (!std::isfinite(v) || !feature.valid.contains(v)) {
+        throw Error(fmt::format("grid '{}': {} = {} is outside its valid range [{}, {}]", grid,
+                                feature.name, format_value(v), format_value(feature.valid.low),
+                                format_value(feature.valid.high)));
+      }
+    }
+  }
+
+  std::vector<GridPoint> points;
+  if (space.empty()) {
+    // No context to vary: the one (empty) context.
+    points.push_back({Context{}, true});
+    return points;
+  }
+  const Context defaults = space.defaults();
+  for (std::size_t f = 0; f < space.size(); ++f) {
+    for (double v : values[f]) {
+      Context c = defaults;
+      c.values[f] = v;
+      const bool seen = std::any_of(points.begin(), points.end(),
+                                    [&](const GridPoint& p) { return p.context == c; });
+      if (!seen)
+        points.push_back({c, in_train_range(space, c)});
+    }
+  }
+  if (points.empty())
+    throw Error(fmt::format("grid '{}': the grid has no point", grid));
+  return points;
+}
+
+double GridResult::mean() const {
+  if (returns.empty())
+    return std::numeric_limits<double>::quiet_NaN();
+  return std::accumulate(returns.begin(), returns.end(), 0.0) / static_cast<double>(returns.size());
+}
+
+double GridResult::stddev() const {
+  if (returns.empty())
+    return std::numeric_limits<double>::quiet_NaN();
+  const double m = mean();
+  double sum = 0;
+  for (double r : returns)
+    sum += (r - m) * (r - m);
+  return std::sqrt(sum / static_cast<double>(returns.size()));
+}
+
+GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
+                          const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed) {
+  if (episodes < 1)
+    throw Error(fmt::format("evaluation: episodes must be >= 1, got {}", episodes));
+  const EnvInfo& info = env.info();
+  const int observation_dim = static_cast<int>(info.observation_space.dim());
+  const int action_dim = static_cast<int>(info.action_space.dim());
+  ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim);
+
+  // The same reset seeds at every point (common random numbers): points differ by their context
+  // only, and a result is a function of (seed, point, episode index).
+  Rng rng = Rng::derive(seed, "grid-eval");
+  std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(episodes));
+  for (auto& s : episode_seeds)
+    s = rng.next_u64();
+  Rng act_rng = rng.split();  // unused by deterministic actions; passed for the interface
+
+  // A runaway guard: an env must end its episodes by its own time limit.
+  const long long step_limit =
+      info.max_steps > 0 ? static_cast<long long>(info.max_steps) + 1 : 100'000'000LL;
+
+  GridSummary summary;
+  Eigen::VectorXf observation;
+  StepResult result;
+  std::vector<float> action(static_cast<std::size_t>(action_dim));
+  double in_sum = 0, ood_sum = 0;
+  int in_count = 0, ood_count = 0;
+  for (const GridPoint& point : grid) {
+    GridResult out{point, {}};
+    out.returns.reserve(episode_seeds.size());
+    for (std::uint64_t episode_seed : episode_seeds) {
+      env.set_context(point.context);
+      env.seed(episode_seed);
+      env.reset(observation);
+      policy.begin(point.context, /*sample=*/false, act_rng);
+      double total = 0;
+      for (long long t = 0;; ++t) {
+        if (t >= step_limit) {
+          throw Error(fmt::format("evaluation: the {} env ran {} steps without ending an episode",
+                                  info.task, t));
+        }
+        const std::span<const float> obs(observation.data(),
+                                         static_cast<std::size_t>(observation.size()));
+        policy.act(obs, /*deterministic=*/true, act_rng, action);
+        env.step(action, result);
+        total += result.reward;
+        policy.record(obs, action,
+                      std::span<const float>(result.observation.data(),
+                                             static_cast<std::size_t>(result.observation.size())));
+        if (result.done())
+          break;
+        observation = result.observation;
+      }
+      out.returns.push_back(total);
+    }
+    const double m = out.mean();
+    if (point.in_train) {
+      in_sum += m;
+      ++in_count;
+    } else {
+      ood_sum += m;
+      ++ood_count;
+    }
+    summary.points.push_back(std::move(out));
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  summary.in_dist_return = in_count > 0 ? in_sum / in_count : nan;
+  summary.ood_return = ood_count > 0 ? ood_sum / ood_count : nan;
+  return summary;
+}
+
+void write_eval_csv(const std::filesystem::path& path, const ContextSpace& space,
+                    const GridSummary& summary) {
+  std::string text;
+  for (const ContextFeature& f : space.features())
+    text += fmt::format("{},", f.name);
+  text += "in_train,return_mean,return_std,episodes\n";
+  for (const GridResult& r : summary.points) {
+    for (double v : r.point.context.values)
+      text += fmt::format("{:.6g},", v);
+    text += fmt::format("{},{:.10g},{:.10g},{}\n", r.point.in_train ? 1 : 0, r.mean(), r.stddev(),
+                        r.returns.size());
+  }
+  write_file_atomically(path, text);
+}
+
+}  // namespace bcpo

@@ -1,0 +1,104 @@
+#include "bcpo/run_model.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "bcpo/error.hpp"
+
+namespace bcpo {
+
+namespace fs = std::filesystem;
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0)
+    throw Error(tmp.string() + ": cannot open for writing");
+  std::size_t written = 0;
+  while (written < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+    if (n <= 0) {
+      ::close(fd);
+      fs::remove(tmp);
+      throw Error(tmp.string() + ": write failed (disk full?)");
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  // fsync before the rename: after a crash the new name never points at missing data.
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    fs::remove(tmp);
+    throw Error(tmp.string() + ": flush failed");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec)
+    throw Error(path.string() + ": cannot replace: " + ec.message());
+}
+
+void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const Agent& agent,
+                    const Encoder* encoder) {
+  const fs::path dir = run_dir / "model";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw Error(dir.string() + ": cannot create: " + ec.message());
+  // plugin_path entries are relative to the file that named them: make them absolute, so the
+  // saved config finds the same plugins from the run folder.
+  ConfigNode config = resolved;
+  if (config.find("plugin_path") != nullptr) {
+    ConfigNode paths = ConfigNode::sequence(config.location());
+    for (const auto& p : config_plugin_path(resolved))
+      paths.push_back(ConfigNode::scalar(fs::absolute(p).string(), config.location()));
+    config.set("plugin_path", paths, config.location());
+  }
+  std::ostringstream agent_state, encoder_state;
+  agent.save(agent_state);
+  if (encoder != nullptr)
+    encoder->save(encoder_state);
+  // The config last: a folder whose config.yaml exists holds a complete model.
+  write_file_atomically(dir / "agent.state", agent_state.str());
+  if (encoder != nullptr)
+    write_file_atomically(dir / "encoder.state", encoder_state.str());
+  write_file_atomically(dir / "config.yaml", to_yaml(config));
+}
+
+namespace {
+template <class T>
+void load_state(T& component, const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    throw Error(file.string() + ": missing (the run did not finish writing its model?)");
+  try {
+    component.load(in);
+  } catch (const std::exception& e) {
+    throw Error(file.string() + ": " + e.what());
+  }
+}
+}  // namespace
+
+RunModel load_run_model(const fs::path& run_dir) {
+  const fs::path dir = run_dir / "model";
+  const fs::path config_file = dir / "config.yaml";
+  if (!fs::exists(config_file)) {
+    throw Error(run_dir.string() + ": no trained model (" + config_file.string() +
+                " is missing); is this a run folder of a finished `bcpo train`?");
+  }
+  RunModel model;
+  model.config = load_run_config(config_file, {});
+  model.registry =
+      std::make_unique<Registry>(Registry::default_search_path(config_plugin_path(model.config)));
+  model.run = resolve_run(model.config, *model.registry);
+  if (!model.run.agent)
+    throw Error(config_file.string() + ": the config has no agent section");
+  load_state(*model.run.agent, dir / "agent.state");
+  if (model.run.encoder) {
+    const fs::path encoder_file = dir / "encoder.state";
+    load_state(*model.run.encoder, encoder_file);
+  }
+  return model;
+}
+
+}  // namespace bcpo

@@ -1,0 +1,4 @@
+# BCPO with the InfoNCE bottleneck encoder on ant.
+defaults: [base/ant.yaml]
+name: ant_bcpo_infonce
+encoder: {name: infonce, latent_dim: 8}

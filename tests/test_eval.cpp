@@ -1,0 +1,417 @@
+// Evaluation over context grids: the grids, evaluate_grid on a real env and agent, and the
+// `bcpo eval` / `bcpo embed` commands on a model folder written with save_run_model.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bcpo/error.hpp"
+#include "bcpo/evaluation.hpp"
+#include "bcpo/registry.hpp"
+#include "bcpo/run_config.hpp"
+#include "bcpo/run_model.hpp"
+
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+namespace {
+
+bcpo::ContextFeature scaled(const std::string& name, double d) {
+  return {name,
+          "",
+          "",
+          d,
+          {0.05 * d, 10 * d},
+          {0.75 * d, 2.0 * d},
+          {0.5 * d, 2.5 * d},
+          {0.1 * d, 5.0 * d}};
+}
+
+bcpo::ContextSpace kappa_space() {
+  return bcpo::ContextSpace({scaled("kappa", 1.0)});
+}
+
+bcpo::ContextSpace cartpole_space() {
+  return bcpo::ContextSpace(
+      {scaled("pole_mass", 0.1), scaled("pole_length", 0.5), scaled("cart_mass", 1.0)});
+}
+
+std::vector<double> values_of(const std::vector<bcpo::GridPoint>& grid, std::size_t feature) {
+  std::vector<double> out;
+  for (const auto& p : grid)
+    out.push_back(p.context.values[feature]);
+  return out;
+}
+
+std::string grid_error(const bcpo::ContextSpace& space, const std::string& grid) {
+  try {
+    bcpo::make_context_grid(space, grid);
+  } catch (const bcpo::Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run_cli(const std::string& args) {
+  const std::string command = "'" BCPO_EXE "' " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  Result r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
+    r.output += buffer.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');)
+      cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("bcpo_eval_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A small native-cartpole run config with the given encoder (none when empty).
+bcpo::ConfigNode small_config(const std::string& encoder) {
+  std::vector<std::string> overrides = {"env.max_steps=60", "agent.actor_hidden=[16,16]",
+                                        "agent.critic_hidden=[16,16]"};
+  if (!encoder.empty())
+    overrides.push_back("encoder.name=" + encoder);
+  if (encoder == "kl") {
+    overrides.push_back("encoder.hidden=[16]");
+    overrides.push_back("encoder.window=5");
+  }
+  return bcpo::load_run_config(std::nullopt, overrides);
+}
+
+struct Built {
+  bcpo::ConfigNode config;
+  std::unique_ptr<bcpo::Registry> registry;
+  bcpo::RunComponents run;
+};
+
+Built build(const std::string& encoder) {
+  Built b;
+  b.config = small_config(encoder);
+  b.registry = std::make_unique<bcpo::Registry>(
+      bcpo::Registry::default_search_path(bcpo::config_plugin_path(b.config)));
+  b.run = bcpo::resolve_run(b.config, *b.registry);
+  return b;
+}
+
+// A run folder holding a freshly initialised model, as `bcpo train` leaves it.
+fs::path model_dir(const std::string& name, const std::string& encoder) {
+  const fs::path dir = temp_dir(name);
+  Built b = build(encoder);
+  bcpo::save_run_model(dir, b.config, *b.run.agent, b.run.encoder.get());
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("a one-feature grid is the list of its values, in_train from the train range") {
+  const bcpo::ContextSpace space = kappa_space();
+  const auto ood = bcpo::make_context_grid(space, "ood");
+  REQUIRE(ood.size() == 9);
+  for (std::size_t i = 0; i < ood.size(); ++i) {
+    CHECK(ood[i].context.values[0] == Approx(0.5 + 0.25 * static_cast<double>(i)));
+    const double v = ood[i].context.values[0];
+    CHECK(ood[i].in_train == (v >= 0.75 && v <= 2.0));
+  }
+  CHECK_FALSE(ood[0].in_train);  // 0.5
+  CHECK(ood[1].in_train);        // 0.75: the train bound itself is in
+  CHECK(ood[6].in_train);        // 2.0
+  CHECK_FALSE(ood[7].in_train);  // 2.25
+  CHECK_FALSE(ood[8].in_train);  // 2.5
+
+  const auto in = bcpo::make_context_grid(space, "in");
+  REQUIRE(in.size() == 9);
+  CHECK(in.front().context.values[0] == Approx(0.75));
+  CHECK(in.back().context.values[0] == Approx(2.0));
+  CHECK(std::all_of(in.begin(), in.end(), [](const auto& p) { return p.in_train; }));
+
+  const auto extreme = bcpo::make_context_grid(space, "extreme");
+  REQUIRE(extreme.size() == 9);
+  CHECK(extreme.front().context.values[0] == Approx(0.1));
+  CHECK(extreme.back().context.values[0] == Approx(5.0));
+}
+
+TEST_CASE("A:B:STEP grids are scale factors of each default, B included when on the grid") {
+  const bcpo::ContextSpace space = kappa_space();
+  CHECK_THAT(values_of(bcpo::make_context_grid(space, "0.5:1.5:0.5"), 0),
+             Catch::Matchers::Approx(std::vector<double>{0.5, 1.0, 1.5}));
+  CHECK_THAT(values_of(bcpo::make_context_grid(space, "0.5:1.7:0.5"), 0),
+             Catch::Matchers::Approx(std::vector<double>{0.5, 1.0, 1.5}));
+  // 0.1 steps accumulate rounding; 2.0 is still reached.
+  CHECK(bcpo::make_context_grid(space, "1:2:0.1").size() == 11);
+  CHECK(bcpo::make_context_grid(space, "1.5:1.5:1").size() == 1);
+
+  const bcpo::ContextSpace cp = cartpole_space();
+  const auto grid = bcpo::make_context_grid(cp, "0.5:1.5:0.5");
+  // Three axes of three values, the default (scale 1) listed once.
+  REQUIRE(grid.size() == 7);
+  CHECK(grid[0].context.values == std::vector<double>{0.05, 0.5, 1.0});
+  CHECK(grid[1].context == cp.defaults());
+  CHECK(grid[2].context.values == std::vector<double>{0.15000000000000002, 0.5, 1.0});
+  CHECK(grid[3].context.values == std::vector<double>{0.1, 0.25, 1.0});
+  CHECK(grid[6].context.values == std::vector<double>{0.1, 0.5, 1.5});
+}
+
+TEST_CASE("a several-feature grid varies one axis at a time and lists the default once") {
+  const bcpo::ContextSpace space = cartpole_space();
+  const bcpo::Context defaults = space.defaults();
+  const auto grid = bcpo::make_context_grid(space, "ood");
+  REQUIRE(grid.size() == 3 * 9 - 2);
+  CHECK(std::count_if(grid.begin(), grid.end(),
+                      [&](const auto& p) { return p.context == defaults; }) == 1);
+  for (const auto& p : grid) {
+    int changed = 0;
+    bool in = true;
+    for (std::size_t f = 0; f < space.size(); ++f) {
+      changed += p.context.values[f] != defaults.values[f];
+      in = in && space[f].train.contains(p.context.values[f]);
+    }
+    CHECK(changed <= 1);
+    CHECK(p.in_train == in);
+  }
+  // Each axis spans its OOD range: 0.05..0.25 for the pole mass, in order.
+  CHECK(grid[0].context.values[0] == Approx(0.05));
+  CHECK(grid[8].context.values[0] == Approx(0.25));
+  CHECK(std::count_if(grid.begin(), grid.end(), [](const auto& p) { return p.in_train; }) ==
+        3 * 6 - 2);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    for (std::size_t j = i + 1; j < grid.size(); ++j)
+      CHECK_FALSE(grid[i].context == grid[j].context);
+  }
+}
+
+TEST_CASE("malformed grids are errors naming the grid and the problem") {
+  const bcpo::ContextSpace space = kappa_space();
+  CHECK_THAT(grid_error(space, "2:1:0.5"), Contains("'2:1:0.5'") && Contains("greater than"));
+  CHECK_THAT(grid_error(space, "0.5:2:0"), Contains("'0.5:2:0'") && Contains("step must be > 0"));
+  CHECK_THAT(grid_error(space, "0.5:2:-0.5"), Contains("step must be > 0"));
+  CHECK_THAT(grid_error(space, "oops"),
+             Contains("'oops'") && Contains("unknown grid") && Contains("ood"));
+  CHECK_THAT(grid_error(space, "1:2"), Contains("unknown grid"));
+  CHECK_THAT(grid_error(space, "1:2:0.5:1"), Contains("unknown grid"));
+  CHECK_THAT(grid_error(space, "a:2:0.5"), Contains("'a'") && Contains("not a finite number"));
+  CHECK_THAT(grid_error(space, "1::0.5"), Contains("empty"));
+  CHECK_THAT(grid_error(space, "1:nan:0.5"), Contains("not a finite number"));
+  // kappa's valid range is [0.05, 10].
+  CHECK_THAT(grid_error(space, "0.01:1:0.5"),
+             Contains("kappa") && Contains("0.01") && Contains("outside its valid range"));
+  CHECK_THAT(grid_error(cartpole_space(), "1:20:1"),
+             Contains("pole_mass") && Contains("1.1") && Contains("[0.005, 1]"));
+}
+
+TEST_CASE("evaluate_grid: a result per point, one return per episode, reproducible from the seed") {
+  Built b = build("oracle");
+  const auto grid = bcpo::make_context_grid(b.run.context_space, "0.5:1:0.25");
+  REQUIRE(grid.size() == 7);
+  auto eval = [&](std::uint64_t seed) {
+    return bcpo::evaluate_grid(*b.run.eval_env, *b.run.agent, b.run.encoder.get(),
+                               b.run.context_space, grid, 3, seed);
+  };
+  const bcpo::GridSummary a = eval(4), again = eval(4), other = eval(5);
+  REQUIRE(a.points.size() == grid.size());
+  bool differs = false;
+  double in_sum = 0, ood_sum = 0;
+  int in_count = 0, ood_count = 0;
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    CHECK(a.points[i].point.context == grid[i].context);
+    CHECK(a.points[i].returns.size() == 3);
+    CHECK(a.points[i].returns == again.points[i].returns);
+    differs = differs || a.points[i].returns != other.points[i].returns;
+    for (double r : a.points[i].returns)
+      CHECK((r > 0 && r <= 60));  // +1 per step, at most max_steps
+    (grid[i].in_train ? in_sum : ood_sum) += a.points[i].mean();
+    (grid[i].in_train ? in_count : ood_count) += 1;
+  }
+  CHECK(differs);
+  REQUIRE(in_count > 0);
+  REQUIRE(ood_count > 0);
+  CHECK(a.in_dist_return == Approx(in_sum / in_count));
+  CHECK(a.ood_return == Approx(ood_sum / ood_count));
+
+  // Only in-distribution points: no OOD return.
+  const auto in = bcpo::make_context_grid(b.run.context_space, "in");
+  const auto s = bcpo::evaluate_grid(*b.run.eval_env, *b.run.agent, b.run.encoder.get(),
+                                     b.run.context_space, in, 1, 0);
+  CHECK(std::isnan(s.ood_return));
+  CHECK(std::isfinite(s.in_dist_return));
+}
+
+TEST_CASE("evaluate_grid with a window encoder (kl) and without one (dr)") {
+  for (const std::string encoder : {"kl", "dr"}) {
+    INFO(encoder);
+    Built b = build(encoder);
+    const auto grid = bcpo::make_context_grid(b.run.context_space, "1:1.5:0.5");
+    const auto a = bcpo::evaluate_grid(*b.run.eval_env, *b.run.agent, b.run.encoder.get(),
+                                       b.run.context_space, grid, 2, 1);
+    const auto c = bcpo::evaluate_grid(*b.run.eval_env, *b.run.agent, b.run.encoder.get(),
+                                       b.run.context_space, grid, 2, 1);
+    REQUIRE(a.points.size() == 4);
+    for (std::size_t i = 0; i < a.points.size(); ++i)
+      CHECK(a.points[i].returns == c.points[i].returns);
+  }
+}
+
+TEST_CASE("mean and population std of a grid result") {
+  bcpo::GridResult r;
+  CHECK(std::isnan(r.mean()));
+  r.returns = {1.0, 3.0};
+  CHECK(r.mean() == Approx(2.0));
+  CHECK(r.stddev() == Approx(1.0));
+}
+
+TEST_CASE("bcpo eval writes eval.csv and prints the table and the returns") {
+  const fs::path dir = model_dir("eval", "oracle");
+  const Result r = run_cli("eval '" + dir.string() + "' --grid ood --episodes 2");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("pole_mass") && Contains("cart_mass") && Contains("ood") &&
+                           Contains("\u00b1"));
+  CHECK_THAT(r.output, Contains("in_dist_return: ") && Contains("ood_return: "));
+  CHECK_THAT(r.output, !Contains("n/a"));
+  const auto rows = read_csv(dir / "eval.csv");
+  REQUIRE(rows.size() == 1 + 25);
+  // Feature columns named as the features (as scripts/bcpo_plot.py reads them).
+  CHECK(rows[0] == std::vector<std::string>{"pole_mass", "pole_length", "cart_mass", "in_train",
+                                            "return_mean", "return_std", "episodes"});
+  int in = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    REQUIRE(rows[i].size() == 7);
+    CHECK(rows[i][6] == "2");
+    in += rows[i][3] == "1";
+  }
+  CHECK(in == 3 * 6 - 2);
+  CHECK(rows[1][0] == "0.05");  // the first pole mass of the OOD range
+  CHECK(rows[1][1] == "0.5");
+
+  // The same seed prints the same numbers; the grid only from the in range: no OOD return.
+  const std::string first = read(dir / "eval.csv");
+  REQUIRE(run_cli("eval '" + dir.string() + "' --grid ood --episodes 2").exit_code == 0);
+  CHECK(read(dir / "eval.csv") == first);
+  const Result in_only = run_cli("eval '" + dir.string() + "' --grid in --episodes 1");
+  REQUIRE(in_only.exit_code == 0);
+  CHECK_THAT(in_only.output, Contains("ood_return: n/a"));
+  CHECK_THAT(in_only.output, !Contains("in_dist_return: n/a"));
+}
+
+TEST_CASE("bcpo eval refuses a folder without a model, a bad grid and bad counts") {
+  const fs::path empty = temp_dir("empty");
+  Result r = run_cli("eval '" + empty.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("config.yaml") && Contains("missing"));
+
+  const fs::path dir = model_dir("no_agent_state", "oracle");
+  fs::remove(dir / "model" / "agent.state");
+  r = run_cli("eval '" + dir.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("agent.state") && Contains("missing"));
+
+  const fs::path ok = model_dir("bad_args", "oracle");
+  r = run_cli("eval '" + ok.string() + "' --grid 2:1:0.5");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("2:1:0.5"));
+  r = run_cli("eval '" + ok.string() + "' --grid 0:1:0.5");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("pole_mass") && Contains("outside its valid range"));
+  r = run_cli("eval '" + ok.string() + "' --episodes 0");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("--episodes"));
+  CHECK_FALSE(fs::exists(ok / "eval.csv"));
+}
+
+TEST_CASE("bcpo embed writes a row of z per grid point and episode") {
+  const fs::path dir = model_dir("embed_oracle", "oracle");
+  const Result r = run_cli("embed '" + dir.string() + "' --grid 0.75:1.25:0.25 --episodes 3");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto rows = read_csv(dir / "embedding.csv");
+  REQUIRE(rows.size() == 1 + 7 * 3);
+  CHECK(rows[0] == std::vector<std::string>{"context_pole_mass", "context_pole_length",
+                                            "context_cart_mass", "in_train", "episode", "z0", "z1",
+                                            "z2"});
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    REQUIRE(rows[i].size() == 8);
+  CHECK(rows[1][4] == "0");
+  CHECK(rows[3][4] == "2");
+  // The oracle's z is the context normalized over the train range [0.75, 2] x default: the
+  // default (scale 1) maps to -0.6, scale 0.75 to -1.
+  CHECK(std::stod(rows[1][5]) == Approx(-1.0));  // pole_mass 0.075
+  CHECK(std::stod(rows[1][6]) == Approx(-0.6));  // default pole_length
+  CHECK(std::stod(rows[4][5]) == Approx(-0.6));  // the default context
+}
+
+TEST_CASE("bcpo embed with a window encoder; refused for dr") {
+  const fs::path kl = model_dir("embed_kl", "kl");
+  const Result r = run_cli("embed '" + kl.string() + "' --episodes 2");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto rows = read_csv(kl / "embedding.csv");
+  REQUIRE(rows.size() == 1 + 25 * 2);
+  CHECK(rows[0].back() == "z1");  // kl's default latent_dim is 2
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    REQUIRE(rows[i].size() == 3 + 2 + 2);
+    CHECK(std::isfinite(std::stod(rows[i][5])));
+  }
+
+  const fs::path dr = model_dir("embed_dr", "dr");
+  const Result refused = run_cli("embed '" + dr.string() + "'");
+  CHECK(refused.exit_code == 1);
+  CHECK_THAT(refused.output,
+             Contains("encoder 'dr' has no latent (latent_dim 0): nothing to embed"));
+  CHECK_FALSE(fs::exists(dr / "embedding.csv"));
+}
+
+TEST_CASE("write_eval_csv: a column per feature, values to 6 significant digits") {
+  const bcpo::ContextSpace space = cartpole_space();
+  bcpo::GridSummary summary;
+  bcpo::GridResult r;
+  r.point.context.values = {0.090625, 1.0 / 3.0, 1.0};
+  r.point.in_train = true;
+  r.returns = {10.0, 12.5};
+  summary.points.push_back(r);
+  const fs::path file = temp_dir("csv") / "eval.csv";
+  bcpo::write_eval_csv(file, space, summary);
+  CHECK(read(file) ==
+        "pole_mass,pole_length,cart_mass,in_train,return_mean,return_std,episodes\n"
+        "0.090625,0.333333,1,1,11.25,1.25,2\n");
+  CHECK_FALSE(fs::exists(file.string() + ".tmp"));
+}

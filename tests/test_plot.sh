@@ -1,0 +1,156 @@
+#!/usr/bin/env bash
+# `bcpo plot` on fabricated run folders: 2 methods x 2 seeds with a 1-D context (kappa), and a
+# CartPole-like run with a 3-D context grid. Checks every figure is a real PNG, the notes for
+# figures without data, and that a folder that is not a run folder is an error naming it.
+# Usage: test_plot.sh BCPO_EXE
+set -euo pipefail
+exe=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+root="$tmp/runs with space"
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+
+# make_run DIR NAME SEED ENCODER(empty for none) OFFSET
+make_run() {
+  local dir=$1 name=$2 seed=$3 encoder=$4 offset=$5
+  mkdir -p "$dir"
+  {
+    echo "name: $name"
+    echo "seed: $seed"
+    if [ -n "$encoder" ]; then
+      echo "encoder:"
+      echo "  name: $encoder"
+      echo "  latent_dim: 3"
+    fi
+    echo "context:"
+    echo "  train:"
+    echo "    kappa: [1.0, 2.0]"
+    echo "  eval:"
+    echo "    kappa: [0.5, 3.0]"
+  } >"$dir/config.yaml"
+  local bcpo_header="" mi=0
+  if [ -n "$encoder" ] && [ "$encoder" != dr ]; then
+    bcpo_header=",beta,window,encoder_loss,encoder_kl,mi_estimate,fano_bound"
+    mi=1
+  fi
+  awk -v seed="$seed" -v off="$offset" -v mi="$mi" -v hdr="$bcpo_header" 'BEGIN {
+    srand(seed + 1)
+    print "step,episode,return,length,context_kappa,steps_per_second,updates,critic_loss" hdr
+    for (i = 1; i <= 60; i++) {
+      step = i * 100; ret = off + 200 * (1 - exp(-i / 20)) + 20 * rand()
+      k = 1 + rand(); line = step "," i "," ret ",100," k ",5000," (i > 5 ? step - 500 : 0)
+      if (i <= 5) { line = line ","; if (mi) line = line ",,,,,," }
+      else {
+        line = line "," 1 / i
+        if (mi) line = line ",0.01,8," 1 / i "," 0.5 + rand() * 0.1 "," log(1 + i / 10) "," 0.8
+      }
+      print line
+    }
+  }' >"$dir/metrics.csv"
+  awk -v off="$offset" -v seed="$seed" 'BEGIN {
+    srand(seed + 7)
+    printf "{\n  \"total_steps\": 6000,\n  \"wall_seconds\": 3.5,\n"
+    printf "  \"final_eval_return\": %g,\n  \"evaluations\": [", off + 190
+    for (i = 1; i <= 6; i++)
+      printf "%s{\"step\": %d, \"mean_return\": %g}", (i > 1 ? ", " : ""), i * 1000,
+             off + 190 * (1 - exp(-i / 2)) + 10 * rand()
+    printf "],\n  \"in_dist_return\": %g,\n  \"ood_return\": %g\n}\n", off + 180, off + 120
+  }' >"$dir/summary.json"
+  awk -v off="$offset" -v seed="$seed" 'BEGIN {
+    srand(seed + 3)
+    print "kappa,in_train,return_mean,return_std,episodes"
+    for (k = 0.5; k <= 3.001; k += 0.25) {
+      d = (k < 1 ? 1 - k : (k > 2 ? k - 2 : 0))
+      print k "," (d == 0 ? 1 : 0) "," off + 200 - 80 * d + 5 * rand() ",10,5"
+    }
+  }' >"$dir/eval.csv"
+  if [ "$mi" = 1 ]; then
+    awk -v seed="$seed" 'BEGIN {
+      srand(seed + 5)
+      print "context_kappa,in_train,episode,z0,z1,z2"
+      for (i = 1; i <= 80; i++) {
+        k = 0.5 + 2.5 * rand()
+        print k "," (k >= 1 && k <= 2 ? 1 : 0) "," i "," k + 0.1 * rand() "," \
+          (0.1 * rand() - k) "," 0.05 * rand()
+      }
+    }' >"$dir/embedding.csv"
+  fi
+}
+
+make_run "$root/dr/seed1" pendulum_dr 1 "" 0
+make_run "$root/dr/seed2" pendulum_dr 2 "" 0
+make_run "$root/bcpo_kl/seed1" pendulum_bcpo_kl 1 kl 40
+make_run "$root/bcpo_kl/seed2" pendulum_bcpo_kl 2 kl 40
+
+out="$tmp/plots out"
+set +e
+log=$("$exe" plot "$root/dr/seed1" "$root/dr/seed2" "$root/bcpo_kl" --out "$out" 2>&1)
+rc=$?
+set -e
+echo "$log"
+if echo "$log" | grep -q "needs python3 with matplotlib"; then
+  fail "matplotlib is missing (scripts/install-deps.sh installs python3-matplotlib)"
+fi
+[ "$rc" -eq 0 ] || fail "bcpo plot exited $rc"
+
+check_png() {
+  local file=$1
+  [ -f "$file" ] || fail "$file was not written"
+  local magic
+  magic=$(head -c 8 "$file" | od -An -tx1 | tr -d ' \n')
+  [ "$magic" = "89504e470d0a1a0a" ] || fail "$file is not a PNG (magic $magic)"
+  local size
+  size=$(wc -c <"$file")
+  [ "$size" -gt 10000 ] || fail "$file is only $size bytes"
+  echo "$log" | grep -qF "$file" || fail "the written path $file was not printed"
+}
+for figure in learning_curves ood_vs_context embedding mi_vs_fano; do
+  check_png "$out/$figure.png"
+done
+
+# CartPole-like: three context features; the grid varies one at a time around the defaults.
+cart="$root/cartpole/seed0"
+mkdir -p "$cart"
+printf 'name: cartpole_dr\nseed: 0\ncontext:\n  train:\n    pole_mass: [0.075, 0.2]\n    pole_length: [0.375, 1.0]\n    cart_mass: [0.75, 2.0]\n' \
+  >"$cart/config.yaml"
+awk 'BEGIN {
+  print "step,episode,return,length,context_pole_mass,context_pole_length,context_cart_mass,steps_per_second,updates"
+  for (i = 1; i <= 30; i++) print i * 50 "," i "," 10 + i * 3 ",50,0.1,0.5,1.0,9000,0"
+}' >"$cart/metrics.csv"
+printf '{"total_steps": 1500, "wall_seconds": 1, "final_eval_return": 90, "evaluations": [{"step": 1500, "mean_return": 90}]}\n' \
+  >"$cart/summary.json"
+awk 'BEGIN {
+  print "pole_mass,pole_length,cart_mass,in_train,return_mean,return_std,episodes"
+  for (i = 0; i < 5; i++) {
+    pm = 0.05 + 0.05 * i; pl = 0.25 + 0.25 * i; cm = 0.5 + 0.5 * i
+    print pm ",0.75,1.5," (pm >= 0.075 && pm <= 0.2) "," 400 - 100 * i ",5,3"
+    print "0.15," pl ",1.5," (pl >= 0.375 && pl <= 1) "," 300 + 20 * i ",5,3"
+    print "0.15,0.75," cm "," (cm >= 0.75 && cm <= 2) "," 350 - 10 * i ",5,3"
+  }
+}' >"$cart/eval.csv"
+out2="$tmp/cart"
+log=$("$exe" plot "$cart" --out "$out2" 2>&1) || fail "bcpo plot on the CartPole run: $log"
+echo "$log"
+check_png "$out2/learning_curves.png"
+check_png "$out2/ood_vs_context.png"
+for figure in embedding mi_vs_fano; do
+  [ ! -e "$out2/$figure.png" ] || fail "$figure.png written without data"
+  echo "$log" | grep -q "skipping $figure.png" || fail "no note for skipping $figure.png"
+done
+
+# A folder that is not a run folder: an error naming it, exit code 2.
+mkdir -p "$tmp/not a run"
+set +e
+log=$("$exe" plot "$root/dr/seed1" "$tmp/not a run" --out "$tmp/none" 2>&1)
+rc=$?
+set -e
+echo "$log"
+[ "$rc" -eq 2 ] || fail "a folder without metrics.csv exited $rc, not 2"
+echo "$log" | grep -qF "$tmp/not a run" || fail "the error does not name the folder"
+[ ! -e "$tmp/none" ] || fail "plots were written despite the error"
+
+echo "test_plot: ok"
