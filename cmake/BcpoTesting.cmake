@@ -8,6 +8,15 @@ target_link_libraries(bcpo_catch_main PUBLIC Catch2::Catch2)
 
 function(bcpo_add_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "HAS_SLOW" "" "SOURCES;LIBRARIES;LABELS")
+  # ctest names come from the test-case names, and CMake splits lists at ';': such a name
+  # would register fragments that run nothing.
+  foreach(source IN LISTS arg_SOURCES)
+    file(STRINGS "${source}" split_names REGEX "TEST_CASE\\(\"[^\"]*[;]")
+    if(split_names)
+      message(FATAL_ERROR "${source}: a test-case name contains ';', which ctest would split: "
+        "${split_names}")
+    endif()
+  endforeach()
   add_executable(${name} ${arg_SOURCES} $<TARGET_OBJECTS:bcpo_catch_main>)
   target_link_libraries(${name} PRIVATE Catch2::Catch2 bcpo_core bcpo_warnings ${arg_LIBRARIES})
   target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")

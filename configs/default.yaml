@@ -1,12 +1,14 @@
 # The embedded default of `bcpo` (`bcpo train` and `bcpo config check` with no config file):
-# CartPole with the paper's 3-D context (pole mass, pole half-length, cart mass), contexts drawn
-# uniformly from [0.75, 2.0] x each default for training and evaluated out of distribution over
-# [0.5, 2.5] x default. Until the BCPO encoders land, the agent sees the state only: this is the
-# domain-randomization baseline, trained with SAC.
+# BCPO on CartPole (MuJoCo backend) with the paper's 3-D context (pole mass, pole half-length,
+# cart mass). Training contexts are drawn uniformly from [0.75, 2.0] x each default; the final
+# evaluation runs the deterministic policy over each feature's [0.5, 2.5] x default range and
+# reports the in-distribution and out-of-distribution returns. The same run as
+# configs/cartpole_bcpo.yaml, written out whole because the embedded text has no folder to
+# resolve `defaults:` against.
 name: cartpole_default
 seed: 0
 env:
-  backend: native
+  backend: mujoco
   task: cartpole
   max_steps: 500
 context:
@@ -19,11 +21,16 @@ context:
     pole_mass: [0.05, 0.25]
     pole_length: [0.25, 1.25]
     cart_mass: [0.5, 2.5]
+encoder:
+  name: kl
+  latent_dim: 2
 agent:
   name: sac
   lr: 1e-3
 train:
   total_steps: 30000
   warmup_steps: 1000
-  eval_every: 10000
+  warmup_episodes: 10
+  eval_every: 2500
   eval_episodes: 10
+  eval_grid_episodes: 3

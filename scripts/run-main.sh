@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The main job on the embedded default config (README command 1): builds, lists the plugins,
-# validates the default (CartPole with the paper's 3-D context) and trains it: SAC over uniformly
-# drawn contexts, the domain-randomization baseline, a few minutes on 2 cores. Extra arguments
-# are overrides, e.g. `scripts/run-main.sh train.total_steps=5000 seed=1`.
-# The BCPO encoders and the in/out-of-distribution evaluation join when they land.
+# validates the default and trains it: BCPO (kl bottleneck encoder + SAC) on CartPole with the
+# paper's 3-D context, a few minutes on 2 cores, ending with the evaluation table over the context
+# grid and the in-distribution and out-of-distribution returns. Extra arguments are overrides,
+# e.g. `scripts/run-main.sh train.total_steps=5000 seed=1` or `encoder.name=dr` (the baseline).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${BUILD_DIR:-"$root/build"}

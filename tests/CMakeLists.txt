@@ -37,11 +37,15 @@ add_dependencies(test_registry ${BCPO_BROKEN_PLUGIN_TARGETS} bcpo_plugin_uniform
 
 bcpo_add_test(test_cli SOURCES test_cli.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_cli PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
-add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native)
+add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native bcpo_plugin_kl)
+if(BCPO_WITH_MUJOCO)
+  add_dependencies(test_cli bcpo_plugin_mujoco)  # the embedded default runs on it
+endif()
 
 bcpo_add_test(test_train SOURCES test_train.cpp)
 target_compile_definitions(test_train PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
-add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
+add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_kl bcpo_plugin_infonce bcpo_plugin_dr bcpo_plugin_oracle)
 if(BCPO_WITH_MUJOCO)
   add_dependencies(test_train bcpo_plugin_mujoco)
   target_compile_definitions(test_train PRIVATE BCPO_HAS_MUJOCO=1)
@@ -72,3 +76,8 @@ add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and reje
   COMMAND bash "${PROJECT_SOURCE_DIR}/tests/test_plot.sh" "$<TARGET_FILE:bcpo>")
 set_tests_properties("plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
   PROPERTIES LABELS "unit;integration" TIMEOUT 120)
+
+bcpo_add_test(test_resume SOURCES test_resume.cpp)
+target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_kl)

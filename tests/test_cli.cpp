@@ -78,7 +78,8 @@ TEST_CASE("bcpo plugins fails with the file when a broken plugin is on the path"
 TEST_CASE("bcpo config check validates the embedded default and prints it resolved") {
   const Result r = run("config check");
   REQUIRE(r.exit_code == 0);
-  CHECK_THAT(r.output, Contains("backend: native") && Contains("sampler: uniform"));
+  CHECK_THAT(r.output,
+             Contains("backend: mujoco") && Contains("sampler: uniform") && Contains("name: kl"));
   // Defaults of the trainer are filled in.
   CHECK_THAT(r.output, Contains("eval_episodes: 10"));
   const Result overridden = run("config check seed=7 env.max_steps=200");
@@ -124,7 +125,7 @@ TEST_CASE("bcpo config check on a missing file or a context out of bounds exits 
 
 TEST_CASE("an override that changes the task checks the context against the new task") {
   // The default's cartpole ranges do not fit the pendulum: the error names the feature.
-  const Result r = run("config check env.task=pendulum");
+  const Result r = run("config check env.backend=native env.task=pendulum");
   CHECK(r.exit_code == 1);
   CHECK_THAT(r.output, Contains("unknown context feature 'context.train.pole_mass'") &&
                            Contains("features: m, l, g"));

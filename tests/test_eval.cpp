@@ -106,9 +106,11 @@ fs::path temp_dir(const std::string& name) {
   return dir;
 }
 
-// A small native-cartpole run config with the given encoder (none when empty).
+// A small native-cartpole run config (the 3-D context of configs/base/cartpole.yaml) with the
+// given encoder (none when empty).
 bcpo::ConfigNode small_config(const std::string& encoder) {
-  std::vector<std::string> overrides = {"env.max_steps=60", "agent.actor_hidden=[16,16]",
+  std::vector<std::string> overrides = {"env.max_steps=60", "agent.name=sac",
+                                        "agent.actor_hidden=[16,16]",
                                         "agent.critic_hidden=[16,16]"};
   if (!encoder.empty())
     overrides.push_back("encoder.name=" + encoder);
@@ -116,7 +118,8 @@ bcpo::ConfigNode small_config(const std::string& encoder) {
     overrides.push_back("encoder.hidden=[16]");
     overrides.push_back("encoder.window=5");
   }
-  return bcpo::load_run_config(std::nullopt, overrides);
+  return bcpo::load_run_config(fs::path(BCPO_SOURCE_DIR "/configs/cartpole_native.yaml"),
+                               overrides);
 }
 
 struct Built {
@@ -379,7 +382,7 @@ TEST_CASE("bcpo embed writes a row of z per grid point and episode") {
   CHECK(std::stod(rows[4][5]) == Approx(-0.6));  // the default context
 }
 
-TEST_CASE("bcpo embed with a window encoder; refused for dr") {
+TEST_CASE("bcpo embed with a window encoder, refused for dr") {
   const fs::path kl = model_dir("embed_kl", "kl");
   const Result r = run_cli("embed '" + kl.string() + "' --episodes 2");
   INFO(r.output);

@@ -63,7 +63,7 @@ TEST_CASE("sampling is uniform over transitions and reports episode and step") {
   CHECK(from_second == Approx(0.75 * draws).margin(0.08 * draws));
 }
 
-TEST_CASE("truncation is stored as not terminated; termination as terminated") {
+TEST_CASE("truncation is stored as not terminated, termination as terminated") {
   bcpo::ReplayBuffer buffer(2, 1, 100);
   add_episode(buffer, 0, 3, true);   // ends in a terminal state
   add_episode(buffer, 1, 3, false);  // cut by the time limit

@@ -75,7 +75,7 @@ TEST_CASE("bcpo train writes the resolved config, a metrics row per episode and 
   CHECK_THAT(summary, Contains("\"updates\": 501"));
 }
 
-TEST_CASE("the same seed gives the same run; another seed another") {
+TEST_CASE("the same seed gives the same run, another seed another") {
   const fs::path da = temp_dir("a"), db = temp_dir("b"), dc = temp_dir("c");
   const Result a = run("train" + kShort + " --out '" + da.string() + "'");
   const Result b = run("train" + kShort + " --out '" + db.string() + "'");

@@ -15,42 +15,10 @@
 #include "bcpo/evaluation.hpp"
 #include "bcpo/run_model.hpp"
 #include "command.hpp"
+#include "output.hpp"
 
 namespace bcpo::cli {
 namespace {
-
-std::string format_return(double x) {
-  return std::isfinite(x) ? fmt::format("{:.2f}", x) : std::string("n/a");
-}
-
-void print_table(const ContextSpace& space, const GridSummary& summary) {
-  std::vector<std::size_t> widths;
-  std::string header;
-  for (const ContextFeature& f : space.features()) {
-    widths.push_back(std::max<std::size_t>(f.name.size(), 9));
-    header += fmt::format("{:>{}}  ", f.name, widths.back());
-  }
-  // The returns column: "mean ± std", right-aligned on the "±".
-  std::vector<std::string> means, stds;
-  std::size_t mean_width = 6, std_width = 3;
-  for (const GridResult& r : summary.points) {
-    means.push_back(format_return(r.mean()));
-    stds.push_back(format_return(r.stddev()));
-    mean_width = std::max(mean_width, means.back().size());
-    std_width = std::max(std_width, stds.back().size());
-  }
-  header += fmt::format("{:<4}  {:>{}}   {:>{}}", "set", "return", mean_width, "std", std_width);
-  fmt::print("{}\n", header);
-  for (std::size_t i = 0; i < summary.points.size(); ++i) {
-    const GridResult& r = summary.points[i];
-    std::string line;
-    for (std::size_t f = 0; f < space.size(); ++f)
-      line += fmt::format("{:>{}}  ", fmt::format("{:.6g}", r.point.context.values[f]), widths[f]);
-    line += fmt::format("{:<4}  {:>{}} \u00b1 {:>{}}", r.point.in_train ? "in" : "ood", means[i],
-                        mean_width, stds[i], std_width);
-    fmt::print("{}\n", line);
-  }
-}
 
 struct EvalOptions {
   std::string run_dir;
@@ -73,7 +41,7 @@ int run_eval(const EvalOptions& o) {
   write_eval_csv(csv, space, summary);
   fmt::print("grid {}: {} points x {} episodes (seed {})\n", o.grid, grid.size(), o.episodes,
              o.seed);
-  print_table(space, summary);
+  print_grid_table(space, summary);
   fmt::print("eval_csv: {}\n", csv.string());
   fmt::print("in_dist_return: {}\nood_return: {}\n", format_return(summary.in_dist_return),
              format_return(summary.ood_return));

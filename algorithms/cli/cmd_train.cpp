@@ -1,49 +1,143 @@
 // bcpo train [CONFIG] [key=value ...] [--out DIR] [--overwrite] [--quiet]
+// bcpo train --resume RUN_DIR [train.total_steps=N] [--quiet]
+// The progress goes to stderr (an updating line on a terminal), the results to stdout. SIGINT or
+// SIGTERM: the run finishes its episode, writes a checkpoint and exits with 128 + the signal.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
 #include <fmt/core.h>
 
+#include "bcpo/error.hpp"
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
+#include "output.hpp"
 
 namespace bcpo::cli {
 namespace {
 
+std::atomic<int> stop_signal{0};
+
+extern "C" void on_stop_signal(int signal) {
+  if (stop_signal.load() != 0)
+    std::_Exit(128 + signal);  // a second signal: stop now, without a checkpoint
+  stop_signal.store(signal);
+}
+
+struct TrainArgs {
+  std::string file;
+  std::vector<std::string> overrides;
+  std::string out;
+  std::string resume;
+  bool overwrite = false;
+  bool quiet = false;
+};
+
+int train(const TrainArgs& a) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> all = a.overrides;
+  std::optional<fs::path> path;
+  if (!a.file.empty() && a.file.find('=') != std::string::npos) {
+    all.insert(all.begin(), a.file);
+  } else if (!a.file.empty()) {
+    path = a.file;
+  }
+  const bool resuming = !a.resume.empty();
+  if (resuming) {
+    if (path)
+      throw Error("--resume takes the run folder, not a config file ('" + path->string() + "')");
+    if (!a.out.empty() || a.overwrite)
+      throw Error("--resume continues in its own folder: --out and --overwrite do not apply");
+    for (const auto& o : all) {
+      if (o.rfind("train.total_steps=", 0) != 0) {
+        throw Error("--resume: override '" + o +
+                    "' would change the run; only train.total_steps may change on resume");
+      }
+    }
+    path = fs::path(a.resume) / "config.yaml";
+    if (!fs::exists(*path))
+      throw Error(a.resume + ": not a run folder (no config.yaml)");
+  }
+  ConfigNode root = load_run_config(path, all);
+  const Registry registry(Registry::default_search_path(config_plugin_path(root)));
+  RunComponents run = resolve_run(root, registry);
+  TrainOptions::from_config(root);  // cross-key checks before anything is written
+  const fs::path dir =
+      resuming
+          ? fs::path(a.resume)
+          : prepare_run_dir(root, a.out.empty() ? std::nullopt : std::optional<fs::path>(a.out),
+                            a.overwrite);
+  // On a terminal, one progress line rewritten in place (events print above it); in a log file
+  // (CI, clusters), a plain line every train.log_every_seconds.
+  const bool terminal = ::isatty(STDERR_FILENO) == 1;
+  auto line_open = std::make_shared<bool>(false);
+  std::function<void(const std::string&)> log;
+  if (!a.quiet) {
+    log = [terminal, line_open](const std::string& line) {
+      if (terminal && *line_open) {
+        fmt::print(stderr, "\r\033[K");
+        *line_open = false;
+      }
+      fmt::print(stderr, "{}\n", line);
+    };
+  }
+  Trainer trainer(root, run, dir, log, &registry);
+  if (resuming) {
+    trainer.resume(checkpoint_path(dir));
+    if (log)
+      log(fmt::format("resuming {} from its checkpoint", dir.string()));
+  }
+  if (!a.quiet && terminal) {
+    trainer.set_progress(
+        [line_open](const TrainProgress& p) {
+          fmt::print(stderr, "\r\033[K{}", format_progress(p));
+          std::fflush(stderr);
+          *line_open = true;
+        },
+        0.5);
+  }
+  trainer.set_stop_flag(&stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  const TrainSummary summary = trainer.run();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (*line_open)
+    fmt::print(stderr, "\n");
+  if (summary.interrupted) {
+    fmt::print("run folder: {}\ninterrupted_at_step: {}\n", dir.string(), summary.total_steps);
+    return 128 + stop_signal.load();
+  }
+  if (!summary.grid.points.empty()) {
+    fmt::print("evaluation over the context grid ({} episodes per point):\n",
+               TrainOptions::from_config(root).eval_grid_episodes);
+    print_grid_table(run.context_space, summary.grid);
+  }
+  fmt::print("run folder: {}\nfinal_eval_return: {:.2f}\n", dir.string(),
+             summary.evaluations.back().mean());
+  if (!summary.grid.points.empty()) {
+    fmt::print("in_dist_return: {}\nood_return: {}\n", format_return(summary.in_dist_return),
+               format_return(summary.ood_return));
+  }
+  fmt::print("wall_seconds: {:.1f}\n", summary.wall_seconds);
+  return 0;
+}
+
 const RegisterCommand command{
     "train", "Train an agent from a config (the embedded default when none is given)",
     [](CLI::App& app) -> Action {
-      auto file = std::make_shared<std::string>();
-      auto overrides = std::make_shared<std::vector<std::string>>();
-      auto out = std::make_shared<std::string>();
-      auto overwrite = std::make_shared<bool>(false);
-      auto quiet = std::make_shared<bool>(false);
-      app.add_option("config", *file, "Config file (YAML)");
-      app.add_option("overrides", *overrides, "Dotted overrides such as agent.lr=1e-3");
-      app.add_option("--out", *out, "Run folder (default runs/<name>/seed<seed>)");
-      app.add_flag("--overwrite", *overwrite, "Replace a run already in the folder");
-      app.add_flag("--quiet", *quiet, "No progress lines");
-      return [=]() -> int {
-        std::vector<std::string> all = *overrides;
-        std::optional<std::filesystem::path> path;
-        if (!file->empty() && file->find('=') != std::string::npos) {
-          all.insert(all.begin(), *file);
-        } else if (!file->empty()) {
-          path = *file;
-        }
-        ConfigNode root = load_run_config(path, all);
-        const Registry registry(Registry::default_search_path(config_plugin_path(root)));
-        RunComponents run = resolve_run(root, registry);
-        TrainOptions::from_config(root);  // cross-key checks before anything is written
-        const auto dir = prepare_run_dir(
-            root, out->empty() ? std::nullopt : std::optional<std::filesystem::path>(*out),
-            *overwrite);
-        std::function<void(const std::string&)> log;
-        if (!*quiet)
-          log = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
-        Trainer trainer(root, run, dir, log, &registry);
-        const TrainSummary summary = trainer.run();
-        fmt::print("run folder: {}\nfinal_eval_return: {:.2f}\nwall_seconds: {:.1f}\n",
-                   dir.string(), summary.evaluations.back().mean(), summary.wall_seconds);
-        return 0;
-      };
+      auto a = std::make_shared<TrainArgs>();
+      app.add_option("config", a->file, "Config file (YAML)");
+      app.add_option("overrides", a->overrides, "Dotted overrides such as agent.lr=1e-3");
+      app.add_option("--out", a->out, "Run folder (default runs/<name>/seed<seed>)");
+      app.add_option("--resume", a->resume,
+                     "Continue the run in this folder from its checkpoint (only "
+                     "train.total_steps=N may be overridden)");
+      app.add_flag("--overwrite", a->overwrite, "Replace a run already in the folder");
+      app.add_flag("--quiet", a->quiet, "No progress lines");
+      return [a]() -> int { return train(*a); };
     }};
 
 }  // namespace

@@ -37,6 +37,20 @@ std::string json_string(const std::string& text) {
   return out + "\"";
 }
 
+}  // namespace
+
+// "1h02m", "3m05s", "42s".
+std::string format_duration(double seconds) {
+  const auto s = static_cast<long long>(std::max(0.0, seconds) + 0.5);
+  if (s >= 3600)
+    return fmt::format("{}h{:02d}m", s / 3600, static_cast<int>((s % 3600) / 60));
+  if (s >= 60)
+    return fmt::format("{}m{:02d}s", s / 60, static_cast<int>(s % 60));
+  return fmt::format("{}s", s);
+}
+
+namespace {
+
 std::string json_number(double v) {
   return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null";
 }
@@ -53,6 +67,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.buffer_capacity = train.integer("buffer_capacity");
   o.updates_per_step = static_cast<int>(train.integer("updates_per_step"));
   o.eval_every = train.integer("eval_every");
+  o.checkpoint_every = train.integer("checkpoint_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
   o.eval_grid = train.string("eval_grid");
   o.eval_grid_episodes = static_cast<int>(train.integer("eval_grid_episodes"));
@@ -137,8 +152,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   context_rng_ = Rng::derive(seed, "contexts");
   encoder_rng_ = Rng::derive(seed, "encoder");
   latent_rng_ = Rng::derive(seed, "latents");
-  run_.env->seed(env_rng_.next_u64());
-  run_.eval_env->seed(Rng::derive(seed, "eval-env").next_u64());
+  eval_seed_ = Rng::derive(seed, "eval-env").next_u64();
   Rng eval_contexts = Rng::derive(seed, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i) {
     eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
@@ -201,7 +215,10 @@ bool Trainer::in_warmup() const {
 void Trainer::start_episode() {
   context_ = run_.sampler->sample(context_rng_);
   run_.env->set_context(context_);
+  // A seed per episode from the saved stream: a resumed run resets as the uninterrupted one.
+  run_.env->seed(env_rng_.next_u64());
   run_.env->reset(observation_);
+  episode_open_ = true;
   const std::int64_t id = buffer_.begin_episode(context_, run_.sampler->probability(context_));
   if (window_ > 0) {
     if (cache_.empty())
@@ -508,6 +525,8 @@ void Trainer::grow_window() {
   ++encoder_version_;
   below_bound_ = 0;
   warned_window_ = false;
+  // The run's config records the window its encoder now has (a resume rebuilds it so).
+  write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
   if (log_)
     log_(fmt::format("step {}: encoder rebuilt with a window of k = {}", step_, window_));
   pretrain_encoder(options_.encoder_pretrain_steps);
@@ -517,6 +536,7 @@ void Trainer::finish_episode() {
   run_.sampler->observe(context_, episode_return_);
   last_return_ = episode_return_;
   buffer_.end_episode();
+  episode_open_ = false;
   ++episodes_;
   if (learning_ && trainable_encoder_ && options_.encoder_updates > 0) {
     update_encoder(options_.encoder_updates, beta_at(step_));
@@ -609,6 +629,8 @@ EvalResult Trainer::evaluate() {
   StepResult r;
   std::vector<float> action(action_.size());
   Rng unused(0);  // deterministic actions and z = the mean draw nothing
+  // The same resets at every evaluation: they compare, and a resumed run evaluates alike.
+  run_.eval_env->seed(eval_seed_);
   for (const Context& c : eval_contexts_) {
     run_.eval_env->set_context(c);
     run_.eval_env->reset(obs);
@@ -629,22 +651,71 @@ EvalResult Trainer::evaluate() {
   return result;
 }
 
-void Trainer::log_progress(double now) {
+void Trainer::set_progress(std::function<void(const TrainProgress&)> report,
+                           double interval_seconds) {
+  progress_ = std::move(report);
+  progress_interval_ = interval_seconds;
+}
+
+std::string format_progress(const TrainProgress& p) {
   std::string line =
-      fmt::format("step {}/{} ({:.0f}%): {:.0f} steps/s, {} episodes, last return {:.1f}", step_,
-                  options_.total_steps, 100.0 * step_ / options_.total_steps, step_ / now,
-                  episodes_, last_return_);
-  if (std::isfinite(mi_estimate_))
-    line +=
-        fmt::format(", I(C;Z) {:.2f}/{:.2f} nats, beta {:.3g}", mi_estimate_, fano_bound_, beta_);
-  log_(line);
+      fmt::format("step {}/{} ({:.0f}%): {:.0f} steps/s, {:.0f} updates/s", p.step, p.total_steps,
+                  100.0 * p.step / p.total_steps, p.steps_per_second, p.updates_per_second);
+  if (p.step < p.total_steps)
+    line += ", ETA " + format_duration(p.eta_seconds);
+  line += fmt::format(", {} episodes", p.episodes);
+  if (std::isfinite(p.last_return))
+    line += fmt::format(", return {:.1f}", p.last_return);
+  if (std::isfinite(p.mi_estimate))
+    line += fmt::format(", I(C;Z) {:.2f} / Fano {:.2f} nats", p.mi_estimate, p.fano_bound);
+  return line;
+}
+
+void Trainer::report_progress(double now) {
+  TrainProgress p;
+  p.step = step_;
+  p.total_steps = options_.total_steps;
+  p.episodes = episodes_;
+  p.elapsed_seconds = now;
+  const double interval = now - last_log_time_;
+  if (interval > 0) {
+    p.steps_per_second = static_cast<double>(step_ - progress_step_) / interval;
+    p.updates_per_second = static_cast<double>(summary_.updates - progress_updates_) / interval;
+  }
+  // ETA from the whole run's average rate: steadier than the last interval's.
+  const double average = now > 0 ? static_cast<double>(step_) / now : 0.0;
+  p.eta_seconds = average > 0 ? static_cast<double>(options_.total_steps - step_) / average : 0.0;
+  p.last_return = last_return_;
+  p.mi_estimate = mi_estimate_;
+  p.fano_bound = fano_bound_;
+  p.beta = beta_;
+  last_log_time_ = now;
+  progress_step_ = step_;
+  progress_updates_ = summary_.updates;
+  if (progress_)
+    progress_(p);
+  else if (log_)
+    log_(format_progress(p));
 }
 
 TrainSummary Trainer::run() {
+  if (resumed_) {
+    // Rows written after the checkpoint are replayed by this run: cut them off.
+    std::error_code ec;
+    fs::resize_file(dir_ / "metrics.csv", metrics_bytes_, ec);
+    if (ec)
+      throw Error((dir_ / "metrics.csv").string() + ": cannot truncate: " + ec.message());
+  }
   write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
-  start_ = std::chrono::steady_clock::now();
-  start_episode();
+  start_ = std::chrono::steady_clock::now() -
+           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+               std::chrono::duration<double>(elapsed_offset_));
+  checkpoint_every_ = options_.checkpoint_every;
+  if (checkpoint_every_ > 0 && !resumed_)
+    next_checkpoint_ = checkpoint_every_;
   while (step_ < options_.total_steps) {
+    if (!episode_open_)
+      start_episode();
     collect_step();
     if (result_.done())
       finish_episode();
@@ -652,8 +723,6 @@ TrainSummary Trainer::run() {
       end_warmup();
     if (learning_)
       update_agent();
-    if (result_.done() && step_ < options_.total_steps)
-      start_episode();
     const double now =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (options_.eval_every > 0 && step_ % options_.eval_every == 0 &&
@@ -664,16 +733,36 @@ TrainSummary Trainer::run() {
                          summary_.evaluations.back().mean()));
       }
     }
-    if (log_ && now - last_log_time_ >= options_.log_every_seconds) {
-      last_log_time_ = now;
-      log_progress(now);
+    const double interval = progress_ ? progress_interval_ : options_.log_every_seconds;
+    if ((progress_ || log_) && now - last_log_time_ >= interval)
+      report_progress(now);
+    if (!episode_open_) {
+      if (stop_ != nullptr && stop_->load() != 0) {
+        write_checkpoint();
+        summary_.interrupted = true;
+        summary_.total_steps = step_;
+        summary_.episodes = episodes_;
+        if (log_) {
+          log_(
+              fmt::format("interrupted at step {}: checkpoint written to {}; continue with "
+                          "`bcpo train --resume {}`",
+                          step_, checkpoint_path(dir_).string(), dir_.string()));
+        }
+        return summary_;
+      }
+      maybe_checkpoint();
     }
   }
-  if (!result_.done()) {
+  if (episode_open_) {
     // The budget ended mid-episode: keep the partial episode, without a row.
     buffer_.end_episode();
+    episode_open_ = false;
   }
   flush_rows(true);
+  if (progress_) {
+    report_progress(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+  }
   summary_.evaluations.push_back(evaluate());
   summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
   summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
@@ -683,6 +772,7 @@ TrainSummary Trainer::run() {
         evaluate_grid(*run_.eval_env, *run_.agent, run_.encoder.get(), run_.context_space,
                       make_context_grid(run_.context_space, options_.eval_grid),
                       options_.eval_grid_episodes, seed);
+    summary_.grid = grid;
     summary_.in_dist_return = grid.in_dist_return;
     summary_.ood_return = grid.ood_return;
     write_eval_csv(dir_ / "eval.csv", run_.context_space, grid);
@@ -693,6 +783,7 @@ TrainSummary Trainer::run() {
   summary_.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
+  write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
   write_summary();
   if (log_) {
     log_(fmt::format("done: {} steps in {:.1f} s; final evaluation return {:.1f} over {} episodes",
@@ -700,6 +791,17 @@ TrainSummary Trainer::run() {
                      summary_.evaluations.back().returns.size()));
   }
   return summary_;
+}
+
+void Trainer::maybe_checkpoint() {
+  if (checkpoint_every_ <= 0 || step_ < next_checkpoint_ || step_ >= options_.total_steps)
+    return;
+  // Rows still waiting for their header cannot be replayed after a resume: wait for it.
+  if (!header_written_)
+    return;
+  write_checkpoint();
+  while (next_checkpoint_ <= step_)
+    next_checkpoint_ += checkpoint_every_;
 }
 
 void Trainer::write_summary() const {

@@ -149,3 +149,21 @@ TEST_CASE("write_file replaces a file atomically and leaves no temporary behind"
   CHECK_THAT(error_of([&] { reader.integer("pi"); }), Contains("'pi' is float64, expected int64"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("bytes records round trip any content, and a wrong type is refused by name") {
+  std::string blob(
+      "state\0with\xff"
+      "bytes",
+      16);
+  bcpo::nn::ArchiveWriter writer;
+  writer.add_bytes("agent", blob);
+  writer.add_bytes("empty", "");
+  writer.add_integer("count", 3);
+  std::stringstream stream;
+  writer.write(stream);
+  const auto reader = bcpo::nn::ArchiveReader::read(stream, "test");
+  CHECK(reader.bytes("agent") == blob);
+  CHECK(reader.bytes("empty").empty());
+  CHECK_THROWS_WITH(reader.bytes("count"), Contains("'count' is int64, expected bytes"));
+  CHECK_THROWS_WITH(reader.bytes("missing"), Contains("missing record 'missing'"));
+}

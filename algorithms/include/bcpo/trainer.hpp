@@ -27,6 +27,7 @@
 //
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
 // episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv.
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <filesystem>
@@ -38,6 +39,7 @@
 #include <vector>
 
 #include "bcpo/contextual_policy.hpp"
+#include "bcpo/evaluation.hpp"
 #include "bcpo/replay.hpp"
 #include "bcpo/run_config.hpp"
 
@@ -51,6 +53,7 @@ struct TrainOptions {
   std::int64_t buffer_capacity = 500000;
   int updates_per_step = 1;
   std::int64_t eval_every = 5000;
+  std::int64_t checkpoint_every = 0;
   int eval_episodes = 10;
   std::string eval_grid = "ood";
   int eval_grid_episodes = 3;
@@ -91,7 +94,20 @@ struct TrainSummary {
   double wall_seconds = 0;
   double in_dist_return = 0;  // NaN when the grid evaluation is off or has no such point
   double ood_return = 0;
+  bool interrupted = false;             // stopped by the stop flag, after a checkpoint
+  std::int64_t resumed_from_step = -1;  // -1 when the run started fresh
   std::vector<EvalResult> evaluations;  // the last one is the final evaluation
+  GridSummary grid;                     // the final grid evaluation (empty when off)
+};
+
+// What a progress report carries (rates over the interval since the previous report).
+struct TrainProgress {
+  std::int64_t step = 0, total_steps = 0, episodes = 0;
+  double elapsed_seconds = 0, steps_per_second = 0, updates_per_second = 0, eta_seconds = 0;
+  double last_return = 0;  // of the last complete episode (NaN before the first)
+  double mi_estimate = 0;  // NaN without a trainable encoder
+  double fano_bound = 0;
+  double beta = 0;
 };
 
 class Trainer {
@@ -101,6 +117,17 @@ class Trainer {
   Trainer(ConfigNode resolved, RunComponents run, std::filesystem::path run_dir,
           std::function<void(const std::string&)> log, const Registry* registry = nullptr);
   TrainSummary run();
+
+  // Restores the state of `checkpoint` (a file written by this trainer) before run(), which then
+  // continues where the checkpointed run was. Throws bcpo::Error naming the file and the reason
+  // (corrupted, truncated, another config or other shapes) before anything is changed on disk.
+  void resume(const std::filesystem::path& checkpoint);
+  // run() checks this flag at every step; once it is set, the run finishes its episode, writes a
+  // checkpoint and returns with TrainSummary::interrupted.
+  void set_stop_flag(const std::atomic<int>* flag) { stop_ = flag; }
+  // Calls `report` every `interval_seconds` of training (and once at the end); without it the
+  // progress goes to `log` every train.log_every_seconds as a plain line.
+  void set_progress(std::function<void(const TrainProgress&)> report, double interval_seconds);
 
   // The beta of the encoder updates at environment step `step`.
   double beta_at(std::int64_t step) const;
@@ -123,7 +150,9 @@ class Trainer {
   void write_metrics_row();
   void flush_rows(bool final);
   void write_summary() const;
-  void log_progress(double now);
+  void report_progress(double now);
+  void write_checkpoint();
+  void maybe_checkpoint();
 
   struct CachedLatent {
     std::int64_t version = -1;  // encoder version of the entry; -1: never encoded
@@ -197,8 +226,29 @@ class Trainer {
   double last_row_time_ = 0;
   std::int64_t last_row_step_ = 0;
   double last_log_time_ = 0;
+  // Checkpoints: at the first episode end at or after each multiple of checkpoint_every, at a
+  // stop request and at the end (checkpoint.bcpo in the run folder).
+  std::int64_t checkpoint_every_ = 0, next_checkpoint_ = 0;
+  const std::atomic<int>* stop_ = nullptr;
+  bool episode_open_ = false;
+  bool resumed_ = false;
+  double elapsed_offset_ = 0;         // wall seconds of the run before it was resumed
+  std::uintmax_t metrics_bytes_ = 0;  // metrics.csv size at the checkpoint
+  std::uint64_t eval_seed_ = 0;
+  std::function<void(const TrainProgress&)> progress_;
+  double progress_interval_ = 0;
+  std::int64_t progress_step_ = 0, progress_updates_ = 0;
   std::chrono::steady_clock::time_point start_;
 };
+
+// One line: steps, percent, rates, ETA, the last return and the I(C;Z) estimate.
+std::string format_progress(const TrainProgress& progress);
+std::string format_duration(double seconds);
+
+// The checkpoint file of a run folder.
+inline std::filesystem::path checkpoint_path(const std::filesystem::path& run_dir) {
+  return run_dir / "checkpoint.bcpo";
+}
 
 // runs/<name>/seed<seed> (or `out` when given); refuses a folder that already holds a run
 // unless `overwrite`.

@@ -20,7 +20,8 @@ static_assert(std::endian::native == std::endian::little, "archives are little-e
 namespace {
 
 constexpr char kMagic[8] = {'B', 'C', 'P', 'O', 'A', 'R', 'C', 'H'};
-constexpr std::uint8_t kFloat32 = kFloat32Record, kFloat64 = kFloat64Record, kInt64 = kInt64Record;
+constexpr std::uint8_t kFloat32 = kFloat32Record, kFloat64 = kFloat64Record, kInt64 = kInt64Record,
+                       kBytes = kBytesRecord;
 
 const char* type_name(std::uint8_t t) {
   switch (t) {
@@ -30,12 +31,14 @@ const char* type_name(std::uint8_t t) {
       return "float64";
     case kInt64:
       return "int64";
+    case kBytes:
+      return "bytes";
   }
   return "unknown";
 }
 
 std::size_t type_size(std::uint8_t t) {
-  return t == kFloat32 ? 4 : 8;
+  return t == kBytes ? 1 : t == kFloat32 ? 4 : 8;
 }
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
@@ -85,6 +88,11 @@ void ArchiveWriter::add(const std::string& name, const Matrix<double>& value) {
 void ArchiveWriter::add_integer(const std::string& name, std::int64_t value) {
   Record r{kInt64, 1, 1, std::vector<char>(8)};
   std::memcpy(r.bytes.data(), &value, 8);
+  put(name, std::move(r));
+}
+
+void ArchiveWriter::add_bytes(const std::string& name, const std::string& bytes) {
+  Record r{kBytes, bytes.size(), 1, std::vector<char>(bytes.begin(), bytes.end())};
   put(name, std::move(r));
 }
 
@@ -185,10 +193,12 @@ ArchiveReader ArchiveReader::read(std::istream& in, const std::string& source) {
     std::memcpy(&r.rows, d.data() + pos + 1, 8);
     std::memcpy(&r.cols, d.data() + pos + 9, 8);
     pos += 17;
-    if (r.type != kFloat32 && r.type != kFloat64 && r.type != kInt64) {
+    if (r.type != kFloat32 && r.type != kFloat64 && r.type != kInt64 && r.type != kBytes) {
       fail("corrupted: record '" + name + "' has unknown type " + std::to_string(r.type));
     }
-    if (r.rows > (1ULL << 32) || r.cols > (1ULL << 32)) {
+    // At most 2^40 elements (no overflow below), bytes records one column.
+    if (r.cols > (1ULL << 32) || (r.cols != 0 && r.rows > (1ULL << 40) / r.cols) ||
+        (r.type == kBytes && r.cols != 1)) {
       fail("corrupted: record '" + name + "' has an impossible shape");
     }
     const std::size_t bytes = r.rows * r.cols * type_size(r.type);
@@ -276,6 +286,17 @@ std::int64_t ArchiveReader::integer(const std::string& name) const {
   std::int64_t v = 0;
   std::memcpy(&v, data_.data() + records_.at(name).offset, 8);
   return v;
+}
+
+std::string ArchiveReader::bytes(const std::string& name) const {
+  const auto it = records_.find(name);
+  if (it == records_.end())
+    throw Error(source_ + ": missing record '" + name + "'");
+  if (it->second.type != kBytes) {
+    throw Error(source_ + ": record '" + name + "' is " + type_name(it->second.type) +
+                ", expected bytes");
+  }
+  return std::string(data_.data() + it->second.offset, it->second.rows);
 }
 
 double ArchiveReader::number(const std::string& name) const {

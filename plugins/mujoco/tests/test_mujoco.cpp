@@ -263,7 +263,7 @@ TEST_CASE("mujoco: hopper reward and termination on constructed states", "[mujoc
   CHECK(env.healthy());
 }
 
-TEST_CASE("mujoco: healthy reward only while healthy; terminate_when_unhealthy false", "[mujoco]") {
+TEST_CASE("mujoco: healthy reward only while healthy, terminate_when_unhealthy false", "[mujoco]") {
   auto env = make_with("hopper", "terminate_when_unhealthy: false\nhealthy_reward: 2.5\n");
   Eigen::VectorXf obs;
   env->reset(obs);
@@ -294,7 +294,7 @@ TEST_CASE("mujoco: healthy reward only while healthy; terminate_when_unhealthy f
   CHECK_FALSE(walker.healthy());
 }
 
-TEST_CASE("mujoco: halfcheetah never terminates; control cost of a known action", "[mujoco]") {
+TEST_CASE("mujoco: halfcheetah never terminates, control cost of a known action", "[mujoco]") {
   auto env = make_with("halfcheetah", "max_steps: 30\n");
   Eigen::VectorXf obs;
   env->reset(obs);

@@ -2,7 +2,8 @@
 // A versioned binary archive of named tensors and scalars, for parameters, optimizer states and
 // checkpoints. Layout (little-endian):
 //   "BCPOARCH" | u32 format version | u32 record count |
-//   records: u32 name length, name, u8 type (1 f32, 2 f64, 3 i64), u64 rows, u64 cols, data |
+//   records: u32 name length, name, u8 type (1 f32, 2 f64, 3 i64, 4 bytes), u64 rows, u64 cols,
+//   data |
 //   u64 FNV-1a checksum of every byte before it.
 // Reading checks the magic, the version, every record's bounds and the checksum before anything
 // is used; loading into parameters checks every name and shape before the first copy, so a bad
@@ -24,6 +25,8 @@ inline constexpr std::uint32_t kArchiveFormatVersion = 1;
 inline constexpr std::uint8_t kFloat32Record = 1;
 inline constexpr std::uint8_t kFloat64Record = 2;
 inline constexpr std::uint8_t kInt64Record = 3;
+// Opaque bytes (rows = the byte count, cols = 1): a component's own saved state in a checkpoint.
+inline constexpr std::uint8_t kBytesRecord = 4;
 
 class BCPO_API ArchiveWriter {
  public:
@@ -31,6 +34,7 @@ class BCPO_API ArchiveWriter {
   void add(const std::string& name, const Matrix<double>& value);
   void add_integer(const std::string& name, std::int64_t value);
   void add_number(const std::string& name, double value);
+  void add_bytes(const std::string& name, const std::string& bytes);
   void write(std::ostream& out) const;
   // Writes to a temporary file beside `path`, flushes it to disk, then renames it over `path`:
   // a crash leaves the old file or the new one, never half of one.
@@ -64,6 +68,7 @@ class BCPO_API ArchiveReader {
                     Eigen::Index cols) const;
   std::int64_t integer(const std::string& name) const;
   double number(const std::string& name) const;
+  std::string bytes(const std::string& name) const;
   // Rows and columns of a stored tensor (for records whose size the reader does not know in
   // advance, such as replay episodes); throws when it is missing.
   std::pair<Eigen::Index, Eigen::Index> shape(const std::string& name) const;

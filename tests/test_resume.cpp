@@ -1,0 +1,237 @@
+// Checkpoints and `bcpo train --resume`: an interrupted run (SIGTERM, SIGKILL) resumed from its
+// checkpoint ends with the very parameters of an uninterrupted run; damaged checkpoints and
+// checkpoints of another config are refused without touching the run folder.
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using Catch::Matchers::Contains;
+namespace fs = std::filesystem;
+
+extern char** environ;
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string command = "'" BCPO_EXE "' " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  Result r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
+    r.output += buffer.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// Starts `bcpo args` in the background (output to `log`); returns its pid.
+pid_t start(const std::string& args, const fs::path& log) {
+  const std::string command = "exec '" BCPO_EXE "' " + args + " >'" + log.string() + "' 2>&1";
+  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
+  pid_t pid = -1;
+  REQUIRE(::posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) == 0);
+  return pid;
+}
+
+int wait_exit(pid_t pid, bool* signaled = nullptr) {
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  if (signaled)
+    *signaled = WIFSIGNALED(status);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// Waits until `file` exists (the first checkpoint), or the process ended, or 60 s passed.
+bool wait_for(const fs::path& file, pid_t pid) {
+  for (int i = 0; i < 6000; ++i) {
+    if (fs::exists(file))
+      return true;
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid)
+      return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("bcpo_resume_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+// metrics.csv without the wall-clock column (steps_per_second).
+std::string metrics_without_timing(const fs::path& path) {
+  std::stringstream in(read(path));
+  std::string line, out;
+  std::size_t timing = std::string::npos;
+  bool header = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ','))
+      cells.push_back(cell);
+    if (header) {
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        if (cells[i] == "steps_per_second")
+          timing = i;
+      }
+      header = false;
+    }
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      if (i != timing)
+        out += cells[i] + ",";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+// BCPO (kl) on the native CartPole with two varied features, small networks, checkpoints every
+// 400 steps: long enough to be interrupted, short enough for a unit test.
+const std::string kRun = "train " BCPO_SOURCE_DIR
+                         "/configs/cartpole_sac.yaml"
+                         " 'context.train={pole_mass: [0.075, 0.2], cart_mass: [0.75, 2.0]}'"
+                         " agent.actor_hidden=[64,64] agent.critic_hidden=[64,64]"
+                         " encoder.name=kl encoder.hidden=[32,32] train.encoder_batch_size=32"
+                         " train.encoder_pretrain_steps=20 train.encoder_updates=5"
+                         " train.total_steps=4000 train.warmup_steps=300 train.batch_size=64"
+                         " train.eval_every=1000 train.eval_episodes=2 train.eval_grid_episodes=1"
+                         " train.checkpoint_every=400 --quiet";
+
+void check_same_run(const fs::path& a, const fs::path& b) {
+  CHECK(read(a / "model" / "agent.state") == read(b / "model" / "agent.state"));
+  CHECK(read(a / "model" / "encoder.state") == read(b / "model" / "encoder.state"));
+  CHECK(metrics_without_timing(a / "metrics.csv") == metrics_without_timing(b / "metrics.csv"));
+  CHECK(read(a / "eval.csv") == read(b / "eval.csv"));
+}
+
+}  // namespace
+
+TEST_CASE(
+    "resume: SIGTERM checkpoints and exits, and the resumed run ends as an uninterrupted one") {
+  const fs::path whole = temp_dir("whole"), cut = temp_dir("sigterm");
+  const Result reference = run(kRun + " --out '" + whole.string() + "'");
+  INFO(reference.output);
+  REQUIRE(reference.exit_code == 0);
+  CHECK(fs::exists(whole / "checkpoint.bcpo"));  // the final checkpoint
+
+  fs::create_directories(cut);
+  const pid_t pid = start(kRun + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  ::kill(pid, SIGTERM);
+  const int code = wait_exit(pid);
+  INFO(read(cut / "log.txt"));
+  REQUIRE(code == 128 + SIGTERM);
+  CHECK_THAT(read(cut / "log.txt"), Contains("interrupted_at_step:"));
+  CHECK_FALSE(fs::exists(cut / "model"));
+
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+}
+
+TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exactly") {
+  const fs::path whole = temp_dir("whole2"), cut = temp_dir("sigkill");
+  REQUIRE(run(kRun + " --out '" + whole.string() + "'").exit_code == 0);
+  fs::create_directories(cut);
+  const pid_t pid = start(kRun + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // past the checkpoint
+  ::kill(pid, SIGKILL);
+  bool signaled = false;
+  wait_exit(pid, &signaled);
+  REQUIRE(signaled);  // killed before it finished: this test needs the run to be cut
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+}
+
+TEST_CASE("resume: damaged checkpoints and checkpoints of another config are refused") {
+  const fs::path dir = temp_dir("damaged");
+  const std::string short_run = kRun + " train.total_steps=1200";
+  REQUIRE(run(short_run + " --out '" + dir.string() + "'").exit_code == 0);
+  const fs::path checkpoint = dir / "checkpoint.bcpo";
+  const std::string good = read(checkpoint);
+  const std::string metrics = read(dir / "metrics.csv");
+  const auto write = [&](const std::string& bytes) {
+    std::ofstream out(checkpoint, std::ios::binary | std::ios::trunc);
+    out << bytes;
+  };
+
+  SECTION("a flipped byte") {
+    std::string bad = good;
+    bad[bad.size() / 2] ^= 0x5a;
+    write(bad);
+    const Result r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("checkpoint.bcpo") && Contains("corrupted"));
+  }
+  SECTION("a truncated file") {
+    write(good.substr(0, good.size() / 3));
+    const Result r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("checkpoint.bcpo") && Contains("truncated"));
+  }
+  SECTION("another config") {
+    // The checkpoint of a run with other network shapes, put into this run's folder.
+    const fs::path other = temp_dir("other");
+    REQUIRE(
+        run(short_run + " agent.critic_hidden=[32,32] --out '" + other.string() + "'").exit_code ==
+        0);
+    fs::copy_file(other / "checkpoint.bcpo", checkpoint, fs::copy_options::overwrite_existing);
+    const Result r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("checkpoint.bcpo") && Contains("another config") &&
+                             Contains("critic_hidden"));
+  }
+  SECTION("an override that would change the run") {
+    const Result r = run("train --resume '" + dir.string() + "' agent.lr=1e-2 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("agent.lr=1e-2") && Contains("only train.total_steps"));
+  }
+  // Nothing in the folder changed.
+  CHECK(read(dir / "metrics.csv") == metrics);
+}
+
+TEST_CASE("resume: a finished run is extended with a larger budget") {
+  const fs::path dir = temp_dir("extend");
+  REQUIRE(run(kRun + " train.total_steps=1200 --out '" + dir.string() + "'").exit_code == 0);
+  const Result r = run("train --resume '" + dir.string() + "' train.total_steps=1600 --quiet");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(read(dir / "summary.json"), Contains("\"total_steps\": 1600"));
+  const Result none = run("train --resume '" + temp_dir("missing").string() + "' --quiet");
+  CHECK(none.exit_code == 1);
+  CHECK_THAT(none.output, Contains("not a run folder"));
+}
