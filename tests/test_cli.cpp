@@ -1,6 +1,8 @@
 // The `bcpo` program as a user runs it: exit codes and messages.
 #include <catch2/catch.hpp>
 
+#include "run_command.hpp"
+
 #include <sys/wait.h>
 
 #include <array>
@@ -13,22 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
+using Result = bcpo::test::CommandResult;
 
 Result run(const std::string& args, const std::string& env = "") {
-  const std::string command = env + " '" BCPO_EXE "' " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  Result r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return bcpo::test::run_command(env + " '" BCPO_EXE "' " + args);
 }
 
 fs::path write_temp(const std::string& name, const std::string& text) {

@@ -2,6 +2,8 @@
 // `bcpo eval` / `bcpo embed` commands on a model folder written with save_run_model.
 #include <catch2/catch.hpp>
 
+#include "run_command.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -60,29 +62,14 @@ std::string grid_error(const bcpo::ContextSpace& space, const std::string& grid)
   return "(no error)";
 }
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = bcpo::test::CommandResult;
 
 Result run_cli(const std::string& args) {
-  const std::string command = "'" BCPO_EXE "' " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  Result r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return bcpo::test::run_command("'" BCPO_EXE "' " + args);
 }
 
 std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return bcpo::test::read_file(p);
 }
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& p) {

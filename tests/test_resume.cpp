@@ -3,6 +3,8 @@
 // checkpoints of another config are refused without touching the run folder.
 #include <catch2/catch.hpp>
 
+#include "run_command.hpp"
+
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -25,22 +27,10 @@ extern char** environ;
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = bcpo::test::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string command = "'" BCPO_EXE "' " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  Result r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return bcpo::test::run_command("'" BCPO_EXE "' " + args);
 }
 
 // Starts `bcpo args` in the background (output to `log`); returns its pid.
@@ -74,10 +64,7 @@ bool wait_for(const fs::path& file, pid_t pid) {
 }
 
 std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return bcpo::test::read_file(p);
 }
 
 fs::path temp_dir(const std::string& name) {

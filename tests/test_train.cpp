@@ -1,6 +1,8 @@
 // `bcpo train` end to end on short runs: the run folder, determinism, and refusals.
 #include <catch2/catch.hpp>
 
+#include "run_command.hpp"
+
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -17,29 +19,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = bcpo::test::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string command = "'" BCPO_EXE "' " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  Result r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return bcpo::test::run_command("'" BCPO_EXE "' " + args);
 }
 
 std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return bcpo::test::read_file(p);
 }
 
 fs::path temp_dir(const std::string& name) {

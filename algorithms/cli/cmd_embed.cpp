@@ -58,7 +58,6 @@ int run_embed(const EmbedOptions& o) {
   std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(o.episodes));
   for (auto& s : episode_seeds)
     s = rng.next_u64();
-  Rng act_rng = rng.split();
 
   std::string text;
   for (const ContextFeature& f : space.features())
@@ -68,36 +67,13 @@ int run_embed(const EmbedOptions& o) {
     text += fmt::format(",z{}", i);
   text += '\n';
 
-  Eigen::VectorXf observation;
-  StepResult result;
-  std::vector<float> action(static_cast<std::size_t>(action_dim));
-  const long long step_limit =
-      info.max_steps > 0 ? static_cast<long long>(info.max_steps) + 1 : 100'000'000LL;
+  PolicyEpisodes runner(env, policy);
   std::size_t rows = 0;
   for (const GridPoint& point : grid) {
     for (std::size_t e = 0; e < episode_seeds.size(); ++e) {
-      env.set_context(point.context);
-      env.seed(episode_seeds[e]);
-      env.reset(observation);
-      policy.begin(point.context, /*sample=*/false, act_rng);
       // A window encoder's z is final once its window is full (or the episode ended first);
       // a window-free one's is known at the start.
-      for (long long t = 0; policy.steps_recorded() < policy.window_length(); ++t) {
-        if (t >= step_limit) {
-          throw Error(fmt::format("embed: the {} env ran {} steps without ending an episode",
-                                  info.task, t));
-        }
-        const std::span<const float> obs(observation.data(),
-                                         static_cast<std::size_t>(observation.size()));
-        policy.act(obs, /*deterministic=*/true, act_rng, action);
-        env.step(action, result);
-        policy.record(obs, action,
-                      std::span<const float>(result.observation.data(),
-                                             static_cast<std::size_t>(result.observation.size())));
-        if (result.done())
-          break;
-        observation = result.observation;
-      }
+      runner.run(point.context, episode_seeds[e], /*until_window_full=*/true);
       for (double v : point.context.values)
         text += fmt::format("{:.6g},", v);
       text += fmt::format("{},{}", point.in_train ? 1 : 0, e);

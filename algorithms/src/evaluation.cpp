@@ -176,6 +176,43 @@ double GridResult::stddev() const {
   return std::sqrt(sum / static_cast<double>(returns.size()));
 }
 
+PolicyEpisodes::PolicyEpisodes(Env& env, ContextualPolicy& policy)
+    : env_(env),
+      policy_(policy),
+      // A runaway guard: an env must end its episodes by its own time limit.
+      step_limit_(env.info().max_steps > 0 ? static_cast<long long>(env.info().max_steps) + 1
+                                           : 100'000'000LL),
+      unused_(0),
+      action_(static_cast<std::size_t>(env.info().action_space.dim())) {}
+
+double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool until_window_full) {
+  env_.set_context(context);
+  env_.seed(seed);
+  env_.reset(observation_);
+  policy_.begin(context, /*sample=*/false, unused_);
+  double total = 0;
+  for (long long t = 0;; ++t) {
+    if (until_window_full && policy_.steps_recorded() >= policy_.window_length())
+      break;
+    if (t >= step_limit_) {
+      throw Error(
+          fmt::format("the {} env ran {} steps without ending an episode", env_.info().task, t));
+    }
+    const std::span<const float> obs(observation_.data(),
+                                     static_cast<std::size_t>(observation_.size()));
+    policy_.act(obs, /*deterministic=*/true, unused_, action_);
+    env_.step(action_, result_);
+    total += result_.reward;
+    policy_.record(obs, action_,
+                   std::span<const float>(result_.observation.data(),
+                                          static_cast<std::size_t>(result_.observation.size())));
+    if (result_.done())
+      break;
+    observation_ = result_.observation;
+  }
+  return total;
+}
+
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
                           const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed) {
   if (episodes < 1)
@@ -191,46 +228,16 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
   std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(episodes));
   for (auto& s : episode_seeds)
     s = rng.next_u64();
-  Rng act_rng = rng.split();  // unused by deterministic actions; passed for the interface
-
-  // A runaway guard: an env must end its episodes by its own time limit.
-  const long long step_limit =
-      info.max_steps > 0 ? static_cast<long long>(info.max_steps) + 1 : 100'000'000LL;
 
   GridSummary summary;
-  Eigen::VectorXf observation;
-  StepResult result;
-  std::vector<float> action(static_cast<std::size_t>(action_dim));
+  PolicyEpisodes runner(env, policy);
   double in_sum = 0, ood_sum = 0;
   int in_count = 0, ood_count = 0;
   for (const GridPoint& point : grid) {
     GridResult out{point, {}};
     out.returns.reserve(episode_seeds.size());
-    for (std::uint64_t episode_seed : episode_seeds) {
-      env.set_context(point.context);
-      env.seed(episode_seed);
-      env.reset(observation);
-      policy.begin(point.context, /*sample=*/false, act_rng);
-      double total = 0;
-      for (long long t = 0;; ++t) {
-        if (t >= step_limit) {
-          throw Error(fmt::format("evaluation: the {} env ran {} steps without ending an episode",
-                                  info.task, t));
-        }
-        const std::span<const float> obs(observation.data(),
-                                         static_cast<std::size_t>(observation.size()));
-        policy.act(obs, /*deterministic=*/true, act_rng, action);
-        env.step(action, result);
-        total += result.reward;
-        policy.record(obs, action,
-                      std::span<const float>(result.observation.data(),
-                                             static_cast<std::size_t>(result.observation.size())));
-        if (result.done())
-          break;
-        observation = result.observation;
-      }
-      out.returns.push_back(total);
-    }
+    for (std::uint64_t episode_seed : episode_seeds)
+      out.returns.push_back(runner.run(point.context, episode_seed));
     const double m = out.mean();
     if (point.in_train) {
       in_sum += m;

@@ -446,17 +446,9 @@ void Trainer::update_encoder(int updates, double beta) {
     build_encoder_batch();
     const MetricsView metrics = run_.encoder->update(encoder_batch_, beta, encoder_rng_);
     if (encoder_metric_names_.empty()) {
-      for (std::size_t i = 0; i < metrics.size(); ++i) {
-        const std::string name(metrics[i].name);
-        encoder_metric_names_.push_back(name);
-        if (name == "loss")
-          loss_index_ = static_cast<int>(i);
-        if (name == "kl")
-          kl_index_ = static_cast<int>(i);
-        // Comparable across encoders: the centroid estimate over the context bins.
-        if (name == "centroid_mi" || (name == "mi_estimate" && mi_index_ < 0))
-          mi_index_ = static_cast<int>(i);
-      }
+      for (const auto& m : metrics)
+        encoder_metric_names_.emplace_back(m.name);
+      index_encoder_metrics();
       encoder_metric_sums_.assign(metrics.size(), 0.0);
     }
     for (std::size_t i = 0; i < metrics.size() && i < encoder_metric_sums_.size(); ++i)
@@ -470,6 +462,20 @@ void Trainer::update_encoder(int updates, double beta) {
   beta_ = beta;
   if (mi_index_ >= 0)
     mi_estimate_ = encoder_metrics_[static_cast<std::size_t>(mi_index_)];
+}
+
+void Trainer::index_encoder_metrics() {
+  mi_index_ = loss_index_ = kl_index_ = -1;
+  for (std::size_t i = 0; i < encoder_metric_names_.size(); ++i) {
+    const std::string& name = encoder_metric_names_[i];
+    if (name == "loss")
+      loss_index_ = static_cast<int>(i);
+    if (name == "kl")
+      kl_index_ = static_cast<int>(i);
+    // Comparable across encoders: the centroid estimate over the context bins.
+    if (name == "centroid_mi" || (name == "mi_estimate" && mi_index_ < 0))
+      mi_index_ = static_cast<int>(i);
+  }
 }
 
 void Trainer::pretrain_encoder(std::int64_t updates) {
@@ -625,29 +631,11 @@ void Trainer::flush_rows(bool final) {
 EvalResult Trainer::evaluate() {
   EvalResult result;
   result.step = step_;
-  Eigen::VectorXf obs;
-  StepResult r;
-  std::vector<float> action(action_.size());
-  Rng unused(0);  // deterministic actions and z = the mean draw nothing
   // The same resets at every evaluation: they compare, and a resumed run evaluates alike.
-  run_.eval_env->seed(eval_seed_);
-  for (const Context& c : eval_contexts_) {
-    run_.eval_env->set_context(c);
-    run_.eval_env->reset(obs);
-    eval_policy_->begin(c, false, unused);
-    double total = 0;
-    for (;;) {
-      eval_policy_->act({obs.data(), static_cast<std::size_t>(obs.size())}, true, unused, action);
-      run_.eval_env->step(action, r);
-      eval_policy_->record({obs.data(), static_cast<std::size_t>(obs.size())}, action,
-                           {r.observation.data(), static_cast<std::size_t>(r.observation.size())});
-      total += r.reward;
-      obs = r.observation;
-      if (r.done())
-        break;
-    }
-    result.returns.push_back(total);
-  }
+  Rng seeds(eval_seed_);
+  PolicyEpisodes runner(*run_.eval_env, *eval_policy_);
+  for (const Context& c : eval_contexts_)
+    result.returns.push_back(runner.run(c, seeds.next_u64()));
   return result;
 }
 

@@ -254,16 +254,7 @@ void Trainer::resume(const fs::path& file) {
   encoder_metric_names_ = split(in.bytes("encoder_metric_names"));
   encoder_metrics_ = read_column(in, "encoder_metrics");
   encoder_metric_sums_.assign(encoder_metrics_.size(), 0.0);
-  mi_index_ = loss_index_ = kl_index_ = -1;
-  for (std::size_t i = 0; i < encoder_metric_names_.size(); ++i) {
-    const std::string& name = encoder_metric_names_[i];
-    if (name == "loss")
-      loss_index_ = static_cast<int>(i);
-    if (name == "kl")
-      kl_index_ = static_cast<int>(i);
-    if (name == "centroid_mi" || (name == "mi_estimate" && mi_index_ < 0))
-      mi_index_ = static_cast<int>(i);
-  }
+  index_encoder_metrics();
   warnings_ = split(in.bytes("warnings"));
   const std::vector<double> evaluations = read_column(in, "evaluations");
   summary_.evaluations.clear();

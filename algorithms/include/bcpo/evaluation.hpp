@@ -21,10 +21,29 @@
 
 #include "bcpo/agent.hpp"
 #include "bcpo/context.hpp"
+#include "bcpo/contextual_policy.hpp"
 #include "bcpo/encoder.hpp"
 #include "bcpo/env.hpp"
 
 namespace bcpo {
+
+// One episode of the deterministic policy (z = the encoder mean) at `context`, from `seed`.
+// With `until_window_full`, stops once the encoder's window is full (bcpo embed). Returns the
+// undiscounted return; throws when the env runs past its time limit without ending the episode.
+class PolicyEpisodes {
+ public:
+  PolicyEpisodes(Env& env, ContextualPolicy& policy);
+  double run(const Context& context, std::uint64_t seed, bool until_window_full = false);
+
+ private:
+  Env& env_;
+  ContextualPolicy& policy_;
+  long long step_limit_;
+  Rng unused_;  // deterministic actions draw nothing
+  Eigen::VectorXf observation_;
+  StepResult result_;
+  std::vector<float> action_;
+};
 
 struct GridPoint {
   Context context;

@@ -142,6 +142,7 @@ class Trainer {
   void finish_episode();
   void pretrain_encoder(std::int64_t updates);
   void update_encoder(int updates, double beta);
+  void index_encoder_metrics();
   void build_encoder_batch();
   int context_bin(const Context& context) const;
   void check_sufficiency();
