@@ -24,6 +24,9 @@ context:
 encoder:
   name: kl
   latent_dim: 2
+  # Double the window k (10 -> 20 -> 40) while the I(C;Z) estimate stays under the Fano bound:
+  # on CartPole this took BCPO's OOD return from 460 to 495 (docs/results.md).
+  auto_window: true
 agent:
   name: sac
   lr: 1e-3

@@ -495,15 +495,18 @@ void Trainer::check_sufficiency() {
   const ConfigNode* section = config_.find("encoder");
   const ConfigNode* auto_window = section ? section->find("auto_window") : nullptr;
   const ConfigNode* max_window = section ? section->find("max_window") : nullptr;
-  const bool grow = auto_window && auto_window->text() == "true" && max_window &&
-                    window_ < *parse_integer(*max_window);
+  const bool auto_on = auto_window && auto_window->text() == "true";
+  const bool grow = auto_on && max_window && window_ < *parse_integer(*max_window);
+  const std::string advice = grow      ? ": doubling k"
+                             : auto_on ? " (k is at encoder.max_window)"
+                                       : " (encoder.auto_window: true grows k)";
   if (!warned_window_) {
     const std::string message = fmt::format(
         "warning: step {}: the I(C;Z) estimate ({:.3f} nats) stayed below the Fano bound "
         "({:.3f} nats: {} context bins, delta {}) for {} episodes with a window of k = {}; "
         "the window may not carry enough information about the context{}",
         step_, mi_estimate_, fano_bound_, num_bins_, options_.fano_delta, below_bound_, window_,
-        grow ? ": doubling k" : " (encoder.auto_window: true grows k)");
+        advice);
     warnings_.push_back(message);
     if (log_)
       log_(message);

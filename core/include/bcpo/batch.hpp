@@ -31,8 +31,11 @@ struct WindowBatch {
 // What an encoder update sees: windows of recent episodes and what each sample's context is.
 struct EncoderBatch {
   WindowBatch windows;
-  // A second window of the same context for each sample (contrastive positives: another window
-  // of the same episode, or an episode of the same context bin). Empty when not requested.
+  // A second window of the same context for each sample, filled only for encoders whose
+  // needs_positives() is true. The trainer gives a window of k steps from later in the same
+  // episode (disjoint from O_k) when the episode has at least 2k steps, else O_k of another
+  // recent episode in the same context bin (else the sample's own O_k). Negatives are the other
+  // samples' positives, some of which may share the anchor's bin.
   WindowBatch positives;
   Eigen::MatrixXf contexts;      // context_dim x B, normalized to [-1, 1] over the train range
   Eigen::VectorXi context_bins;  // B, the bin of each sample's context (0 .. num_bins-1)
