@@ -6,10 +6,13 @@ context:
 agent:
   name: sac
   # 3e-4 (the paper's default) plateaus near 270 within 30k steps here: the pole stays up but
-  # the cart drifts out; 1e-3 reaches 500 (docs/results.md).
+  # the cart drifts out; 1e-3 learns faster (docs/results.md).
   lr: 1e-3
 train:
   total_steps: 30000
   warmup_steps: 1000
+  # Two updates per step made 500 reliable: 500 on seeds 0, 1, 2, where one update per step gave
+  # 243 on seed 0 (docs/results.md).
+  updates_per_step: 2
   eval_every: 10000
   eval_episodes: 10

@@ -578,7 +578,7 @@ def plot_mi(np, plt, groups, out_dir):
             ax.plot(fano[0], fano[1], color=color, linestyle="--",
                     label=f"Fano bound, {run.seed_label()}")
         ax.set_xlabel("environment steps")
-        ax.set_ylabel("I(C;Z)")
+        ax.set_ylabel("I(C;Z) (nats)")
         ax.set_title(label, fontsize="medium")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small")

@@ -148,10 +148,13 @@ TEST_CASE(
 }
 
 TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exactly") {
+  // A long warm-up: the first checkpoints come before the first update, while metrics rows
+  // still wait for their header.
+  const std::string long_warmup = kRun + " train.warmup_steps=1500";
   const fs::path whole = temp_dir("whole2"), cut = temp_dir("sigkill");
-  REQUIRE(run(kRun + " --out '" + whole.string() + "'").exit_code == 0);
+  REQUIRE(run(long_warmup + " --out '" + whole.string() + "'").exit_code == 0);
   fs::create_directories(cut);
-  const pid_t pid = start(kRun + " --out '" + cut.string() + "'", cut / "log.txt");
+  const pid_t pid = start(long_warmup + " --out '" + cut.string() + "'", cut / "log.txt");
   REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // past the checkpoint
   ::kill(pid, SIGKILL);

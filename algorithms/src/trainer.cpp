@@ -787,9 +787,6 @@ TrainSummary Trainer::run() {
 void Trainer::maybe_checkpoint() {
   if (checkpoint_every_ <= 0 || step_ < next_checkpoint_ || step_ >= options_.total_steps)
     return;
-  // Rows still waiting for their header cannot be replayed after a resume: wait for it.
-  if (!header_written_)
-    return;
   write_checkpoint();
   while (next_checkpoint_ <= step_)
     next_checkpoint_ += checkpoint_every_;

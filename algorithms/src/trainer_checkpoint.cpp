@@ -51,6 +51,38 @@ std::vector<std::string> split(const std::string& text) {
   return out;
 }
 
+// Rows of metrics.csv still waiting for their header (a stop during the warm-up): cells joined by
+// \x1f, the row's three parts by \x1e, rows by newlines.
+template <class Row>
+std::string pack_rows(const std::vector<Row>& rows) {
+  std::string out;
+  for (const Row& row : rows) {
+    for (const auto* part : {&row.base, &row.agent, &row.encoder}) {
+      for (std::size_t i = 0; i < part->size(); ++i)
+        out += (i ? "\x1f" : "") + (*part)[i];
+      out += '\x1e';
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::vector<std::string> split_on(const std::string& text, char separator) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char c : text) {
+    if (c == separator) {
+      out.push_back(item);
+      item.clear();
+    } else {
+      item += c;
+    }
+  }
+  if (!item.empty())
+    out.push_back(item);
+  return out;
+}
+
 nn::Matrix<double> column(const std::vector<double>& values) {
   nn::Matrix<double> m(static_cast<Eigen::Index>(values.size()), 1);
   for (std::size_t i = 0; i < values.size(); ++i)
@@ -141,6 +173,7 @@ void Trainer::write_checkpoint() {
   out.add_bytes("encoder_metric_names", join(encoder_metric_names_));
   out.add("encoder_metrics", column(encoder_metrics_));
   out.add_bytes("warnings", join(warnings_));
+  out.add_bytes("pending_rows", pack_rows(pending_rows_));
   std::vector<double> evaluations;  // step, then eval_episodes returns, per evaluation
   for (const auto& e : summary_.evaluations) {
     evaluations.push_back(static_cast<double>(e.step));
@@ -256,6 +289,15 @@ void Trainer::resume(const fs::path& file) {
   encoder_metric_sums_.assign(encoder_metrics_.size(), 0.0);
   index_encoder_metrics();
   warnings_ = split(in.bytes("warnings"));
+  pending_rows_.clear();
+  for (const std::string& line : split(in.bytes("pending_rows"))) {
+    const std::vector<std::string> parts = split_on(line, '\x1e');
+    MetricsRow row;
+    std::vector<std::string>* targets[] = {&row.base, &row.agent, &row.encoder};
+    for (std::size_t p = 0; p < parts.size() && p < 3; ++p)
+      *targets[p] = split_on(parts[p], '\x1f');
+    pending_rows_.push_back(std::move(row));
+  }
   const std::vector<double> evaluations = read_column(in, "evaluations");
   summary_.evaluations.clear();
   const std::size_t per = 1 + static_cast<std::size_t>(options_.eval_episodes);

@@ -228,7 +228,8 @@ class Trainer {
   std::int64_t last_row_step_ = 0;
   double last_log_time_ = 0;
   // Checkpoints: at the first episode end at or after each multiple of checkpoint_every, at a
-  // stop request and at the end (checkpoint.bcpo in the run folder).
+  // stop request and at the end (checkpoint.bcpo in the run folder); metrics rows still waiting
+  // for their header travel in the checkpoint.
   std::int64_t checkpoint_every_ = 0, next_checkpoint_ = 0;
   const std::atomic<int>* stop_ = nullptr;
   bool episode_open_ = false;
