@@ -68,10 +68,7 @@ std::string read(const fs::path& p) {
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("bcpo_resume_" + std::to_string(::getpid())) / name;
-  fs::remove_all(dir);
-  return dir;
+  return bcpo::test::fresh_temp_dir("resume", name);
 }
 
 // metrics.csv without the wall-clock column (steps_per_second).

@@ -30,10 +30,7 @@ std::string read(const fs::path& p) {
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("bcpo_train_" + std::to_string(::getpid())) / name;
-  fs::remove_all(dir);
-  return dir;
+  return bcpo::test::fresh_temp_dir("train", name);
 }
 
 const std::string kShort = " " BCPO_SOURCE_DIR

@@ -2,6 +2,7 @@
 // Running the `bcpo` program from tests: a shell command's exit code and its stdout and stderr
 // together, and whole files read back.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -36,6 +37,14 @@ inline std::string read_file(const std::filesystem::path& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// An empty (removed, not created) folder of this test process: /tmp/bcpo_<suite>_<pid>/<name>.
+inline std::filesystem::path fresh_temp_dir(const std::string& suite, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("bcpo_" + suite + "_" + std::to_string(::getpid())) / name;
+  std::filesystem::remove_all(dir);
+  return dir;
 }
 
 }  // namespace bcpo::test
