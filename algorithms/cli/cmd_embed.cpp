@@ -16,16 +16,10 @@
 #include "bcpo/rng.hpp"
 #include "bcpo/run_model.hpp"
 #include "command.hpp"
+#include "output.hpp"
 
 namespace bcpo::cli {
 namespace {
-
-struct EmbedOptions {
-  std::string run_dir;
-  std::string grid = "ood";
-  int episodes = 20;
-  std::uint64_t seed = 0;
-};
 
 std::string encoder_name(const ConfigNode& config) {
   const ConfigNode* section = config.find("encoder");
@@ -33,7 +27,7 @@ std::string encoder_name(const ConfigNode& config) {
   return name != nullptr && name->is_scalar() ? name->text() : std::string("?");
 }
 
-int run_embed(const EmbedOptions& o) {
+int run_embed(const GridRunOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
   const std::filesystem::path dir(o.run_dir);
@@ -93,14 +87,9 @@ int run_embed(const EmbedOptions& o) {
 const RegisterCommand command{
     "embed", "Write the encoder's latent z over a grid of contexts (RUN_DIR/embedding.csv)",
     [](CLI::App& app) -> Action {
-      auto o = std::make_shared<EmbedOptions>();
-      app.add_option("run_dir", o->run_dir, "Run folder of a finished `bcpo train`")->required();
-      app.add_option("--grid", o->grid,
-                     "in, ood, extreme (9 points of each feature's range) or A:B:STEP (scale "
-                     "factors of each feature's default)")
-          ->capture_default_str();
-      app.add_option("--episodes", o->episodes, "Episodes per grid point")->capture_default_str();
-      app.add_option("--seed", o->seed, "Seed of the episodes' resets")->capture_default_str();
+      auto o = std::make_shared<GridRunOptions>();
+      o->episodes = 20;
+      add_grid_run_options(app, *o);
       return [o]() -> int { return run_embed(*o); };
     }};
 

@@ -20,14 +20,7 @@
 namespace bcpo::cli {
 namespace {
 
-struct EvalOptions {
-  std::string run_dir;
-  std::string grid = "ood";
-  int episodes = 10;
-  std::uint64_t seed = 0;
-};
-
-int run_eval(const EvalOptions& o) {
+int run_eval(const GridRunOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
   const std::filesystem::path dir(o.run_dir);
@@ -51,14 +44,8 @@ int run_eval(const EvalOptions& o) {
 const RegisterCommand command{
     "eval", "Evaluate a trained run over a grid of contexts (writes RUN_DIR/eval.csv)",
     [](CLI::App& app) -> Action {
-      auto o = std::make_shared<EvalOptions>();
-      app.add_option("run_dir", o->run_dir, "Run folder of a finished `bcpo train`")->required();
-      app.add_option("--grid", o->grid,
-                     "in, ood, extreme (9 points of each feature's range) or A:B:STEP (scale "
-                     "factors of each feature's default)")
-          ->capture_default_str();
-      app.add_option("--episodes", o->episodes, "Episodes per grid point")->capture_default_str();
-      app.add_option("--seed", o->seed, "Seed of the episodes' resets")->capture_default_str();
+      auto o = std::make_shared<GridRunOptions>();
+      add_grid_run_options(app, *o);
       return [o]() -> int { return run_eval(*o); };
     }};
 

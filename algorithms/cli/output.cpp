@@ -9,35 +9,6 @@
 
 namespace bcpo::cli {
 
-std::string json_string(std::string_view text) {
-  std::string out = "\"";
-  for (char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
 std::string format_return(double x) {
   return std::isfinite(x) ? fmt::format("{:.2f}", x) : std::string("n/a");
 }
@@ -69,6 +40,16 @@ void print_grid_table(const ContextSpace& space, const GridSummary& summary) {
                         mean_width, stds[i], std_width);
     fmt::print("{}\n", line);
   }
+}
+
+void add_grid_run_options(CLI::App& app, GridRunOptions& o) {
+  app.add_option("run_dir", o.run_dir, "Run folder of a finished `bcpo train`")->required();
+  app.add_option("--grid", o.grid,
+                 "in, ood, extreme (9 points of each feature's range) or A:B:STEP (scale "
+                 "factors of each feature's default)")
+      ->capture_default_str();
+  app.add_option("--episodes", o.episodes, "Episodes per grid point")->capture_default_str();
+  app.add_option("--seed", o.seed, "Seed of the episodes' resets")->capture_default_str();
 }
 
 }  // namespace bcpo::cli

@@ -1,18 +1,32 @@
 #pragma once
 // Output helpers shared by the subcommands: JSON strings and the grid-evaluation table.
+#include <cstdint>
 #include <string>
 #include <string_view>
 
+#include <CLI/CLI.hpp>
+
 #include "bcpo/context.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/io.hpp"
 
 namespace bcpo::cli {
+
+// What the commands that run a trained model over a context grid (eval, embed) are told.
+struct GridRunOptions {
+  std::string run_dir;
+  std::string grid = "ood";
+  int episodes = 10;
+  std::uint64_t seed = 0;
+};
+// Declares RUN_DIR, --grid, --episodes and --seed (each command checks the counts).
+void add_grid_run_options(CLI::App& app, GridRunOptions& o);
 
 // A return with 2 decimals, "n/a" when not finite.
 std::string format_return(double x);
 // The table of a grid evaluation: the context values, in/ood, mean ± std of the return.
 void print_grid_table(const ContextSpace& space, const GridSummary& summary);
 
-std::string json_string(std::string_view text);
+using bcpo::json_string;
 
 }  // namespace bcpo::cli

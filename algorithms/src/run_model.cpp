@@ -1,8 +1,5 @@
 #include "bcpo/run_model.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <fstream>
 #include <sstream>
 
@@ -11,32 +8,6 @@
 namespace bcpo {
 
 namespace fs = std::filesystem;
-
-void write_file_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0)
-    throw Error(tmp.string() + ": cannot open for writing");
-  std::size_t written = 0;
-  while (written < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
-    if (n <= 0) {
-      ::close(fd);
-      fs::remove(tmp);
-      throw Error(tmp.string() + ": write failed (disk full?)");
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  // fsync before the rename: after a crash the new name never points at missing data.
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    fs::remove(tmp);
-    throw Error(tmp.string() + ": flush failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec)
-    throw Error(path.string() + ": cannot replace: " + ec.message());
-}
 
 void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const Agent& agent,
                     const Encoder* encoder) {

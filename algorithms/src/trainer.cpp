@@ -9,6 +9,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/run_model.hpp"
 
 namespace bcpo {
@@ -21,20 +22,6 @@ std::string format_double(double v) {
   if (!std::isfinite(v))
     return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
   return fmt::format("{:.6g}", v);
-}
-
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\')
-      out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      out += fmt::format("\\u{:04x}", static_cast<int>(c));
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
 }
 
 }  // namespace
@@ -170,11 +157,15 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
     window_ = run_.encoder->window_length();
     trainable_encoder_ = run_.encoder->trainable();
   }
-  const ConfigNode* encoder_section = config_.find("encoder");
-  const ConfigNode* auto_window = encoder_section ? encoder_section->find("auto_window") : nullptr;
-  if (auto_window && auto_window->text() == "true" && registry_ == nullptr) {
-    throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
+  // Window encoders declare auto_window / max_window (validated, defaults filled in).
+  if (const ConfigNode* section = config_.find("encoder")) {
+    const ConfigNode* auto_window = section->find("auto_window");
+    const ConfigNode* max_window = section->find("max_window");
+    auto_window_ = auto_window && auto_window->text() == "true";
+    max_window_ = max_window ? static_cast<int>(*parse_integer(*max_window)) : 0;
   }
+  if (auto_window_ && registry_ == nullptr)
+    throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
   policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
                                                run_.context_space, obs_dim_, act_dim_);
   eval_policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
@@ -364,21 +355,38 @@ int Trainer::context_bin(const Context& context) const {
   return cell;
 }
 
+void Trainer::collect_recent_episodes() {
+  // The newest M episodes with at least one step (the one being collected included when the
+  // warm-up ended inside it), with what every batch of this inner loop reads of them: the buffer
+  // and the sampler do not change until the loop ends.
+  recent_.clear();
+  for (std::size_t i = buffer_.episode_count();
+       i-- > 0 && static_cast<int>(recent_.size()) < options_.recent_episodes;) {
+    const std::int64_t id = buffer_.episode_id(i);
+    const int length = buffer_.length_of(id);
+    if (length == 0)
+      continue;
+    const Context& context = buffer_.context_of(id);
+    const double then = buffer_.sampler_probability_of(id);
+    const double w = then > 0 ? run_.sampler->probability(context) / then : 1.0;
+    const double eps = options_.importance_clip;
+    recent_.push_back({id, length, context_bin(context),
+                       static_cast<float>(std::clamp(w, 1.0 - eps, 1.0 + eps))});
+  }
+  if (recent_.empty())
+    throw Error("trainer: no episode with a step to train the encoder on");
+  recent_contexts_.resize(static_cast<Eigen::Index>(run_.context_space.size()),
+                          static_cast<Eigen::Index>(recent_.size()));
+  for (std::size_t j = 0; j < recent_.size(); ++j) {
+    run_.context_space.normalize_into(buffer_.context_of(recent_[j].id),
+                                      recent_contexts_.col(static_cast<Eigen::Index>(j)).data());
+  }
+}
+
 void Trainer::build_encoder_batch() {
   const int batch = options_.encoder_batch_size;
   const int k = window_;
   const Eigen::Index step_rows = static_cast<Eigen::Index>(k) * (2 * obs_dim_ + act_dim_);
-  // The newest M episodes with at least one step (the one being collected included when the
-  // warm-up ended inside it).
-  recent_ids_.clear();
-  for (std::size_t i = buffer_.episode_count();
-       i-- > 0 && static_cast<int>(recent_ids_.size()) < options_.recent_episodes;) {
-    const std::int64_t id = buffer_.episode_id(i);
-    if (buffer_.length_of(id) > 0)
-      recent_ids_.push_back(id);
-  }
-  if (recent_ids_.empty())
-    throw Error("trainer: no episode with a step to train the encoder on");
   EncoderBatch& e = encoder_batch_;
   e.windows.steps.resize(step_rows, batch);
   e.windows.mask.resize(k, batch);
@@ -397,16 +405,16 @@ void Trainer::build_encoder_batch() {
   e.observations.resize(obs_dim_, batch);
   e.actions.resize(act_dim_, batch);
   e.next_observations.resize(obs_dim_, batch);
-  const double eps = options_.importance_clip;
   for (int b = 0; b < batch; ++b) {
-    const std::int64_t id = recent_ids_[encoder_rng_.below(recent_ids_.size())];
-    const int length = buffer_.length_of(id);
-    const Context& context = buffer_.context_of(id);
+    const std::size_t pick = encoder_rng_.below(recent_.size());
+    const RecentEpisode& episode = recent_[pick];
+    const std::int64_t id = episode.id;
+    const int length = episode.length;
     int steps = k;
     if (k > 1 && options_.partial_windows > 0 && encoder_rng_.uniform() < options_.partial_windows)
       steps = 1 + static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(k - 1)));
     buffer_.fill_window(id, k, steps, e.windows, b);
-    const int bin = context_bin(context);
+    const int bin = episode.bin;
     if (positives) {
       if (length >= 2 * k) {
         // Another window of the same episode, disjoint from O_k: the same dynamics.
@@ -418,21 +426,18 @@ void Trainer::build_encoder_batch() {
         // A short episode: O_k of another recent episode of the same context bin, if any.
         std::int64_t other = id;
         for (int attempt = 0; attempt < 16; ++attempt) {
-          const std::int64_t candidate = recent_ids_[encoder_rng_.below(recent_ids_.size())];
-          if (candidate != id && context_bin(buffer_.context_of(candidate)) == bin) {
-            other = candidate;
+          const RecentEpisode& candidate = recent_[encoder_rng_.below(recent_.size())];
+          if (candidate.id != id && candidate.bin == bin) {
+            other = candidate.id;
             break;
           }
         }
         buffer_.fill_window(other, k, k, e.positives, b);
       }
     }
-    run_.context_space.normalize_into(context, e.contexts.col(b).data());
+    e.contexts.col(b) = recent_contexts_.col(static_cast<Eigen::Index>(pick));
     e.context_bins[b] = bin;
-    const double then = buffer_.sampler_probability_of(id);
-    const double now = run_.sampler->probability(context);
-    const double w = then > 0 ? now / then : 1.0;
-    e.weights[b] = static_cast<float>(std::clamp(w, 1.0 - eps, 1.0 + eps));
+    e.weights[b] = episode.weight;
     const int step = static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(length)));
     buffer_.fill_transition(id, step, e.observations, e.actions, e.next_observations, b);
   }
@@ -442,6 +447,7 @@ void Trainer::update_encoder(int updates, double beta) {
   if (updates <= 0)
     return;
   std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
+  collect_recent_episodes();
   for (int u = 0; u < updates; ++u) {
     build_encoder_batch();
     const MetricsView metrics = run_.encoder->update(encoder_batch_, beta, encoder_rng_);
@@ -492,14 +498,10 @@ void Trainer::check_sufficiency() {
   below_bound_ = mi_estimate_ < fano_bound_ ? below_bound_ + 1 : 0;
   if (below_bound_ < options_.window_patience)
     return;
-  const ConfigNode* section = config_.find("encoder");
-  const ConfigNode* auto_window = section ? section->find("auto_window") : nullptr;
-  const ConfigNode* max_window = section ? section->find("max_window") : nullptr;
-  const bool auto_on = auto_window && auto_window->text() == "true";
-  const bool grow = auto_on && max_window && window_ < *parse_integer(*max_window);
-  const std::string advice = grow      ? ": doubling k"
-                             : auto_on ? " (k is at encoder.max_window)"
-                                       : " (encoder.auto_window: true grows k)";
+  const bool grow = auto_window_ && window_ < max_window_;
+  const std::string advice = grow           ? ": doubling k"
+                             : auto_window_ ? " (k is at encoder.max_window)"
+                                            : " (encoder.auto_window: true grows k)";
   if (!warned_window_) {
     const std::string message = fmt::format(
         "warning: step {}: the I(C;Z) estimate ({:.3f} nats) stayed below the Fano bound "
@@ -518,8 +520,7 @@ void Trainer::check_sufficiency() {
 
 void Trainer::grow_window() {
   ConfigNode& section = *config_.find("encoder");
-  const auto max_window = static_cast<int>(*parse_integer(*section.find("max_window")));
-  const int k = std::min(2 * window_, max_window);
+  const int k = std::min(2 * window_, max_window_);
   section.set("window", ConfigNode::scalar(std::to_string(k), section.location()),
               section.location());
   const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bcpo/config.hpp"
+#include "bcpo/io.hpp"  // write_file_atomically, used with the model files
 #include "bcpo/registry.hpp"
 #include "bcpo/run_config.hpp"
 
@@ -27,8 +28,5 @@ struct RunModel {
 // Rebuilds the run's components from model/config.yaml and loads their states; a missing
 // folder, a missing or mismatched state file is a bcpo::Error naming the file and why.
 RunModel load_run_model(const std::filesystem::path& run_dir);
-
-// Writes `text` to `path` through a temporary file in the same folder (flushed, then renamed).
-void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace bcpo

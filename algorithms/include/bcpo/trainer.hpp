@@ -143,6 +143,7 @@ class Trainer {
   void pretrain_encoder(std::int64_t updates);
   void update_encoder(int updates, double beta);
   void index_encoder_metrics();
+  void collect_recent_episodes();
   void build_encoder_batch();
   int context_bin(const Context& context) const;
   void check_sufficiency();
@@ -202,7 +203,17 @@ class Trainer {
 
   // Encoder updates.
   EncoderBatch encoder_batch_;
-  std::vector<std::int64_t> recent_ids_;
+  // The newest M episodes of the current inner loop (collect_recent_episodes).
+  struct RecentEpisode {
+    std::int64_t id;
+    int length;
+    int bin;       // context bin of the I(C; Z) estimate
+    float weight;  // clipped importance weight
+  };
+  std::vector<RecentEpisode> recent_;
+  Eigen::MatrixXf recent_contexts_;  // normalized, a column per recent episode
+  bool auto_window_ = false;         // encoder.auto_window, read once
+  int max_window_ = 0;               // encoder.max_window
   int bins_per_feature_ = 1, num_bins_ = 1;
   std::vector<std::size_t> active_features_;
   std::vector<std::string> encoder_metric_names_;

@@ -1,8 +1,5 @@
 #include "bcpo/nn/serialize.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <bit>
 #include <cstring>
 #include <fstream>
@@ -12,6 +9,7 @@
 #include <sstream>
 
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 
 namespace bcpo::nn {
 
@@ -123,33 +121,7 @@ void ArchiveWriter::write(std::ostream& out) const {
 void ArchiveWriter::write_file(const std::filesystem::path& path) const {
   std::ostringstream buffer;
   write(buffer);
-  const std::string bytes = buffer.str();
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0)
-    throw Error(temporary.string() + ": cannot create: " + std::strerror(errno));
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      std::filesystem::remove(temporary);
-      throw Error(temporary.string() + ": write failed: " + why);
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  // Durable before it replaces the old file: a crash leaves one complete file or the other.
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    std::filesystem::remove(temporary);
-    throw Error(temporary.string() + ": cannot flush to disk: " + std::strerror(errno));
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary);
-    throw Error(path.string() + ": cannot replace: " + ec.message());
-  }
+  write_file_atomically(path, buffer.str());
 }
 
 ArchiveReader ArchiveReader::read(std::istream& in, const std::string& source) {

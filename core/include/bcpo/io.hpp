@@ -1,0 +1,19 @@
+#pragma once
+// Small output helpers shared by the archives, the trainer and the program.
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "bcpo/export.hpp"
+
+namespace bcpo {
+
+// Writes `bytes` to a temporary file beside `path`, flushes it to disk (fsync), then renames it
+// over `path`: a crash leaves the old file or the new one, never half of one. Throws bcpo::Error
+// naming the file and the reason; the temporary file is removed on failure.
+BCPO_API void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+// `text` as a JSON string literal, quotes included.
+BCPO_API std::string json_string(std::string_view text);
+
+}  // namespace bcpo
