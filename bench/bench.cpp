@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 
+#include "bcpo/nn/gemm.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
 
@@ -83,22 +84,58 @@ Figures mlp_bench(const MlpBenchOptions& o) {
   const double mlp_gflops = flops / mlp_seconds * 1e-9;
   const double gemm_gflops = flops / gemm_seconds * 1e-9;
   return {{"mlp_gflops", mlp_gflops},
-          {"gemm_gflops", gemm_gflops},
+          {"eigen_gemm_gflops", gemm_gflops},
           {"ratio", mlp_gflops / gemm_gflops},
           {"mlp_updates_per_second", 1.0 / mlp_seconds},
           {"parameters", static_cast<double>(mlp.num_parameters())},
           {"gflop_per_update", flops * 1e-9}};
 }
 
-Figures gemm_bench(int n, int iterations, int repeats) {
+Figures gemm_bench(const GemmBenchOptions& o) {
   using MatrixF = nn::Matrix<float>;
-  const MatrixF a = MatrixF::Random(n, n);
-  const MatrixF b = MatrixF::Random(n, n);
-  MatrixF c(n, n);
-  const auto body = [&] { c.noalias() = a * b; };
-  body();
-  const double seconds = median_seconds_per_iteration(body, iterations, repeats);
-  return {{"gemm_gflops", 2.0 * n * n * n / seconds * 1e-9}, {"n", static_cast<double>(n)}};
+  const MatrixF w = MatrixF::Random(o.rows, o.depth);
+  const MatrixF x = MatrixF::Random(o.depth, o.cols);
+  const MatrixF g = MatrixF::Random(o.rows, o.cols);
+  MatrixF y(o.rows, o.cols), weight_grad = MatrixF::Zero(o.rows, o.depth),
+                             input_grad(o.depth, o.cols);
+  struct Peer {
+    const char* product;
+    std::function<void()> kernel, eigen;
+  };
+  const std::vector<Peer> peers{
+      {"forward", [&] { nn::fast_gemm::multiply(w, x, y); }, [&] { y.noalias() = w * x; }},
+      {"weight_grad", [&] { nn::fast_gemm::add_multiply_transposed_rhs(g, x, weight_grad); },
+       [&] { weight_grad.noalias() += g * x.transpose(); }},
+      {"input_grad", [&] { nn::fast_gemm::multiply_transposed_lhs(w, g, input_grad); },
+       [&] { input_grad.noalias() = w.transpose() * g; }},
+  };
+  const double flops = 2.0 * static_cast<double>(o.rows) * o.depth * o.cols;
+  Figures figures;
+  double kernel_total = 0, eigen_total = 0;
+  for (const auto& peer : peers) {
+    peer.kernel();
+    peer.eigen();
+    // Interleaved repeats, so both see the same load.
+    std::vector<double> k, e;
+    for (int r = 0; r < o.repeats; ++r) {
+      k.push_back(median_seconds_per_iteration(peer.kernel, o.iterations, 1));
+      e.push_back(median_seconds_per_iteration(peer.eigen, o.iterations, 1));
+    }
+    std::sort(k.begin(), k.end());
+    std::sort(e.begin(), e.end());
+    const double kernel_seconds = k[k.size() / 2], eigen_seconds = e[e.size() / 2];
+    kernel_total += kernel_seconds;
+    eigen_total += eigen_seconds;
+    figures.emplace_back(std::string(peer.product) + "_kernel_gflops",
+                         flops / kernel_seconds * 1e-9);
+    figures.emplace_back(std::string(peer.product) + "_eigen_gflops", flops / eigen_seconds * 1e-9);
+  }
+  figures.emplace_back("kernel_to_eigen_speed", eigen_total / kernel_total);
+  figures.emplace_back("kernel_built", nn::fast_gemm::available() ? 1.0 : 0.0);
+  figures.emplace_back("rows", static_cast<double>(o.rows));
+  figures.emplace_back("depth", static_cast<double>(o.depth));
+  figures.emplace_back("cols", static_cast<double>(o.cols));
+  return figures;
 }
 
 }  // namespace bcpo::bench

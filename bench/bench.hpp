@@ -24,12 +24,21 @@ struct MlpBenchOptions {
   int repeats = 7;
 };
 
-// Forward + backward + Adam step of an MLP, against plain Eigen GEMMs of the same shapes
-// (W x, g x^T and W^T g for every layer) in the same process, both on one thread.
+// Forward + backward + Adam step of an MLP (on the layers' kernel), against plain Eigen GEMMs of
+// the same shapes (W x, g x^T and W^T g for every layer) in the same process, both on one thread.
 Figures mlp_bench(const MlpBenchOptions& options);
 
-// One square float GEMM C = A B of size n, in GFLOP/s.
-Figures gemm_bench(int n, int iterations, int repeats);
+struct GemmBenchOptions {
+  int rows = 256;   // a layer's outputs
+  int depth = 256;  // its inputs
+  int cols = 128;   // the batch
+  int iterations = 200;
+  int repeats = 7;
+};
+
+// The three products of a dense layer (y = W x, dW += g x^T, dx = W^T g) on the layers' own
+// kernel and as plain Eigen products, side by side in GFLOP/s.
+Figures gemm_bench(const GemmBenchOptions& options);
 
 }  // namespace bcpo::bench
 

@@ -6,6 +6,7 @@ add_library(bcpo_core SHARED
   src/context_config.cpp
   src/io.cpp
   src/nn/distributions.cpp
+  src/nn/gemm.cpp
   src/nn/layers.cpp
   src/nn/mlp.cpp
   src/nn/optim.cpp

@@ -24,7 +24,7 @@ target_link_libraries(test_core PRIVATE yaml-cpp)
 
 bcpo_add_test(test_nn_math SOURCES nn/test_distributions.cpp nn/test_losses.cpp)
 target_include_directories(test_nn_math PRIVATE nn)
-bcpo_add_test(test_nn SOURCES nn/test_layers.cpp nn/test_optim.cpp nn/test_serialize.cpp
+bcpo_add_test(test_nn SOURCES nn/test_layers.cpp nn/test_gemm.cpp nn/test_optim.cpp nn/test_serialize.cpp
   nn/test_mlp_fit.cpp)
 target_include_directories(test_nn PRIVATE nn)
 # Its own executable: it replaces the global operator new to count allocations.

@@ -137,3 +137,21 @@ TEST_CASE("every config shipped in configs/ passes bcpo config check") {
   }
   CHECK(checked >= 3);
 }
+
+// The benchmarks run and report their figures (speed is not asserted: that is their job).
+TEST_CASE("bcpo bench gemm and bench sac report their figures") {
+  const Result gemm = run("bench gemm --rows 40 --depth 30 --cols 20 --iterations 2 --repeats 1");
+  REQUIRE(gemm.exit_code == 0);
+  for (const char* key : {"forward_kernel_gflops: ", "weight_grad_eigen_gflops: ",
+                          "input_grad_kernel_gflops: ", "kernel_to_eigen_speed: ", "rows: 40"}) {
+    CHECK_THAT(gemm.output, Contains(key));
+  }
+#if defined(__AVX512F__)
+  CHECK_THAT(gemm.output, Contains("kernel_built: 1"));
+#endif
+  const Result sac = run("bench sac --obs-dim 5 --act-dim 2 --batch 16 --updates 4 --repeats 1");
+  REQUIRE(sac.exit_code == 0);
+  CHECK_THAT(sac.output, Contains("updates_per_second: ") && Contains("gflop_per_update: ") &&
+                             Contains("batch: 16"));
+  CHECK(run("bench gemm --rows 0").exit_code != 0);
+}

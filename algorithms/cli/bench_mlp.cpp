@@ -1,4 +1,4 @@
-// bcpo bench mlp|gemm: the neural-network core against plain Eigen GEMMs.
+// bcpo bench mlp|gemm: the neural-network core and its kernel against plain Eigen GEMMs.
 #include <sstream>
 
 #include "bcpo/error.hpp"
@@ -47,18 +47,26 @@ const RegisterBench mlp_bench{
     }};
 
 const RegisterBench gemm_bench{
-    "gemm", "One square float GEMM (one thread)", [](CLI::App& app) -> Action {
-      auto n = std::make_shared<int>(256);
-      auto iterations = std::make_shared<int>(200);
-      auto repeats = std::make_shared<int>(7);
+    "gemm", "A dense layer's three float products: the layers' kernel vs Eigen (one thread)",
+    [](CLI::App& app) -> Action {
+      auto o = std::make_shared<bench::GemmBenchOptions>();
+      auto n = std::make_shared<int>(0);
       auto json = std::make_shared<bool>(false);
-      app.add_option("--n", *n, "Matrix size")->check(CLI::PositiveNumber);
-      app.add_option("--iterations", *iterations, "Iterations per repeat")
+      app.add_option("--rows", o->rows, "Layer outputs (rows of W)")->check(CLI::PositiveNumber);
+      app.add_option("--depth", o->depth, "Layer inputs (columns of W)")
           ->check(CLI::PositiveNumber);
-      app.add_option("--repeats", *repeats, "Repeats")->check(CLI::PositiveNumber);
+      app.add_option("--cols", o->cols, "Batch (columns of x)")->check(CLI::PositiveNumber);
+      app.add_option("--n", *n, "All three sizes at once (square products)")
+          ->check(CLI::PositiveNumber);
+      app.add_option("--iterations", o->iterations, "Iterations per repeat")
+          ->check(CLI::PositiveNumber);
+      app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
+          ->check(CLI::PositiveNumber);
       app.add_flag("--json", *json, "Print JSON");
       return [=] {
-        print_figures(bench::gemm_bench(*n, *iterations, *repeats), *json);
+        if (*n > 0)
+          o->rows = o->depth = o->cols = *n;
+        print_figures(bench::gemm_bench(*o), *json);
         return 0;
       };
     }};

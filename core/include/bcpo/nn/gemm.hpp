@@ -1,0 +1,34 @@
+#pragma once
+// The float matrix products of the dense layers, on an AVX-512 kernel of our own where it pays.
+//
+// Eigen 3.4's float GEMM (a 48 x 4 register tile) reached 140-150 GFLOP/s on the agents' layer
+// shapes (256 x 256 weights, batch 128) on a core whose FMA peak is about 210 GFLOP/s; a 32 x 12
+// tile that reads both operands in place (packing only a transposed left operand) reaches
+// 185-205 (docs/performance.md, `bcpo bench gemm`). Shapes the kernel handles badly (a dimension under
+// about 8: the critics' scalar output, a batch of one) and builds without AVX-512 go to Eigen,
+// so callers never choose. Linear<float> uses these; plugins may too.
+#include <Eigen/Core>
+
+#include "bcpo/export.hpp"
+
+namespace bcpo::nn::fast_gemm {
+
+using FloatMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
+// Column-major views with unit inner stride: whole matrices or blocks of leading columns.
+using ConstFloatView = Eigen::Ref<const FloatMatrix>;
+using FloatView = Eigen::Ref<FloatMatrix>;
+
+// The output has the product's shape already (bcpo::Error otherwise) and aliases no input.
+// y = w x
+BCPO_API void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y);
+// sum += g x^T
+BCPO_API void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& x,
+                                          FloatView sum);
+// y = w^T g
+BCPO_API void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g,
+                                      FloatView y);
+
+// Whether this build has the AVX-512 kernel (else all three are Eigen products).
+BCPO_API bool available();
+
+}  // namespace bcpo::nn::fast_gemm

@@ -1,0 +1,111 @@
+// The layers' float products against a float64 reference, on the shapes the kernel tiles
+// unevenly: every size around the 32-row and 12-column tile edges, the dispatch thresholds, and
+// depths that are not a multiple of the 16 x 16 transpose.
+#include <catch2/catch.hpp>
+
+#include <vector>
+
+#include "bcpo/nn/gemm.hpp"
+#include "bcpo/rng.hpp"
+
+namespace fast_gemm = bcpo::nn::fast_gemm;
+using MatrixF = fast_gemm::FloatMatrix;
+using MatrixD = Eigen::MatrixXd;
+
+namespace {
+
+MatrixF random_matrix(Eigen::Index rows, Eigen::Index cols, bcpo::Rng& rng) {
+  MatrixF m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    m.data()[i] = static_cast<float>(rng.normal());
+  return m;
+}
+
+// Float products over `depth` terms of unit normals: an error budget of a few ulps per term.
+double tolerance(Eigen::Index depth) {
+  return 2e-6 * static_cast<double>(depth) + 1e-5;
+}
+
+double max_difference(const Eigen::Ref<const MatrixF>& got, const MatrixD& expected) {
+  REQUIRE(got.rows() == expected.rows());
+  REQUIRE(got.cols() == expected.cols());
+  return (got.cast<double>() - expected).cwiseAbs().maxCoeff();
+}
+
+struct Shape {
+  Eigen::Index rows, depth, cols;
+};
+
+std::vector<Shape> shapes() {
+  std::vector<Shape> out;
+  for (Eigen::Index rows : {1, 7, 8, 12, 16, 17, 31, 32, 33, 47, 64, 100})
+    for (Eigen::Index depth : {1, 8, 15, 16, 17, 23, 40})
+      for (Eigen::Index cols : {1, 7, 8, 11, 12, 13, 25, 37})
+        out.push_back({rows, depth, cols});
+  out.push_back({256, 256, 128});  // the agents' hidden layers
+  out.push_back({256, 23, 128});   // a critic's first layer (17 + 6 inputs)
+  out.push_back({12, 256, 128});   // the actor's head
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("fast float products match a float64 reference on every tile edge", "[nn][gemm]") {
+  bcpo::Rng rng(42);
+  for (const auto& s : shapes()) {
+    INFO("rows " << s.rows << ", depth " << s.depth << ", cols " << s.cols);
+    // y = w x
+    const MatrixF w = random_matrix(s.rows, s.depth, rng);
+    const MatrixF x = random_matrix(s.depth, s.cols, rng);
+    MatrixF y = MatrixF::Constant(s.rows, s.cols, 99.0f);  // overwritten, not added to
+    fast_gemm::multiply(w, x, y);
+    CHECK(max_difference(y, w.cast<double>() * x.cast<double>()) < tolerance(s.depth));
+
+    // sum += g x^T, keeping what sum held
+    const MatrixF g = random_matrix(s.rows, s.cols, rng);
+    const MatrixF x2 = random_matrix(s.depth, s.cols, rng);
+    MatrixF sum = random_matrix(s.rows, s.depth, rng);
+    const MatrixD expected_sum =
+        sum.cast<double>() + g.cast<double>() * x2.cast<double>().transpose();
+    fast_gemm::add_multiply_transposed_rhs(g, x2, sum);
+    CHECK(max_difference(sum, expected_sum) < tolerance(s.cols));
+
+    // y = w^T g
+    const MatrixF g2 = random_matrix(s.rows, s.cols, rng);
+    MatrixF y2 = MatrixF::Constant(s.depth, s.cols, 99.0f);
+    fast_gemm::multiply_transposed_lhs(w, g2, y2);
+    CHECK(max_difference(y2, w.cast<double>().transpose() * g2.cast<double>()) < tolerance(s.rows));
+  }
+}
+
+TEST_CASE("fast float products write into blocks of leading columns", "[nn][gemm]") {
+  bcpo::Rng rng(5);
+  const MatrixF w = random_matrix(40, 30, rng);
+  const MatrixF x = random_matrix(30, 50, rng);
+  MatrixF buffer = MatrixF::Constant(40, 64, 7.0f);
+  fast_gemm::multiply(w, x.leftCols(20), buffer.leftCols(20));
+  CHECK(max_difference(buffer.leftCols(20), w.cast<double>() * x.leftCols(20).cast<double>()) <
+        tolerance(30));
+  CHECK((buffer.rightCols(44).array() == 7.0f).all());  // the rest of the buffer is untouched
+}
+
+TEST_CASE("fast float products refuse an output of the wrong shape", "[nn][gemm]") {
+  const MatrixF w = MatrixF::Ones(16, 16);
+  const MatrixF x = MatrixF::Ones(16, 16);
+  MatrixF y(16, 15);
+  CHECK_THROWS_WITH(fast_gemm::multiply(w, x, y),
+                    Catch::Contains("the output of w x is 16x15, the product is 16x16"));
+  CHECK_THROWS_WITH(fast_gemm::add_multiply_transposed_rhs(w, x, y),
+                    Catch::Contains("g x^T is 16x15"));
+  CHECK_THROWS_WITH(fast_gemm::multiply_transposed_lhs(w, x, y), Catch::Contains("w^T g is 16x15"));
+}
+
+// The core exports -march=native with its targets: a test built beside it must see the same
+// instruction set, else the products above ran on Eigen and checked nothing of the kernel.
+TEST_CASE("the kernel is built where the instruction set allows", "[nn][gemm]") {
+#if defined(__AVX512F__)
+  CHECK(fast_gemm::available());
+#else
+  CHECK_FALSE(fast_gemm::available());
+#endif
+}
