@@ -35,8 +35,9 @@ double update_flops(const AgentBenchOptions& o) {
   if (o.agent == "sac") {
     // critics: actor(s'), 2 targets, 2 critics forward + backward (weights only)
     per_sample += actor + 2 * critic + 2 * critic + 2 * (2 * critic - c1);
-    // actor: actor forward, 2 critics forward, 2 critics input-only backward, actor backward
-    per_sample += actor + 2 * critic + 2 * critic + (2 * actor - a1);
+    // actor: actor forward, 2 critics forward, input-only backward of each sample through the
+    // smaller critic only (one critic's worth in all), actor backward
+    per_sample += actor + 2 * critic + critic + (2 * actor - a1);
   } else {
     // TD3: the same critic update; the actor update (through critic 1 only) every 2nd update.
     per_sample += actor + 2 * critic + 2 * critic + 2 * (2 * critic - c1);

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <vector>
 
 #include "bcpo/nn/layers.hpp"
 #include "bcpo/nn/mlp.hpp"
@@ -203,4 +204,68 @@ TEST_CASE("infer gives the forward result and leaves the training caches alone")
   // The backward pass still sees the batch of 8 from forward.
   const MatrixD g = MatrixD::Ones(3, 8);
   CHECK(mlp.backward(g).cols() == 8);
+}
+
+namespace {
+// backward_columns at `columns` must equal the full input gradient for a grad_out that is zero
+// at every other column, and leave the parameter gradients alone.
+template <typename T>
+void check_backward_columns(bcpo::nn::Mlp<T>& mlp, Eigen::Index batch, double tolerance,
+                            bcpo::Rng& rng) {
+  using Mat = bcpo::nn::Matrix<T>;
+  const Mat x = random_matrix(mlp.spec().input_dim, batch, rng).template cast<T>();
+  const std::vector<Eigen::Index> columns{1, 2, batch - 3, batch - 1};
+  const Mat grad_subset = random_matrix(mlp.spec().output_dim, 4, rng).template cast<T>();
+  Mat grad_full = Mat::Zero(mlp.spec().output_dim, batch);
+  for (std::size_t c = 0; c < columns.size(); ++c)
+    grad_full.col(columns[c]) = grad_subset.col(static_cast<Eigen::Index>(c));
+  for (auto* p : mlp.parameters())
+    p->grad.setZero();
+  mlp.forward(x);
+  const Mat full =
+      mlp.backward(grad_full, {.need_input_grad = true, .accumulate_param_grads = false});
+  // Twice, so the second call runs on buffers the first one sized.
+  for (int repeat = 0; repeat < 2; ++repeat) {
+    const Mat subset = mlp.backward_columns(grad_subset, columns);
+    REQUIRE(subset.rows() == mlp.spec().input_dim);
+    REQUIRE(subset.cols() == 4);
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      INFO("column " << columns[c]);
+      CHECK((subset.col(static_cast<Eigen::Index>(c)) - full.col(columns[c])).norm() <=
+            tolerance * (1 + full.col(columns[c]).norm()));
+    }
+  }
+  for (auto* p : mlp.parameters())
+    CHECK(p->grad.isZero());
+  const Mat wrong = Mat::Zero(mlp.spec().output_dim, 3);
+  CHECK_THROWS_WITH(mlp.backward_columns(wrong, columns),
+                    Catch::Contains("backward_columns got a"));
+}
+}  // namespace
+
+TEST_CASE("backward through a subset of columns equals the full backward there") {
+  bcpo::Rng rng(11);
+  SECTION("fused ReLU (the critics), float, on the layers' kernel") {
+    bcpo::nn::MlpSpec spec{.input_dim = 23, .hidden = {256, 256}, .output_dim = 1};
+    bcpo::nn::Mlp<float> mlp(spec, rng);
+    check_backward_columns(mlp, 128, 1e-5, rng);
+  }
+  SECTION("LayerNorm and GeLU, then a tanh head") {
+    bcpo::nn::MlpSpec spec{.input_dim = 7,
+                           .hidden = {9, 5},
+                           .output_dim = 3,
+                           .norm = bcpo::nn::Norm::layernorm,
+                           .activation = Activation::gelu,
+                           .output_activation = Activation::tanh};
+    bcpo::nn::Mlp<double> mlp(spec, rng);
+    check_backward_columns(mlp, 10, 1e-12, rng);
+  }
+  SECTION("fused tanh and GeLU") {
+    for (auto activation : {Activation::tanh, Activation::gelu}) {
+      bcpo::nn::MlpSpec spec{
+          .input_dim = 4, .hidden = {6}, .output_dim = 2, .activation = activation};
+      bcpo::nn::Mlp<double> mlp(spec, rng);
+      check_backward_columns(mlp, 8, 1e-12, rng);
+    }
+  }
 }

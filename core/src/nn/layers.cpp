@@ -1,11 +1,14 @@
 #include "bcpo/nn/layers.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 
 #include <unsupported/Eigen/SpecialFunctions>
 
 #include "bcpo/error.hpp"
+#include "bcpo/nn/gemm.hpp"
 
 namespace bcpo::nn {
 
@@ -46,6 +49,41 @@ void uniform_fill(Matrix<T>& m, double bound, Rng& rng) {
 // Linear
 
 namespace {
+// The three products of a dense layer into outputs of the right shape; float goes to the
+// layers' own kernel (gemm.hpp).
+template <typename T, typename Out>
+void multiply(const ConstMatrixView<T>& w, const ConstMatrixView<T>& x, Out&& y) {
+  if constexpr (std::is_same_v<T, float>)
+    fast_gemm::multiply(w, x, y);
+  else
+    y.noalias() = w * x;
+}
+
+template <typename T, typename Out>
+void add_multiply_transposed_rhs(const ConstMatrixView<T>& g, const ConstMatrixView<T>& x,
+                                 Out&& sum) {
+  if constexpr (std::is_same_v<T, float>)
+    fast_gemm::add_multiply_transposed_rhs(g, x, sum);
+  else
+    sum.noalias() += g * x.transpose();
+}
+
+template <typename T, typename Out>
+void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<T>& g, Out&& y) {
+  if constexpr (std::is_same_v<T, float>)
+    fast_gemm::multiply_transposed_lhs(w, g, y);
+  else
+    y.noalias() = w.transpose() * g;
+}
+
+// The leading `cols` columns of a buffer that only grows (backward_columns' batches vary).
+template <typename T>
+auto leading_columns(Matrix<T>& buffer, Eigen::Index rows, Eigen::Index cols) {
+  if (buffer.rows() != rows || buffer.cols() < cols)
+    buffer.resize(rows, std::max(cols, buffer.cols()));
+  return buffer.leftCols(cols);
+}
+
 constexpr double kSqrtHalf = std::numbers::sqrt2 / 2;
 constexpr double kInvSqrt2Pi = 0.5 * std::numbers::inv_sqrtpi * std::numbers::sqrt2;
 
@@ -64,6 +102,27 @@ void apply_activation(Activation kind, const In& x, Out&& y) {
       break;
     case Activation::gelu:
       y = T(0.5) * x * (T(1) + (x * T(kSqrtHalf)).erf());
+      break;
+  }
+}
+
+// dst = grad * act'(.), from the activation's output y (relu, tanh) or its input x (gelu).
+template <typename T, typename Y, typename X, typename G, typename Dst>
+void activation_backward(Activation kind, const Y& y, const X& x, const G& grad, Dst&& dst) {
+  switch (kind) {
+    case Activation::identity:
+      dst = grad;
+      break;
+    case Activation::relu:
+      dst = (y > T(0)).select(grad, T(0));
+      break;
+    case Activation::tanh:
+      dst = grad * (T(1) - y.square());
+      break;
+    case Activation::gelu:
+      // d/dx [0.5 x (1 + erf(x/sqrt2))] = 0.5 (1 + erf(x/sqrt2)) + x phi(x)
+      dst = grad * (T(0.5) * (T(1) + (x * T(kSqrtHalf)).erf()) +
+                    x * T(kInvSqrt2Pi) * (T(-0.5) * x.square()).exp());
       break;
   }
 }
@@ -92,7 +151,7 @@ template <typename T>
 const Matrix<T>& Linear<T>::forward(const Matrix<T>& x) {
   input_ = &x;
   output_.resize(out_dim(), x.cols());
-  output_.noalias() = weight_.value * x;
+  multiply<T>(weight_.value, x, output_);
   if (fused_ == Activation::gelu) {
     pre_activation_.resize(out_dim(), x.cols());
     pre_activation_ = output_.colwise() + bias_.value.col(0);
@@ -114,40 +173,46 @@ const Matrix<T>& Linear<T>::backward(const Matrix<T>& grad_out, const BackwardOp
   if (fused_ != Activation::identity) {
     // Through the activation first: dL/d(Wx + b).
     grad_output_.resize(grad_out.rows(), grad_out.cols());
-    const auto go = grad_out.array();
-    switch (fused_) {
-      case Activation::relu:
-        grad_output_.array() = (output_.array() > T(0)).select(go, T(0));
-        break;
-      case Activation::tanh:
-        grad_output_.array() = go * (T(1) - output_.array().square());
-        break;
-      case Activation::gelu: {
-        const auto z = pre_activation_.array();
-        grad_output_.array() = go * (T(0.5) * (T(1) + (z * T(kSqrtHalf)).erf()) +
-                                     z * T(kInvSqrt2Pi) * (T(-0.5) * z.square()).exp());
-        break;
-      }
-      case Activation::identity:
-        break;
-    }
+    activation_backward<T>(fused_, output_.array(), pre_activation_.array(), grad_out.array(),
+                           grad_output_.array());
     g = &grad_output_;
   }
   if (options.accumulate_param_grads) {
-    weight_.grad.noalias() += *g * input_->transpose();
+    add_multiply_transposed_rhs<T>(*g, *input_, weight_.grad);
     bias_.grad.col(0).noalias() += g->rowwise().sum();
   }
   if (options.need_input_grad) {
     grad_input_.resize(in_dim(), g->cols());
-    grad_input_.noalias() = weight_.value.transpose() * *g;
+    multiply_transposed_lhs<T>(weight_.value, *g, grad_input_);
   }
   return grad_input_;
 }
 
 template <typename T>
+ConstMatrixView<T> Linear<T>::backward_columns(const ConstMatrixView<T>& grad_out,
+                                               std::span<const Eigen::Index> columns) {
+  const auto count = static_cast<Eigen::Index>(columns.size());
+  auto grad_input = leading_columns(column_grad_input_, in_dim(), count);
+  if (fused_ == Activation::identity) {
+    multiply_transposed_lhs<T>(weight_.value, grad_out, grad_input);
+    return grad_input;
+  }
+  auto grad_output = leading_columns(column_grad_output_, out_dim(), count);
+  for (Eigen::Index c = 0; c < count; ++c) {
+    const Eigen::Index b = columns[static_cast<std::size_t>(c)];
+    // pre_activation_ exists for GeLU only; the others never read that argument.
+    const auto pre = fused_ == Activation::gelu ? pre_activation_.col(b) : output_.col(b);
+    activation_backward<T>(fused_, output_.col(b).array(), pre.array(), grad_out.col(c).array(),
+                           grad_output.col(c).array());
+  }
+  multiply_transposed_lhs<T>(weight_.value, grad_output, grad_input);
+  return grad_input;
+}
+
+template <typename T>
 void Linear<T>::infer(const Matrix<T>& x, Matrix<T>& y) const {
   y.resize(out_dim(), x.cols());
-  y.noalias() = weight_.value * x;
+  multiply<T>(weight_.value, x, y);
   for (Eigen::Index b = 0; b < y.cols(); ++b) {
     auto column = y.col(b).array();
     apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
@@ -162,6 +227,20 @@ std::string Linear<T>::describe() const {
 
 // ---------------------------------------------------------------------------------------------
 // LayerNorm
+
+namespace {
+// dL/dx of one sample from dL/dy, its normalised input xhat and 1/std; g is scratch.
+// dx = inv_std / n * (n g - sum(g) - xhat sum(g xhat)), g = dL/dy * gain.
+template <typename T, typename Grad, typename Xhat, typename Gain, typename Scratch, typename Dst>
+void layernorm_input_gradient(const Grad& grad_out, const Xhat& xhat, const Gain& gain, T inv_std,
+                              Scratch&& g, Dst&& dst) {
+  const T inv_n = T(1) / static_cast<T>(xhat.size());
+  g = grad_out * gain;
+  const T sum_g = g.sum();
+  const T sum_g_xhat = (g * xhat).sum();
+  dst = inv_std * (g - inv_n * sum_g - xhat * (inv_n * sum_g_xhat));
+}
+}  // namespace
 
 template <typename T>
 LayerNorm<T>::LayerNorm(Eigen::Index dim, const std::string& name, T eps) : eps_(eps) {
@@ -209,18 +288,29 @@ const Matrix<T>& LayerNorm<T>::backward(const Matrix<T>& grad_out, const Backwar
   if (options.need_input_grad) {
     grad_input_.resize(n, batch);
     grad_normalized_.resize(n, batch);
-    const T inv_n = T(1) / static_cast<T>(n);
     for (Eigen::Index b = 0; b < batch; ++b) {
-      auto g = grad_normalized_.col(b).array();
-      g = grad_out.col(b).array() * gain_.value.col(0).array();
-      const T sum_g = g.sum();
-      const T sum_g_xhat = (g * normalized_.col(b).array()).sum();
-      // dx = inv_std / n * (n g - sum(g) - xhat sum(g xhat))
-      grad_input_.col(b).array() =
-          inv_std_[b] * (g - inv_n * sum_g - normalized_.col(b).array() * (inv_n * sum_g_xhat));
+      layernorm_input_gradient(grad_out.col(b).array(), normalized_.col(b).array(),
+                               gain_.value.col(0).array(), inv_std_[b],
+                               grad_normalized_.col(b).array(), grad_input_.col(b).array());
     }
   }
   return grad_input_;
+}
+
+template <typename T>
+ConstMatrixView<T> LayerNorm<T>::backward_columns(const ConstMatrixView<T>& grad_out,
+                                                  std::span<const Eigen::Index> columns) {
+  const Eigen::Index n = grad_out.rows();
+  const auto count = static_cast<Eigen::Index>(columns.size());
+  auto grad_input = leading_columns(column_grad_input_, n, count);
+  auto grad_normalized = leading_columns(column_grad_normalized_, n, count);
+  for (Eigen::Index c = 0; c < count; ++c) {
+    const Eigen::Index b = columns[static_cast<std::size_t>(c)];
+    layernorm_input_gradient(grad_out.col(c).array(), normalized_.col(b).array(),
+                             gain_.value.col(0).array(), inv_std_[b],
+                             grad_normalized.col(c).array(), grad_input.col(c).array());
+  }
+  return grad_input;
 }
 
 template <typename T>
@@ -267,27 +357,22 @@ const Matrix<T>& ActivationLayer<T>::backward(const Matrix<T>& grad_out,
   if (!options.need_input_grad)
     return grad_input_;
   grad_input_.resize(grad_out.rows(), grad_out.cols());
-  const auto in = input_->array();
-  const auto g = grad_out.array();
-  switch (kind_) {
-    case Activation::identity:
-      grad_input_ = grad_out;
-      break;
-    case Activation::relu:
-      grad_input_.array() = (in > T(0)).select(g, T(0));
-      break;
-    case Activation::tanh:
-      grad_input_.array() = g * (T(1) - output_.array().square());
-      break;
-    case Activation::gelu: {
-      // d/dx [0.5 x (1 + erf(x/sqrt2))] = 0.5 (1 + erf(x/sqrt2)) + x phi(x)
-      const T inv_sqrt_2pi = T(0.5 * std::numbers::inv_sqrtpi * std::numbers::sqrt2);
-      grad_input_.array() = g * (T(0.5) * (T(1) + (in * T(std::numbers::sqrt2 / 2)).erf()) +
-                                 in * inv_sqrt_2pi * (T(-0.5) * in.square()).exp());
-      break;
-    }
-  }
+  activation_backward<T>(kind_, output_.array(), input_->array(), grad_out.array(),
+                         grad_input_.array());
   return grad_input_;
+}
+
+template <typename T>
+ConstMatrixView<T> ActivationLayer<T>::backward_columns(const ConstMatrixView<T>& grad_out,
+                                                        std::span<const Eigen::Index> columns) {
+  const auto count = static_cast<Eigen::Index>(columns.size());
+  auto grad_input = leading_columns(column_grad_input_, dim_, count);
+  for (Eigen::Index c = 0; c < count; ++c) {
+    const Eigen::Index b = columns[static_cast<std::size_t>(c)];
+    activation_backward<T>(kind_, output_.col(b).array(), input_->col(b).array(),
+                           grad_out.col(c).array(), grad_input.col(c).array());
+  }
+  return grad_input;
 }
 
 template <typename T>

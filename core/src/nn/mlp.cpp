@@ -1,5 +1,7 @@
 #include "bcpo/nn/mlp.hpp"
 
+#include <optional>
+
 #include "bcpo/error.hpp"
 
 namespace bcpo::nn {
@@ -107,6 +109,24 @@ const Matrix<T>& Mlp<T>::backward(const Matrix<T>& grad_out, const BackwardOptio
   for (std::size_t i = layers_.size(); i-- > 0;) {
     // Only the first layer may skip its input gradient.
     g = &layers_[i]->backward(*g, i == 0 ? options : inner);
+  }
+  return *g;
+}
+
+template <typename T>
+ConstMatrixView<T> Mlp<T>::backward_columns(const ConstMatrixView<T>& grad_out,
+                                            std::span<const Eigen::Index> columns) {
+  if (grad_out.rows() != spec_.output_dim ||
+      grad_out.cols() != static_cast<Eigen::Index>(columns.size())) {
+    throw Error("MLP " + spec_.describe() + ": backward_columns got a " +
+                std::to_string(grad_out.rows()) + "x" + std::to_string(grad_out.cols()) +
+                " gradient for " + std::to_string(columns.size()) + " columns");
+  }
+  // A Ref cannot be re-seated: each layer's result is held in a fresh one.
+  std::optional<ConstMatrixView<T>> g(grad_out);
+  for (std::size_t i = layers_.size(); i-- > 0;) {
+    ConstMatrixView<T> next = layers_[i]->backward_columns(*g, columns);
+    g.emplace(next);
   }
   return *g;
 }

@@ -200,19 +200,27 @@ void Sac::update_actor_and_alpha(Rng& rng) {
   nn::stack_rows(state_, pi_action_, pi_critic_input_);
   const MatrixF& q1 = q1_.forward(pi_critic_input_);
   const MatrixF& q2 = q2_.forward(pi_critic_input_);
-  // dL/dQ = -1/n through the smaller critic of each sample; input gradients only.
-  grad_q_.resize(1, n);
-  grad_q2_.resize(1, n);
+  // dL/dQ = -1/n through the smaller critic of each sample, so each critic backpropagates only
+  // the columns where it is the smaller one (half the work of two full backward passes);
+  // input gradients only.
+  q1_smaller_.clear();
+  q2_smaller_.clear();
   double q_min_sum = 0;
   for (Eigen::Index b = 0; b < n; ++b) {
     const bool first = q1(0, b) <= q2(0, b);
-    grad_q_(0, b) = first ? -1.0f / static_cast<float>(n) : 0.0f;
-    grad_q2_(0, b) = first ? 0.0f : -1.0f / static_cast<float>(n);
+    (first ? q1_smaller_ : q2_smaller_).push_back(b);
     q_min_sum += first ? q1(0, b) : q2(0, b);
   }
-  const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
-  grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
-  grad_action_ += q2_.backward(grad_q2_, input_only).bottomRows(act_dim_);
+  grad_action_.resize(act_dim_, n);
+  grad_min_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
+  for (auto [critic, columns] : {std::pair{&q1_, &q1_smaller_}, std::pair{&q2_, &q2_smaller_}}) {
+    if (columns->empty())
+      continue;
+    const auto count = static_cast<Eigen::Index>(columns->size());
+    const auto grad_input = critic->backward_columns(grad_min_q_.leftCols(count), *columns);
+    for (Eigen::Index c = 0; c < count; ++c)
+      grad_action_.col((*columns)[static_cast<std::size_t>(c)]) = grad_input.col(c).tail(act_dim_);
+  }
   actor_loss_ = (alpha * log_prob_.sum() - q_min_sum) / static_cast<double>(n);
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
   entropy_ = -log_prob_.mean();

@@ -69,13 +69,15 @@ class Sac final : public Agent {
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
   MatrixF head_, mean_, log_std_, eps_, pi_action_, next_head_, next_mean_, next_log_std_,
       next_action_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_, grad_head_,
-      grad_mean_, grad_log_std_;
+      grad_mean_, grad_log_std_, grad_min_q_;
   VectorF log_prob_, next_log_prob_;
   nn::TanhGaussian<float> policy_, next_policy_;
   MatrixF act_input_, act_head_, act_mean_, act_log_std_, act_eps_, act_unit_;
   VectorF act_log_prob_;
   nn::TanhGaussian<float> act_policy_;
   std::vector<Metric> metrics_;
+  // Actor loss: the batch columns where critic 1 (resp. 2) is the smaller Q.
+  std::vector<Eigen::Index> q1_smaller_, q2_smaller_;
   double critic_loss_ = 0, actor_loss_ = 0, entropy_ = 0, q_mean_ = 0;
 };
 

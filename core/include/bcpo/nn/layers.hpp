@@ -7,6 +7,7 @@
 // returns dL/dx (unless told not to). Buffers are resized only when the batch size changes, so
 // after the first call with a given batch size no layer allocates.
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -39,6 +40,12 @@ class BCPO_API Layer {
   // y = layer(x) without caching anything for backward (acting, targets, encoding): it leaves
   // the training buffers alone, so a batch of 1 between training batches reallocates nothing.
   virtual void infer(const Matrix<T>& x, Matrix<T>& y) const = 0;
+  // dL/dx at some of the last forward's columns only, no parameter gradients (SAC's actor loss
+  // goes through each critic only where it is the smaller one): grad_out has a column per
+  // entry of `columns` (indices into the forward's batch), and so has the result, which is
+  // valid until the next call. Its buffers only grow, so steady use allocates nothing.
+  virtual ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
+                                              std::span<const Eigen::Index> columns) = 0;
   virtual ParameterList<T> parameters() { return {}; }
   virtual std::string describe() const = 0;
 };
@@ -57,6 +64,8 @@ class BCPO_API Linear final : public Layer<T> {
   const Matrix<T>& forward(const Matrix<T>& x) override;
   const Matrix<T>& backward(const Matrix<T>& grad_out, const BackwardOptions& options) override;
   void infer(const Matrix<T>& x, Matrix<T>& y) const override;
+  ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
+                                      std::span<const Eigen::Index> columns) override;
   ParameterList<T> parameters() override { return {&weight_, &bias_}; }
   std::string describe() const override;
 
@@ -72,6 +81,8 @@ class BCPO_API Linear final : public Layer<T> {
   Matrix<T> output_;
   Matrix<T> grad_output_;  // dL/d(W x + b) when an activation is fused
   Matrix<T> grad_input_;
+  Matrix<T> column_grad_output_;  // backward_columns' buffers (leading columns used)
+  Matrix<T> column_grad_input_;
 };
 
 // Per-sample normalisation over the features, then a learnable gain and bias (eps 1e-5, the
@@ -85,6 +96,8 @@ class BCPO_API LayerNorm final : public Layer<T> {
   const Matrix<T>& forward(const Matrix<T>& x) override;
   const Matrix<T>& backward(const Matrix<T>& grad_out, const BackwardOptions& options) override;
   void infer(const Matrix<T>& x, Matrix<T>& y) const override;
+  ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
+                                      std::span<const Eigen::Index> columns) override;
   ParameterList<T> parameters() override { return {&gain_, &bias_}; }
   std::string describe() const override;
 
@@ -97,6 +110,8 @@ class BCPO_API LayerNorm final : public Layer<T> {
   Matrix<T> output_;
   Matrix<T> grad_input_;
   Matrix<T> grad_normalized_;
+  Matrix<T> column_grad_input_;
+  Matrix<T> column_grad_normalized_;
 };
 
 // Elementwise activation. GeLU is the exact form 0.5 x (1 + erf(x / sqrt 2)), PyTorch's default.
@@ -109,6 +124,8 @@ class BCPO_API ActivationLayer final : public Layer<T> {
   const Matrix<T>& forward(const Matrix<T>& x) override;
   const Matrix<T>& backward(const Matrix<T>& grad_out, const BackwardOptions& options) override;
   void infer(const Matrix<T>& x, Matrix<T>& y) const override;
+  ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
+                                      std::span<const Eigen::Index> columns) override;
   std::string describe() const override;
   Activation kind() const { return kind_; }
 
@@ -118,6 +135,7 @@ class BCPO_API ActivationLayer final : public Layer<T> {
   const Matrix<T>* input_ = nullptr;
   Matrix<T> output_;
   Matrix<T> grad_input_;
+  Matrix<T> column_grad_input_;
 };
 
 }  // namespace bcpo::nn

@@ -43,6 +43,9 @@ class BCPO_API Mlp {
 
   const Matrix<T>& forward(const Matrix<T>& x);
   const Matrix<T>& backward(const Matrix<T>& grad_out, const BackwardOptions& options = {});
+  // dL/dx at some of the last forward's columns, no parameter gradients (Layer::backward_columns).
+  ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
+                                      std::span<const Eigen::Index> columns);
   // Forward without caches for backward (see Layer::infer); writes y.
   void infer(const Matrix<T>& x, Matrix<T>& y);
 

@@ -15,6 +15,9 @@ template <typename T>
 using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
 template <typename T>
 using RowVector = Eigen::Matrix<T, 1, Eigen::Dynamic>;
+// A read-only view of a matrix or of a block of its leading columns.
+template <typename T>
+using ConstMatrixView = Eigen::Ref<const Matrix<T>>;
 
 // A trainable tensor and the gradient accumulated into it by backward passes.
 template <typename T>
