@@ -289,10 +289,7 @@ std::vector<nn::ParameterGroup> Sac::groups() const {
 
 void Sac::save(std::ostream& out) const {
   nn::ArchiveWriter w;
-  w.add_integer("sac.observation_dim", obs_dim_);
-  w.add_integer("sac.latent_dim", latent_dim_);
-  w.add_integer("sac.action_dim", act_dim_);
-  w.add_integer("sac.updates", updates_);
+  nn::write_agent_header(w, "sac", sizes(), updates_);
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   actor_opt_.save(w, "actor.adam");
@@ -303,24 +300,10 @@ void Sac::save(std::ostream& out) const {
 
 void Sac::load(std::istream& in) {
   const nn::ArchiveReader r = nn::ArchiveReader::read(in, "sac agent state");
-  for (const auto& [key, expected] :
-       {std::pair{"sac.observation_dim", obs_dim_}, std::pair{"sac.latent_dim", latent_dim_},
-        std::pair{"sac.action_dim", act_dim_}}) {
-    if (!r.has(key) || r.integer(key) != expected) {
-      throw Error("sac agent state: '" + std::string(key) + "' is " +
-                  (r.has(key) ? std::to_string(r.integer(key)) : "missing") + ", this agent has " +
-                  std::to_string(expected));
-    }
-  }
+  nn::check_agent_sizes(r, "sac", sizes());
   // Everything is checked before anything changes (Adam::load checks its own records first;
   // a failure there leaves the parameters loaded, so check the optimizers up front too).
-  std::string problems;
-  const std::string updates = r.check("sac.updates", bcpo::nn::kInt64Record, 1, 1);
-  if (!updates.empty()) {
-    problems += "\n  " + updates;
-  } else if (r.integer("sac.updates") < 0) {
-    problems += "\n  negative update count in 'sac.updates'";
-  }
+  std::string problems = nn::check_update_count(r, "sac");
   problems += actor_opt_.check(r, "actor.adam");
   problems += critic_opt_.check(r, "critic.adam");
   problems += alpha_opt_.check(r, "alpha.adam");

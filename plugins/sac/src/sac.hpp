@@ -56,6 +56,7 @@ class Sac final : public Agent {
   void update_critics(const TransitionBatch& batch, Rng& rng);
   void update_actor_and_alpha(Rng& rng);
   std::vector<nn::ParameterGroup> groups() const;
+  nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
 
   SacOptions options_;
   int obs_dim_, latent_dim_, act_dim_;

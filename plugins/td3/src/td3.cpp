@@ -243,10 +243,7 @@ std::vector<nn::ParameterGroup> Td3::groups() const {
 
 void Td3::save(std::ostream& out) const {
   nn::ArchiveWriter w;
-  w.add_integer("td3.observation_dim", obs_dim_);
-  w.add_integer("td3.latent_dim", latent_dim_);
-  w.add_integer("td3.action_dim", act_dim_);
-  w.add_integer("td3.updates", updates_);
+  nn::write_agent_header(w, "td3", sizes(), updates_);
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   actor_opt_.save(w, "actor.adam");
@@ -256,24 +253,10 @@ void Td3::save(std::ostream& out) const {
 
 void Td3::load(std::istream& in) {
   const nn::ArchiveReader r = nn::ArchiveReader::read(in, "td3 agent state");
-  for (const auto& [key, expected] :
-       {std::pair{"td3.observation_dim", obs_dim_}, std::pair{"td3.latent_dim", latent_dim_},
-        std::pair{"td3.action_dim", act_dim_}}) {
-    if (!r.check(key, kInt64Record, 1, 1).empty() || r.integer(key) != expected) {
-      throw Error("td3 agent state: '" + std::string(key) + "' is " +
-                  (r.has(key) ? std::to_string(r.integer(key)) : "missing") + ", this agent has " +
-                  std::to_string(expected));
-    }
-  }
+  nn::check_agent_sizes(r, "td3", sizes());
   // Everything is checked before anything changes: the update count and the optimizer records
   // here, every parameter in load_parameter_groups.
-  std::string problems;
-  const std::string updates = r.check("td3.updates", kInt64Record, 1, 1);
-  if (!updates.empty()) {
-    problems += "\n  " + updates;
-  } else if (r.integer("td3.updates") < 0) {
-    problems += "\n  negative update count in 'td3.updates'";
-  }
+  std::string problems = nn::check_update_count(r, "td3");
   problems += actor_opt_.check(r, "actor.adam");
   problems += critic_opt_.check(r, "critic.adam");
   if (!problems.empty()) {

@@ -55,6 +55,7 @@ class Td3 final : public Agent {
   void update_critics(const TransitionBatch& batch, Rng& rng);
   void update_actor();
   std::vector<nn::ParameterGroup> groups() const;
+  nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
 
   Td3Options options_;
   int obs_dim_, latent_dim_, act_dim_;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bcpo/error.hpp"
@@ -80,6 +81,48 @@ inline void load_parameter_groups(const ArchiveReader& in,
   }
   for (const auto& g : groups)
     load_parameters(in, g.params, g.prefix);
+}
+
+// The records an agent state begins with: `<agent>.observation_dim`, `.latent_dim`,
+// `.action_dim` and `.updates`.
+struct AgentSizes {
+  std::int64_t observation_dim, latent_dim, action_dim;
+};
+
+inline void write_agent_header(ArchiveWriter& out, const std::string& agent,
+                               const AgentSizes& sizes, std::int64_t updates) {
+  out.add_integer(agent + ".observation_dim", sizes.observation_dim);
+  out.add_integer(agent + ".latent_dim", sizes.latent_dim);
+  out.add_integer(agent + ".action_dim", sizes.action_dim);
+  out.add_integer(agent + ".updates", updates);
+}
+
+// Throws naming the first size that differs from this agent's (a state saved for another task
+// or encoder), or that is missing or not an integer.
+inline void check_agent_sizes(const ArchiveReader& in, const std::string& agent,
+                              const AgentSizes& sizes) {
+  for (const auto& [name, expected] :
+       {std::pair{".observation_dim", sizes.observation_dim},
+        std::pair{".latent_dim", sizes.latent_dim}, std::pair{".action_dim", sizes.action_dim}}) {
+    const std::string key = agent + name;
+    if (!in.check(key, kInt64Record, 1, 1).empty() || in.integer(key) != expected) {
+      throw Error(agent + " agent state: '" + key + "' is " +
+                  (in.has(key) ? std::to_string(in.integer(key)) : "missing") +
+                  ", this agent has " + std::to_string(expected));
+    }
+  }
+}
+
+// "" if `<agent>.updates` is a non-negative int64, else a problem line ("\n  ...") to report
+// together with the optimizers' checks, before anything is loaded.
+inline std::string check_update_count(const ArchiveReader& in, const std::string& agent) {
+  const std::string key = agent + ".updates";
+  const std::string why = in.check(key, kInt64Record, 1, 1);
+  if (!why.empty())
+    return "\n  " + why;
+  if (in.integer(key) < 0)
+    return "\n  negative update count in '" + key + "'";
+  return "";
 }
 
 // Throws naming the loss and the update when a loss is not finite.
