@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "bcpo/batch.hpp"
 #include "bcpo/context.hpp"
 #include "bcpo/encoder.hpp"
@@ -23,16 +25,7 @@ using bcpo::EncoderBatch;
 using bcpo::Rng;
 using bcpo::WindowBatch;
 
-template <class E, class F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  }
-  FAIL("the expected exception was not thrown");
-  return {};
-}
+using bcpo::test::message_of;
 
 inline constexpr int kObs = 2, kAct = 1, kWindow = 10, kBins = 4;
 inline constexpr double kActMin = 0.5;

@@ -17,6 +17,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
 #include "bcpo/envs/task_spec.hpp"
@@ -47,16 +49,7 @@ namespace {
 using bcpo::mujoco::MujocoEnv;
 using Catch::Matchers::Contains;
 
-template <class E, class F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  }
-  FAIL("the expected exception was not thrown");
-  return {};
-}
+using bcpo::test::message_of;
 
 MujocoEnv make(const std::string& task) {
   const auto& spec = bcpo::envs::task_spec(task);

@@ -11,6 +11,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
@@ -39,16 +41,7 @@ namespace {
 using bcpo::native::CartPole;
 using bcpo::native::Pendulum;
 
-template <class E, class F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  }
-  FAIL("the expected exception was not thrown");
-  return {};
-}
+using bcpo::test::message_of;
 
 struct Trajectory {
   std::vector<std::vector<float>> observations;

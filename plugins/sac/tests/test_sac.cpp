@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
@@ -28,16 +30,7 @@ using bcpo::Rng;
 using bcpo::TransitionBatch;
 using bcpo::sac::Sac;
 
-template <class E, class F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  }
-  FAIL("the expected exception was not thrown");
-  return {};
-}
+using bcpo::test::message_of;
 
 // Small networks keep the tests fast; `extra` is appended to the YAML section.
 const std::string kSmall = "actor_hidden: [32, 32]\ncritic_hidden: [32, 32]\n";

@@ -10,6 +10,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
@@ -30,16 +32,7 @@ using bcpo::TransitionBatch;
 using bcpo::td3::Td3;
 using MatrixF = bcpo::nn::Matrix<float>;
 
-template <class E, class F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  }
-  FAIL("the expected exception was not thrown");
-  return {};
-}
+using bcpo::test::message_of;
 
 // Small networks keep the tests fast.
 const std::string kSmall = "actor_hidden: [32, 32]\ncritic_hidden: [32, 32]\n";
