@@ -224,8 +224,8 @@ void Sac::update_actor_and_alpha(Rng& rng) {
   actor_loss_ = (alpha * log_prob_.sum() - q_min_sum) / static_cast<double>(n);
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
   entropy_ = -log_prob_.mean();
-  VectorF grad_log_prob = VectorF::Constant(n, alpha / static_cast<float>(n));
-  policy_.backward(grad_action_, grad_log_prob, grad_mean_, grad_log_std_);
+  grad_log_prob_.setConstant(n, alpha / static_cast<float>(n));
+  policy_.backward(grad_action_, grad_log_prob_, grad_mean_, grad_log_std_);
   // Through the soft bound of log std: d/dx [lo + (hi-lo)(tanh x + 1)/2] = (hi-lo)/2 (1 - tanh^2).
   const auto lo = static_cast<float>(options_.log_std_min);
   const auto hi = static_cast<float>(options_.log_std_max);

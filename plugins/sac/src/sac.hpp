@@ -71,7 +71,7 @@ class Sac final : public Agent {
   MatrixF head_, mean_, log_std_, eps_, pi_action_, next_head_, next_mean_, next_log_std_,
       next_action_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_, grad_head_,
       grad_mean_, grad_log_std_, grad_min_q_;
-  VectorF log_prob_, next_log_prob_;
+  VectorF log_prob_, next_log_prob_, grad_log_prob_;
   nn::TanhGaussian<float> policy_, next_policy_;
   MatrixF act_input_, act_head_, act_mean_, act_log_std_, act_eps_, act_unit_;
   VectorF act_log_prob_;
