@@ -1,5 +1,5 @@
 #pragma once
-// Output helpers shared by the subcommands: JSON strings and the grid-evaluation table.
+// Output helpers shared by the subcommands: return formatting and the grid-evaluation table.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -26,7 +26,5 @@ void add_grid_run_options(CLI::App& app, GridRunOptions& o);
 std::string format_return(double x);
 // The table of a grid evaluation: the context values, in/ood, mean ± std of the return.
 void print_grid_table(const ContextSpace& space, const GridSummary& summary);
-
-using bcpo::json_string;
 
 }  // namespace bcpo::cli

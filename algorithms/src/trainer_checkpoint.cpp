@@ -16,7 +16,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::int64_t kCheckpointFormat = 1;
+// 2: pending metrics rows and per-episode evaluation seeds (a format-1 checkpoint would fail
+// halfway through resume, after some state was restored; the format check refuses it first).
+constexpr std::int64_t kCheckpointFormat = 2;
 
 void save_rng(nn::ArchiveWriter& out, const std::string& name, const Rng& rng) {
   const Rng::State s = rng.state();
@@ -214,7 +216,11 @@ void Trainer::resume(const fs::path& file) {
   }
   const nn::ArchiveReader in = nn::ArchiveReader::read_file(file);
   if (!in.has("format") || in.integer("format") != kCheckpointFormat)
-    throw Error(file.string() + ": not a trainer checkpoint of this version");
+    throw Error(file.string() + ": not a trainer checkpoint of this version (" +
+                (in.has("format") ? "format " + std::to_string(in.integer("format"))
+                                  : std::string("no format record")) +
+                ", this bcpo reads format " + std::to_string(kCheckpointFormat) +
+                "): start the run again");
   const auto saved = comparable_config(in.bytes("config"));
   const auto current = comparable_config(to_yaml(config_));
   for (std::size_t i = 0; i < std::max(saved.size(), current.size()); ++i) {

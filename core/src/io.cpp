@@ -16,28 +16,36 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0)
     throw Error(temporary.string() + ": cannot create: " + std::strerror(errno));
+  // Removes the partial file without letting a second error hide the first.
+  const auto fail = [&](const std::filesystem::path& what, const std::string& why) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw Error(what.string() + ": " + why);
+  };
   std::size_t written = 0;
   while (written < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      const std::string why = std::strerror(errno);
+    if (n < 0 && errno == EINTR)
+      continue;
+    if (n <= 0) {
+      const std::string why = n < 0 ? std::strerror(errno) : "the disk took no bytes";
       ::close(fd);
-      std::filesystem::remove(temporary);
-      throw Error(temporary.string() + ": write failed: " + why);
+      fail(temporary, "write failed: " + why);
     }
     written += static_cast<std::size_t>(n);
   }
   // Durable before it replaces the old file: a crash leaves one complete file or the other.
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    std::filesystem::remove(temporary);
-    throw Error(temporary.string() + ": cannot flush to disk: " + std::strerror(errno));
-  }
+  // errno is read before close() can change it, and close() runs whatever fsync() says.
+  const bool synced = ::fsync(fd) == 0;
+  const std::string sync_error = synced ? "" : std::strerror(errno);
+  const bool closed = ::close(fd) == 0;
+  if (!synced || !closed)
+    fail(temporary,
+         "cannot flush to disk: " + (synced ? std::string(std::strerror(errno)) : sync_error));
   std::error_code ec;
   std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary);
-    throw Error(path.string() + ": cannot replace: " + ec.message());
-  }
+  if (ec)
+    fail(path, "cannot replace: " + ec.message());
 }
 
 std::string json_string(std::string_view text) {
