@@ -29,6 +29,21 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 if(BCPO_WITH_MUJOCO)
   find_package(mujoco 2.2 REQUIRED)
+  # Debian's MuJoCo 2.2.2 package exports mujoco::mujoco with /usr/include/libqhull_r/ among its
+  # include directories, a folder only libqhull-dev provides and that MuJoCo's public headers do
+  # not need; CMake refuses to generate with a missing imported include folder. Keep only the
+  # folders that exist.
+  get_target_property(mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+  set(mujoco_existing_includes "")
+  foreach(dir IN LISTS mujoco_includes)
+    if(EXISTS "${dir}")
+      list(APPEND mujoco_existing_includes "${dir}")
+    else()
+      message(STATUS "mujoco::mujoco lists the missing include folder ${dir}: ignored")
+    endif()
+  endforeach()
+  set_property(TARGET mujoco::mujoco PROPERTY INTERFACE_INCLUDE_DIRECTORIES
+    "${mujoco_existing_includes}")
 endif()
 if(BCPO_WITH_BULLET)
   find_package(Bullet 3.24 REQUIRED)

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config
-  libeigen3-dev
+  libeigen3-dev libtinyxml2-dev
   libmujoco-dev
   libbullet-dev libbullet-extras-dev
   libbox2d-dev

@@ -15,7 +15,6 @@ namespace bcpo::mujoco {
 namespace {
 
 using envs::ForwardFrom;
-using envs::NoiseKind;
 using envs::Task;
 
 EnvInfo make_info(const envs::TaskSpec& spec, const envs::TaskParams& params) {
@@ -234,22 +233,9 @@ void MujocoEnv::reset(Eigen::VectorXf& observation) {
     physics_matches_active_ = true;
   }
   mj_resetData(m, d);
-  const double s = params_.reset_noise_scale;
-  const auto noise = [&](NoiseKind kind) {
-    return kind == NoiseKind::uniform ? rng_.uniform(-s, s) : s * rng_.normal();
-  };
-  if (spec_.task == Task::cartpole) {
-    // The classic order: x, x_dot, theta, theta_dot, each U(-s, s).
-    d->qpos[0] = rng_.uniform(-s, s);
-    d->qvel[0] = rng_.uniform(-s, s);
-    d->qpos[1] = rng_.uniform(-s, s);
-    d->qvel[1] = rng_.uniform(-s, s);
-  } else {
-    for (int i = 0; i < m->nq; ++i)
-      d->qpos[i] = m->qpos0[i] + noise(spec_.qpos_noise);
-    for (int i = 0; i < m->nv; ++i)
-      d->qvel[i] = noise(spec_.qvel_noise);
-  }
+  envs::reset_state(spec_, params_, {m->qpos0, static_cast<std::size_t>(m->nq)}, rng_,
+                    {d->qpos, static_cast<std::size_t>(m->nq)},
+                    {d->qvel, static_cast<std::size_t>(m->nv)});
   mj_forward(m, d);
   for (int w = 0; w < mjNWARNING; ++w)
     warnings_at_reset_[w] = d->warning[w].number;
@@ -296,80 +282,26 @@ double MujocoEnv::forward_position() const {
 bool MujocoEnv::healthy() const {
   const mjModel* m = m_.get();
   const mjData* d = d_.get();
-  if (spec_.cartpole) {
-    return std::abs(d->qpos[0]) <= spec_.cartpole->x_threshold &&
-           std::abs(d->qpos[1]) <= spec_.cartpole->theta_threshold;
-  }
-  const envs::HealthRule& h = spec_.health;
-  if (!h.can_be_unhealthy)
-    return true;
-  if (h.require_finite) {
-    for (int i = 0; i < m->nq; ++i) {
-      if (!std::isfinite(d->qpos[i]))
-        return false;
-    }
-    for (int i = 0; i < m->nv; ++i) {
-      if (!std::isfinite(d->qvel[i]))
-        return false;
-    }
-  }
-  // Planar walkers: qpos = (x, z, pitch, ...); free root: (x, y, z, quaternion, ...).
-  const bool planar = spec_.forward_from == ForwardFrom::root_slide;
-  const double z = d->qpos[planar ? 1 : 2];
-  if (!h.within(h.height, z))
-    return false;
-  if (h.angle && !h.within(*h.angle, d->qpos[2]))
-    return false;
-  if (h.state) {
-    for (int i = 2; i < m->nq; ++i) {
-      if (!h.within(*h.state, d->qpos[i]))
-        return false;
-    }
-    for (int i = 0; i < m->nv; ++i) {
-      if (!h.within(*h.state, d->qvel[i]))
-        return false;
-    }
-  }
-  return true;
+  return envs::is_healthy(spec_, {d->qpos, static_cast<std::size_t>(m->nq)},
+                          {d->qvel, static_cast<std::size_t>(m->nv)});
 }
 
 void MujocoEnv::observe(Eigen::VectorXf& observation) const {
   const mjModel* m = m_.get();
   const mjData* d = d_.get();
   float* out = observation.data();
+  out += envs::observe_joint_state(spec_, {d->qpos, static_cast<std::size_t>(m->nq)},
+                                   {d->qvel, static_cast<std::size_t>(m->nv)}, out);
+  if (spec_.task != Task::humanoid)
+    return;
   const auto put = [&out](const mjtNum* from, int n) {
     for (int i = 0; i < n; ++i)
       *out++ = static_cast<float>(from[i]);
   };
-  switch (spec_.task) {
-    case Task::cartpole:
-      out[0] = static_cast<float>(d->qpos[0]);
-      out[1] = static_cast<float>(d->qvel[0]);
-      out[2] = static_cast<float>(d->qpos[1]);
-      out[3] = static_cast<float>(d->qvel[1]);
-      return;
-    case Task::hopper:
-    case Task::walker2d:
-    case Task::halfcheetah: {
-      put(d->qpos + 1, m->nq - 1);
-      const double c = spec_.velocity_clip;
-      for (int i = 0; i < m->nv; ++i)
-        *out++ = static_cast<float>(std::clamp(d->qvel[i], -c, c));
-      return;
-    }
-    case Task::ant:
-      put(d->qpos + 2, m->nq - 2);
-      put(d->qvel, m->nv);
-      return;
-    case Task::humanoid:
-      put(d->qpos + 2, m->nq - 2);
-      put(d->qvel, m->nv);
-      put(d->cinert, 10 * m->nbody);
-      put(d->cvel, 6 * m->nbody);
-      put(d->qfrc_actuator, m->nv);
-      put(d->cfrc_ext, 6 * m->nbody);
-      return;
-  }
+  put(d->cinert, 10 * m->nbody);
+  put(d->cvel, 6 * m->nbody);
+  put(d->qfrc_actuator, m->nv);
+  put(d->cfrc_ext, 6 * m->nbody);
 }
 
 void MujocoEnv::fail_step(const std::string& what) {
@@ -434,16 +366,8 @@ void MujocoEnv::step(std::span<const float> action, StepResult& result) {
     return;
   }
 
-  for (int i = 0; i < nu; ++i) {
-    if (std::isnan(action[i]))
-      throw Error("mujoco/" + spec_.name + ": action[" + std::to_string(i) + "] is NaN");
-  }
-  double sum_sq = 0.0;
-  for (int i = 0; i < nu; ++i) {
-    const double a = std::clamp(action[i], spec_.act_low, spec_.act_high);
-    d->ctrl[i] = a;
-    sum_sq += a * a;
-  }
+  const double sum_sq =
+      envs::clip_action(spec_, "mujoco", action, {d->ctrl, static_cast<std::size_t>(nu)});
 
   const double x_before = forward_position();
   try {
@@ -460,24 +384,10 @@ void MujocoEnv::step(std::span<const float> action, StepResult& result) {
   check_instability();
   ++steps_;
 
-  RewardTerms& t = terms_;
-  t.healthy = healthy();
-  if (spec_.cartpole) {
-    t.forward_velocity = 0.0;
-    t.forward_reward = 0.0;
-    t.healthy_reward = 0.0;
-    t.ctrl_cost = 0.0;
-    result.reward = spec_.alive_bonus;  // paid on the terminating step too
-    result.terminated = !t.healthy;
-  } else {
-    t.forward_velocity = (forward_position() - x_before) / info_.dt;
-    t.forward_reward = params_.forward_reward_weight * t.forward_velocity;
-    t.healthy_reward = t.healthy ? params_.healthy_reward : 0.0;
-    t.ctrl_cost = params_.ctrl_cost_weight * sum_sq;
-    result.reward = t.forward_reward + t.healthy_reward - t.ctrl_cost;
-    result.terminated =
-        spec_.health.can_be_unhealthy && params_.terminate_when_unhealthy && !t.healthy;
-  }
+  const bool is_healthy = healthy();
+  terms_ = envs::reward_terms(spec_, params_, x_before, forward_position(), sum_sq, is_healthy);
+  result.reward = envs::step_reward(spec_, terms_);
+  result.terminated = envs::step_terminates(spec_, params_, is_healthy);
   result.truncated = steps_ >= info_.max_steps;
   // A no-op after the first step: the caller's vector keeps its size and storage.
   result.observation.resize(static_cast<Eigen::Index>(spec_.obs_dim));

@@ -14,20 +14,14 @@
 #include "bcpo/config.hpp"
 #include "bcpo/env.hpp"
 #include "bcpo/envs/task_config.hpp"
+#include "bcpo/envs/task_rules.hpp"
 #include "bcpo/envs/task_spec.hpp"
 #include "bcpo/rng.hpp"
 #include "mujoco_model.hpp"
 
 namespace bcpo::mujoco {
 
-// What the task's reward and health check saw on the last step (for tests and diagnostics).
-struct RewardTerms {
-  double forward_velocity = 0.0;  // x_velocity
-  double forward_reward = 0.0;
-  double healthy_reward = 0.0;
-  double ctrl_cost = 0.0;
-  bool healthy = true;
-};
+using envs::RewardTerms;
 
 class MujocoEnv final : public Env {
  public:

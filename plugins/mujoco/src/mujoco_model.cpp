@@ -6,8 +6,8 @@
 #include <mutex>
 #include <string>
 
+#include "bcpo/envs/task_model.hpp"
 #include "bcpo/error.hpp"
-#include "embedded_models.hpp"
 
 namespace bcpo::mujoco {
 
@@ -47,11 +47,7 @@ void install_mujoco_handlers() {
 }
 
 std::string_view model_xml(std::string_view task) {
-  for (const auto& m : embedded_models()) {
-    if (m.task == task)
-      return m.xml;
-  }
-  throw Error("mujoco: no embedded model for task '" + std::string(task) + "'");
+  return envs::task_mjcf(task);
 }
 
 ModelPtr load_model_from_text(std::string_view filename, std::string_view xml) {
@@ -87,9 +83,9 @@ ModelPtr load_model_from_text(std::string_view filename, std::string_view xml) {
 }
 
 ModelPtr load_task_model(std::string_view task) {
-  for (const auto& m : embedded_models()) {
+  for (const auto& m : envs::embedded_mjcf()) {
     if (m.task == task)
-      return load_model_from_text(m.filename, m.xml);
+      return load_model_from_text(m.file, m.xml);
   }
   throw Error("mujoco: no embedded model for task '" + std::string(task) + "'");
 }

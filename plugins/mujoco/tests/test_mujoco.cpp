@@ -21,10 +21,10 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
+#include "bcpo/envs/task_model.hpp"
 #include "bcpo/envs/task_spec.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
-#include "embedded_models.hpp"
 #include "mujoco_env.hpp"
 
 // Counts operator new calls so a test can check that step() does not allocate.
@@ -156,8 +156,8 @@ TEST_CASE("mujoco: spaces, frame skip and time limits of the six tasks", "[mujoc
 }
 
 TEST_CASE("mujoco: the models are embedded and load from memory", "[mujoco]") {
-  CHECK(bcpo::mujoco::embedded_models().size() == 6);
-  for (const auto& m : bcpo::mujoco::embedded_models()) {
+  CHECK(bcpo::envs::embedded_mjcf().size() == 6);
+  for (const auto& m : bcpo::envs::embedded_mjcf()) {
     INFO(std::string(m.task));
     CHECK(m.xml.find("<mujoco") != std::string_view::npos);
     CHECK(bcpo::mujoco::load_task_model(m.task) != nullptr);
