@@ -554,7 +554,15 @@ class Reader {
       if (g.friction < 0)
         fail(e, "friction must be >= 0");
     }
-    g.collides = scalar(e, a, "contype", 1) != 0 || scalar(e, a, "conaffinity", 1) != 0;
+    const auto bits = [&](const char* key) {
+      const double v = scalar(e, a, key, 1);
+      if (v < 0 || v != std::floor(v) || v > 2147483647.0)
+        fail(e, std::string("attribute '") + key + "' must be a non-negative integer");
+      return static_cast<int>(v);
+    };
+    g.contype = bits("contype");
+    g.conaffinity = bits("conaffinity");
+    g.collides = g.contype != 0 || g.conaffinity != 0;
     // Mass: the mass attribute, else density x volume.
     if (g.type != GeomType::plane) {
       if (a.count("mass")) {

@@ -65,6 +65,53 @@ const TaskModel& task_model(std::string_view task) {
   throw Error("no embedded model for task '" + std::string(task) + "'");
 }
 
+TaskModel model_with_context(const TaskModel& defaults, const TaskSpec& spec,
+                             const Context& context) {
+  TaskModel m = defaults;
+  if (spec.task != Task::cartpole) {
+    const double kappa = context.values[kKappa];
+    for (std::size_t b = 1; b < m.bodies.size(); ++b) {
+      m.bodies[b].mass *= kappa;
+      for (auto& row : m.bodies[b].inertia)
+        for (double& x : row)
+          x *= kappa;
+    }
+    for (ModelGeom& g : m.geoms)
+      g.mass *= kappa;
+    return m;
+  }
+  const int cart = m.body_index("cart");
+  const int pole = m.body_index("pole");
+  const int pole_geom = m.geom_index("pole_geom");
+  if (cart < 0 || pole < 0 || pole_geom < 0)
+    throw Error(m.file + ": the cartpole model needs bodies cart, pole and geom pole_geom");
+  const auto& f = spec.context_features;
+  ModelBody& c = m.bodies[static_cast<std::size_t>(cart)];
+  const double cart_ratio = context.values[kCartMass] / c.mass;
+  c.mass = context.values[kCartMass];
+  for (auto& row : c.inertia)
+    for (double& x : row)
+      x *= cart_ratio;
+  ModelBody& p = m.bodies[static_cast<std::size_t>(pole)];
+  ModelGeom& g = m.geoms[static_cast<std::size_t>(pole_geom)];
+  const double l = context.values[kPoleLength];
+  const double l_ratio = l / f[kPoleLength].default_value;
+  const double pm = context.values[kPoleMass];
+  p.mass = pm;
+  for (double& x : p.com)
+    x *= l_ratio;
+  // A thin rod of length 2l about its centre of mass, its axis along the pole (z).
+  const double across = pm * (2 * l) * (2 * l) / 12.0;
+  p.inertia = Mat3{};
+  p.inertia[0][0] = p.inertia[1][1] = across;
+  p.inertia[2][2] = pm * g.radius * g.radius / 2.0;
+  g.half_length = l;
+  for (double& x : g.pos)
+    x *= l_ratio;
+  g.mass = pm;
+  return m;
+}
+
 Mat3 quat_to_matrix(const Quat& q) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   return {{{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},

@@ -12,9 +12,7 @@
 #include "bcpo/error.hpp"
 
 #ifdef BCPO_TEST_WITH_MUJOCO
-#include <cstring>
-
-#include <mujoco/mujoco.h>
+#include "mujoco_reference.hpp"
 #endif
 
 namespace {
@@ -39,27 +37,6 @@ bool near(double a, double b, double scale, double tol = 1e-6) {
   return std::abs(a - b) <= tol * std::max(scale, 1e-12);
 }
 
-#ifdef BCPO_TEST_WITH_MUJOCO
-struct MjModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-
-std::unique_ptr<mjModel, MjModelDeleter> mujoco_compile(const bcpo::envs::EmbeddedMjcf& e) {
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const std::string name(e.file);
-  REQUIRE(mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(e.xml.size())) == 0);
-  const int index = mj_findFileVFS(vfs.get(), name.c_str());
-  std::memcpy(vfs->filedata[index], e.xml.data(), e.xml.size());
-  char error[1000] = "";
-  mjModel* m = mj_loadXML(name.c_str(), vfs.get(), error, sizeof(error));
-  mj_deleteVFS(vfs.get());
-  INFO(error);
-  REQUIRE(m != nullptr);
-  return std::unique_ptr<mjModel, MjModelDeleter>(m);
-}
-#endif
-
 }  // namespace
 
 #ifdef BCPO_TEST_WITH_MUJOCO
@@ -67,7 +44,7 @@ TEST_CASE("mjcf reader: every task's model equals MuJoCo's compiled model", "[en
   for (const auto& e : bcpo::envs::embedded_mjcf()) {
     INFO(std::string(e.task));
     const TaskModel& model = bcpo::envs::task_model(e.task);
-    const auto m = mujoco_compile(e);
+    const auto m = bcpo::test::mujoco_compile(e.task);
     mjData* d = mj_makeData(m.get());
     mj_forward(m.get(), d);
 
@@ -143,6 +120,8 @@ TEST_CASE("mjcf reader: every task's model equals MuJoCo's compiled model", "[en
       INFO("geom " << g << " " << geom.name);
       CHECK(geom.body == m->geom_bodyid[g]);
       CHECK(geom.friction == m->geom_friction[3 * g]);
+      CHECK(geom.contype == m->geom_contype[g]);
+      CHECK(geom.conaffinity == m->geom_conaffinity[g]);
       CHECK(geom.collides == (m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0));
       for (int k = 0; k < 3; ++k)
         CHECK(near(geom.pos[k], m->geom_pos[3 * g + k], 1.0, 1e-9));

@@ -48,6 +48,8 @@ struct ModelGeom {
   Vec3 half_extents{};     // box
   double mass = 0;         // from density x volume or the mass attribute (0 for planes)
   double friction = 1.0;   // sliding friction
+  int contype = 1;         // MuJoCo's collision bits: two geoms may touch when
+  int conaffinity = 1;     // (contype_a & conaffinity_b) || (contype_b & conaffinity_a)
   bool collides = true;    // contype or conaffinity non-zero
   SourceLine source;
 };
@@ -128,6 +130,14 @@ struct EmbeddedMjcf {
 const std::vector<EmbeddedMjcf>& embedded_mjcf();
 std::string_view task_mjcf(std::string_view task);   // throws bcpo::Error for an unknown task
 const TaskModel& task_model(std::string_view task);  // read once, then shared
+
+struct TaskSpec;
+// The model under a context, from the model at the default context (never compounding):
+// locomotion tasks scale every body's mass and inertia by kappa; CartPole sets the cart's mass
+// (its inertia in proportion), the pole's mass, and the pole's half-length (its geom, centre of
+// mass and the inertia of a thin rod of the capsule's radius, about its centre of mass).
+TaskModel model_with_context(const TaskModel& defaults, const TaskSpec& spec,
+                             const Context& context);
 
 // 3-vector and rotation helpers the backends share.
 Mat3 quat_to_matrix(const Quat& q);

@@ -1,0 +1,393 @@
+// Tests of the Bullet backend: the btMultiBody trees against MuJoCo's kinematics and masses, the
+// physics quantities that must agree with MuJoCo (CartPole's fall time and pendulum period,
+// HalfCheetah's rest height), contexts, determinism, the shared task rules on Bullet's state,
+// errors, and loading the built plugin through the registry.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "message_of.hpp"
+
+#include "bcpo/config.hpp"
+#include "bcpo/envs/task_config.hpp"
+#include "bcpo/envs/task_model.hpp"
+#include "bcpo/envs/task_spec.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/registry.hpp"
+#include "bullet_env.hpp"
+
+#ifdef BCPO_TEST_WITH_MUJOCO
+#include "mujoco_reference.hpp"
+#endif
+
+namespace {
+
+using bcpo::bullet::BulletEnv;
+using bcpo::bullet::BulletWorld;
+using bcpo::test::message_of;
+using Catch::Matchers::Contains;
+
+BulletEnv make(const std::string& task) {
+  const auto& spec = bcpo::envs::task_spec(task);
+  return BulletEnv(spec, bcpo::envs::default_params(spec));
+}
+
+std::unique_ptr<BulletEnv> make_with(const std::string& task, const std::string& extra_yaml) {
+  bcpo::ConfigNode node = bcpo::parse_yaml("task: " + task + "\n" + extra_yaml, "test.yaml");
+  bcpo::ConfigSection cfg(node, "env");
+  auto env = bcpo::bullet::make_env(cfg);
+  return std::unique_ptr<BulletEnv>(static_cast<BulletEnv*>(env.release()));
+}
+
+std::vector<float> to_vector(const Eigen::VectorXf& v) {
+  return {v.data(), v.data() + v.size()};
+}
+
+struct Trajectory {
+  std::vector<std::vector<float>> observations;
+  std::vector<double> rewards;
+  bool operator==(const Trajectory&) const = default;
+};
+
+// Reset, then a fixed, varied action sequence until done or `steps`.
+Trajectory rollout(bcpo::Env& env, int steps) {
+  Trajectory t;
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  t.observations.push_back(to_vector(obs));
+  const auto& space = env.info().action_space;
+  std::vector<float> a(space.dim());
+  bcpo::StepResult r;
+  for (int i = 0; i < steps; ++i) {
+    for (std::size_t j = 0; j < a.size(); ++j)
+      a[j] = space.high[j] * static_cast<float>(std::sin(0.7 * i + 1.3 * j));
+    env.step(a, r);
+    t.observations.push_back(to_vector(r.observation));
+    t.rewards.push_back(r.reward);
+    if (r.done())
+      break;
+  }
+  return t;
+}
+
+bcpo::Context with(const bcpo::Env& env, const std::string& feature, double value) {
+  bcpo::Context c = env.info().context_space.defaults();
+  c.values[env.info().context_space.index_of(feature)] = value;
+  return c;
+}
+
+// Seconds until |theta| reaches 12 degrees, stepping a world with zero control from theta0.
+double fall_time(BulletWorld& world, double theta0) {
+  std::vector<double> qpos{0.0, theta0}, qvel{0.0, 0.0}, ctrl{0.0};
+  world.set_state(qpos, qvel);
+  const double limit = 12.0 * std::numbers::pi / 180.0;
+  for (int i = 1; i < 100000; ++i) {
+    world.step(ctrl);
+    world.get_state(qpos, qvel);
+    if (std::abs(qpos[1]) >= limit)
+      return i * world.model().timestep;
+  }
+  return -1;
+}
+
+// The mean period of small oscillations about a stable angle, from upward zero crossings of
+// (angle - centre) over `seconds` of simulated time; `sample(t)` steps once and returns the angle.
+template <typename Sample>
+double period(Sample sample, double centre, double dt, double seconds) {
+  std::vector<double> crossings;
+  double previous = sample() - centre;
+  for (int i = 1; i * dt < seconds; ++i) {
+    const double now = sample() - centre;
+    if (previous < 0 && now >= 0)
+      crossings.push_back((i - now / (now - previous)) * dt);  // interpolated
+    previous = now;
+  }
+  REQUIRE(crossings.size() >= 3);
+  return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+}
+
+// CartPole with the cart held in place: an immovable cart.
+bcpo::envs::TaskModel held_cartpole() {
+  bcpo::envs::TaskModel m = bcpo::envs::task_model("cartpole");
+  m.bodies[static_cast<std::size_t>(m.body_index("cart"))].mass = 1e9;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("bullet: spaces of the six tasks equal the task specs", "[bullet]") {
+  for (const auto& spec : bcpo::envs::all_tasks()) {
+    INFO(spec.name);
+    BulletEnv env = make(spec.name);
+    const auto& info = env.info();
+    CHECK(info.backend == "bullet");
+    CHECK(info.task == spec.name);
+    CHECK(info.observation_space.dim() == spec.obs_dim);
+    CHECK(info.action_space.dim() == spec.act_dim);
+    CHECK(info.dt == Approx(spec.dt()));
+    CHECK(info.max_steps == spec.max_steps);
+    Eigen::VectorXf obs;
+    env.reset(obs);
+    REQUIRE(obs.size() == static_cast<Eigen::Index>(spec.obs_dim));
+    CHECK(obs.allFinite());
+    bcpo::StepResult r;
+    std::vector<float> a(spec.act_dim, 0.1f);
+    env.step(a, r);
+    CHECK(r.observation.allFinite());
+    CHECK(std::isfinite(r.reward));
+  }
+}
+
+#ifdef BCPO_TEST_WITH_MUJOCO
+TEST_CASE("bullet: the trees have MuJoCo's kinematics and masses", "[bullet]") {
+  for (const auto& spec : bcpo::envs::all_tasks()) {
+    INFO(spec.name);
+    const auto m = bcpo::test::mujoco_compile(spec.name);
+    bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+    BulletWorld world(bcpo::envs::task_model(spec.name), {});
+    CHECK(world.total_mass() == Approx(mj_getTotalmass(m.get())).epsilon(1e-9));
+    bcpo::Rng rng = bcpo::Rng::derive(7, "bullet-fk");
+    for (int trial = 0; trial < 5; ++trial) {
+      INFO("trial " << trial);
+      std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq), qvel(static_cast<std::size_t>(m->nv));
+      for (auto& q : qpos)
+        q += rng.uniform(-0.4, 0.4);
+      for (auto& v : qvel)
+        v = rng.uniform(-1.0, 1.0);
+      std::copy(qpos.begin(), qpos.end(), d->qpos);
+      std::copy(qvel.begin(), qvel.end(), d->qvel);
+      mj_forward(m.get(), d.get());
+      world.set_state(qpos, qvel);
+      // The state comes back (a free root's quaternion normalized).
+      std::vector<double> q2(qpos.size()), v2(qvel.size());
+      world.get_state(q2, v2);
+      mj_normalizeQuat(m.get(), qpos.data());
+      for (std::size_t i = 0; i < qpos.size(); ++i)
+        CHECK(q2[i] == Approx(qpos[i]).margin(1e-9));
+      for (std::size_t i = 0; i < qvel.size(); ++i)
+        CHECK(v2[i] == Approx(qvel[i]).margin(1e-9));
+      for (int b = 1; b < m->nbody; ++b) {
+        INFO("body " << b);
+        const auto pose = world.body_pose(b);
+        // The 6-D velocity of the body's centre of mass (mj_objectVelocity, world frame).
+        mjtNum velocity[6];
+        mj_objectVelocity(m.get(), d.get(), mjOBJ_BODY, b, velocity, 0);
+        for (int k = 0; k < 3; ++k) {
+          CHECK(pose.origin[k] == Approx(d->xpos[3 * b + k]).margin(1e-9));
+          CHECK(pose.com[k] == Approx(d->xipos[3 * b + k]).margin(1e-9));
+          for (int c = 0; c < 3; ++c)
+            CHECK(pose.rotation[k][c] == Approx(d->xmat[9 * b + 3 * k + c]).margin(1e-9));
+          CHECK(pose.angular[k] == Approx(velocity[k]).margin(1e-9));
+          CHECK(pose.com_velocity[k] == Approx(velocity[3 + k]).margin(1e-9));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("bullet: cartpole falls and swings as MuJoCo's", "[bullet]") {
+  // Time for the pole to fall from 0.1 rad to 12 degrees under zero force: within 5%.
+  const auto m = bcpo::test::mujoco_compile("cartpole");
+  bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+  d->qpos[1] = 0.1;
+  double mujoco_fall = -1;
+  for (int i = 1; i < 100000; ++i) {
+    mj_step(m.get(), d.get());
+    if (std::abs(d->qpos[1]) >= 12.0 * std::numbers::pi / 180.0) {
+      mujoco_fall = i * m->opt.timestep;
+      break;
+    }
+  }
+  BulletWorld world(bcpo::envs::task_model("cartpole"), {});
+  const double bullet_fall = fall_time(world, 0.1);
+  INFO("fall time: mujoco " << mujoco_fall << " s, bullet " << bullet_fall << " s");
+  CHECK(bullet_fall == Approx(mujoco_fall).epsilon(0.05));
+
+  // The small-oscillation period of the hanging pole with the cart held: within 2%.
+  const double pi = std::numbers::pi;
+  mj_resetData(m.get(), d.get());
+  m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "cart")] = 1e9;
+  mj_setConst(m.get(), d.get());
+  d->qpos[1] = pi + 0.05;
+  const double mujoco_period = period(
+      [&] {
+        mj_step(m.get(), d.get());
+        return d->qpos[1];
+      },
+      pi, m->opt.timestep, 10.0);
+  BulletWorld held(held_cartpole(), {});
+  std::vector<double> qpos{0.0, pi + 0.05}, qvel{0.0, 0.0}, ctrl{0.0};
+  held.set_state(qpos, qvel);
+  const double bullet_period = period(
+      [&] {
+        held.step(ctrl);
+        held.get_state(qpos, qvel);
+        return qpos[1];
+      },
+      pi, held.model().timestep, 10.0);
+  INFO("period: mujoco " << mujoco_period << " s, bullet " << bullet_period << " s");
+  CHECK(bullet_period == Approx(mujoco_period).epsilon(0.02));
+  // Both near the rod's analytic period 2 pi sqrt(4 l / (3 g)).
+  CHECK(mujoco_period == Approx(2 * pi * std::sqrt(4 * 0.5 / (3 * 9.8))).epsilon(0.01));
+}
+
+TEST_CASE("bullet: halfcheetah settles to MuJoCo's rest height", "[bullet]") {
+  const auto m = bcpo::test::mujoco_compile("halfcheetah");
+  bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+  for (int i = 0; i < 1000; ++i)
+    mj_step(m.get(), d.get());
+  BulletWorld world(bcpo::envs::task_model("halfcheetah"), {});
+  std::vector<double> ctrl(6, 0.0), qpos(9), qvel(9);
+  for (int i = 0; i < 1000; ++i)
+    world.step(ctrl);
+  world.get_state(qpos, qvel);
+  INFO("rest height: mujoco " << d->qpos[1] << ", bullet " << qpos[1]);
+  CHECK(std::abs(qpos[1] - d->qpos[1]) < 0.02);
+  for (double v : qvel)
+    CHECK(std::abs(v) < 0.05);  // at rest
+}
+#endif
+
+TEST_CASE("bullet: kappa scales every mass at the next reset", "[bullet]") {
+  for (const std::string task : {"hopper", "ant", "humanoid"}) {
+    INFO(task);
+    BulletEnv env = make(task);
+    const double m1 = env.world().total_mass();
+    CHECK(env.total_mass() == Approx(m1));
+    env.set_context(with(env, "kappa", 2.0));
+    CHECK(env.world().total_mass() == Approx(m1));  // not before the reset
+    Eigen::VectorXf obs;
+    env.reset(obs);
+    CHECK(env.world().total_mass() == Approx(2 * m1).epsilon(1e-12));
+    CHECK(env.total_mass() == Approx(2 * m1).epsilon(1e-12));
+    CHECK(env.context_applications() == 1);
+    env.reset(obs);  // the same context: the world is kept
+    CHECK(env.context_applications() == 1);
+  }
+}
+
+TEST_CASE("bullet: each cartpole feature changes a fixed-action trajectory", "[bullet]") {
+  BulletEnv env = make("cartpole");
+  env.seed(3);
+  const Trajectory base = rollout(env, 60);
+  for (const std::string feature : {"pole_mass", "pole_length", "cart_mass"}) {
+    INFO(feature);
+    env.set_context(
+        with(env, feature,
+             1.6 * env.info().context_space.defaults().values[env.info().context_space.index_of(
+                       feature)]));
+    env.seed(3);
+    const Trajectory changed = rollout(env, 60);
+    CHECK_FALSE(changed == base);
+    env.set_context(env.info().context_space.defaults());
+    env.seed(3);
+    CHECK(rollout(env, 60) == base);
+  }
+}
+
+TEST_CASE("bullet: the same seed gives the same trajectories, another seed another reset",
+          "[bullet]") {
+  for (const std::string task : {"cartpole", "hopper", "ant"}) {
+    INFO(task);
+    BulletEnv a = make(task), b = make(task);
+    a.seed(11);
+    b.seed(11);
+    const Trajectory ta = rollout(a, 80);
+    CHECK(ta == rollout(b, 80));
+    // A second episode of the same env repeats too (contacts of the last episode forgotten).
+    a.seed(11);
+    CHECK(rollout(a, 80) == ta);
+    b.seed(12);
+    CHECK_FALSE(rollout(b, 80).observations.front() == ta.observations.front());
+  }
+}
+
+TEST_CASE("bullet: rewards and termination follow the task rules on Bullet's state", "[bullet]") {
+  BulletEnv env = make("hopper");
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  std::vector<double> qpos(env.qpos().begin(), env.qpos().end());
+  std::vector<double> qvel(env.qvel().size(), 0.0);
+  qpos[2] = 0.3;  // tilted beyond the healthy angle
+  env.set_state(qpos, qvel);
+  CHECK_FALSE(env.healthy());
+  bcpo::StepResult r;
+  std::vector<float> a(3, 0.0f);
+  env.step(a, r);
+  CHECK(r.terminated);
+  CHECK(env.last_reward_terms().healthy_reward == 0.0);
+
+  env.reset(obs);
+  env.step(std::vector<float>{1.0f, -2.0f, 0.5f}, r);
+  const auto& t = env.last_reward_terms();
+  CHECK(t.ctrl_cost == Approx(1e-3 * (1 + 1 + 0.25)));
+  CHECK(t.healthy_reward == 1.0);
+  CHECK(r.reward == Approx(t.forward_reward + 1.0 - t.ctrl_cost));
+  CHECK(r.observation[0] == Approx(env.qpos()[1]));  // qpos[1:]
+  CHECK(r.observation[5] == Approx(std::clamp(env.qvel()[0], -10.0, 10.0)));
+
+  BulletEnv cartpole = make("cartpole");
+  cartpole.reset(obs);
+  int steps = 0;
+  do {
+    cartpole.step(std::vector<float>{1.0f}, r);
+    ++steps;
+    CHECK(r.reward == 1.0);
+  } while (!r.done());
+  CHECK(r.terminated);
+  CHECK(steps < 200);  // pushed one way, the pole falls
+}
+
+TEST_CASE("bullet: the step contract and bad input", "[bullet]") {
+  BulletEnv env = make("walker2d");
+  bcpo::StepResult r;
+  std::vector<float> a(6, 0.0f);
+  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
+             Contains("before the first reset"));
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  CHECK_THAT(message_of<std::exception>([&] { env.step(std::vector<float>(5, 0.0f), r); }),
+             Contains("action has 5 values"));
+  a[2] = std::nanf("");
+  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
+             Contains("bullet/walker2d: action[2] is NaN"));
+
+  CHECK_THAT(message_of<std::exception>([] { make_with("hopper", "solver_iterations: 0\n"); }),
+             Contains("test.yaml:2"));
+  CHECK_THAT(message_of<std::exception>([] { make_with("cartpole", "healthy_reward: 1\n"); }),
+             Contains("cartpole has no healthy reward"));
+
+  // A blown-up simulation ends with the task, the step and the context.
+  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e300\n");
+  wild->reset(obs);
+  const std::string message = message_of<std::exception>([&] {
+    for (int i = 0; i < 10; ++i)
+      wild->step(a = std::vector<float>(6, 0.0f), r);
+  });
+  CHECK_THAT(message, Contains("bullet/halfcheetah: the simulation became unstable at step 1"));
+  CHECK_THAT(message, Contains("kappa"));
+  CHECK_THAT(message_of<std::exception>([&] { wild->step(a, r); }),
+             Contains("after the episode ended"));
+}
+
+TEST_CASE("bullet: the plugin loads through the registry", "[bullet]") {
+  bcpo::Registry registry({bcpo::SearchDir{BCPO_TEST_PLUGIN_DIR, "build tree"}});
+  const auto* record = registry.try_find(bcpo::PluginKind::env_backend, "bullet");
+  REQUIRE(record != nullptr);
+  CHECK_THAT(record->entry.description, Contains("hopper"));
+  bcpo::ConfigNode node = bcpo::parse_yaml("backend: bullet\ntask: hopper\n", "env.yaml");
+  auto env = registry.make_env(node);
+  CHECK(env->info().backend == "bullet");
+  Eigen::VectorXf obs;
+  env->reset(obs);
+  CHECK(obs.size() == 11);
+  bcpo::ConfigNode bad =
+      bcpo::parse_yaml("backend: bullet\ntask: hopper\nsolver_iterations: -1\n", "env.yaml");
+  CHECK_THAT(message_of<bcpo::ConfigError>([&] { (void)registry.make_env(bad); }),
+             Contains("env.yaml:3") && Contains("solver_iterations"));
+}
