@@ -7,6 +7,7 @@
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyGearConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 
@@ -132,6 +133,7 @@ struct BulletWorld::Engine {
   btMultiBodyConstraintSolver solver;
   std::unique_ptr<btMultiBodyDynamicsWorld> world;
   std::unique_ptr<btMultiBody> body;
+  std::unique_ptr<btMultiBody> rotors;  // one world-fixed rotor per hinge with armature
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btCollisionObject>> objects;  // link colliders and static geoms
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
@@ -153,6 +155,8 @@ struct BulletWorld::Engine {
       world->removeCollisionObject(o.get());
     if (body)
       world->removeMultiBody(body.get());
+    if (rotors)
+      world->removeMultiBody(rotors.get());
     world.reset();
   }
 };
@@ -195,8 +199,9 @@ void BulletWorld::build(const WorldOptions& options) {
     body_origin[b] = to_eigen(m.bodies[b].world_pos);
   }
   // Added inertia of a hinge's armature, in its body's frame: A u u^T about the link's centre.
+  const bool rotors = options.armature == ArmatureModel::rotor;
   const auto armature_term = [&](int joint) -> Matrix3d {
-    if (joint < 0)
+    if (joint < 0 || rotors)
       return Matrix3d::Zero();
     const auto& j = m.joints[static_cast<std::size_t>(joint)];
     if (j.type != JointType::hinge || j.armature == 0)
@@ -327,6 +332,26 @@ void BulletWorld::build(const WorldOptions& options) {
   world.getSolverInfo().m_numIterations = options.solver_iterations;
   world.getSolverInfo().m_frictionCFM = options.friction_cfm;
   world.addMultiBody(&mb);
+  // Bullet solves a link's constraints (limits, gears) only in its collider's simulation island:
+  // a link without one (a massless joint link, a rotor, a body without colliding geoms) would
+  // have its limits silently skipped. Such links get a tiny collider that touches nothing.
+  // (Turning island splitting off instead drops every multibody constraint in Bullet 3.24.)
+  const auto add_placeholder = [&](btMultiBody* owner, int bt_link) {
+    auto shape = std::make_unique<btSphereShape>(1e-3);
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(owner, bt_link);
+    collider->setCollisionShape(shape.get());
+    collider->setUserIndex(0);
+    collider->setUserIndex2(0);  // no contype, no conaffinity: the pair filter refuses it
+    collider->setUserIndex3(0);
+    world.addCollisionObject(collider.get(), btBroadphaseProxy::DefaultFilter,
+                             btBroadphaseProxy::AllFilter);
+    if (bt_link < 0)
+      owner->setBaseCollider(collider.get());
+    else
+      owner->getLink(bt_link).m_collider = collider.get();
+    e.shapes.push_back(std::move(shape));
+    e.objects.push_back(std::move(collider));
+  };
 
   // Joint limits, in Bullet's coordinate (qpos - ref).
   for (std::size_t ji = 0; ji < m.joints.size(); ++ji) {
@@ -337,6 +362,47 @@ void BulletWorld::build(const WorldOptions& options) {
         &mb, joint_link_[ji] - 1, j.range->low - j.ref, j.range->high - j.ref);
     world.addMultiBodyConstraint(limit.get());
     e.constraints.push_back(std::move(limit));
+  }
+
+  // Armature as rotors: a separate fixed-base body of massless links, each spinning about its own
+  // axis with inertia A, its velocity tied to its joint's by a gear constraint (ratio 1). Its
+  // kinetic energy is A qdot^2 / 2, MuJoCo's armature term, and it exerts nothing on the parent.
+  if (rotors) {
+    std::vector<std::size_t> geared;
+    for (std::size_t ji = 0; ji < m.joints.size(); ++ji) {
+      if (m.joints[ji].type == JointType::hinge && m.joints[ji].armature > 0)
+        geared.push_back(ji);
+    }
+    if (!geared.empty()) {
+      e.rotors = std::make_unique<btMultiBody>(static_cast<int>(geared.size()), 0.0,
+                                               btVector3(0, 0, 0), true, false);
+      for (std::size_t r = 0; r < geared.size(); ++r) {
+        const double a = m.joints[geared[r]].armature;
+        e.rotors->setupRevolute(static_cast<int>(r), 0.0, btVector3(a, a, a), -1,
+                                btQuaternion(0, 0, 0, 1), btVector3(0, 0, 1), btVector3(0, 0, 0),
+                                btVector3(0, 0, 0), true);
+      }
+      e.rotors->finalizeMultiDof();
+      e.rotors->setLinearDamping(0);
+      e.rotors->setAngularDamping(0);
+      e.rotors->setMaxCoordinateVelocity(1e6);
+      e.rotors->setCanSleep(false);
+      e.rotors->setHasSelfCollision(false);
+      world.addMultiBody(e.rotors.get());
+      for (std::size_t r = 0; r < geared.size(); ++r) {
+        auto gear = std::make_unique<btMultiBodyGearConstraint>(
+            &mb, joint_link_[geared[r]] - 1, e.rotors.get(), static_cast<int>(r),
+            btVector3(0, 0, 0), btVector3(0, 0, 0), btMatrix3x3::getIdentity(),
+            btMatrix3x3::getIdentity());
+        gear->setGearRatio(-1.0);  // qdot_joint - qdot_rotor = 0
+        gear->setErp(0.0);         // velocities only: the rotor's angle means nothing
+        gear->setMaxAppliedImpulse(1e6);
+        world.addMultiBodyConstraint(gear.get());
+        e.constraints.push_back(std::move(gear));
+        rotor_joints_.push_back(static_cast<int>(geared[r]));
+        add_placeholder(e.rotors.get(), static_cast<int>(r));
+      }
+    }
   }
 
   // Weld groups for the contact filter.
@@ -361,11 +427,11 @@ void BulletWorld::build(const WorldOptions& options) {
   for (std::size_t i = 0; i < plans.size(); ++i)
     links_[i] = plans[i].link;
 
-  if (m.contact) {
+  {
     // The static geoms: planes only (the floor); others must not collide (CartPole's rail).
     double floor_friction = 0;
     for (const auto& g : m.geoms) {
-      if (g.body != 0 || !g.collides)
+      if (g.body != 0 || !g.collides || !m.contact)
         continue;
       if (g.type != envs::GeomType::plane) {
         throw Error(where + g.source.where() +
@@ -393,8 +459,12 @@ void BulletWorld::build(const WorldOptions& options) {
     for (std::size_t i = 0; i < links_.size(); ++i) {
       Link& link = links_[i];
       const int b = link.body;
-      if (b == 0 || body_last_link_[static_cast<std::size_t>(b)] != static_cast<int>(i))
+      if (i == 0 && !floating_base_)
+        continue;  // the fixed base: the world
+      if (!m.contact || body_last_link_[static_cast<std::size_t>(b)] != static_cast<int>(i)) {
+        add_placeholder(&mb, static_cast<int>(i) - 1);
         continue;
+      }
       const auto& body = m.bodies[static_cast<std::size_t>(b)];
       auto compound = std::make_unique<btCompoundShape>();
       double friction = floor_friction;
@@ -438,8 +508,10 @@ void BulletWorld::build(const WorldOptions& options) {
         compound->addChildShape(local, child.get());
         e.shapes.push_back(std::move(child));
       }
-      if (contype < 0)
-        continue;  // nothing of this body collides
+      if (contype < 0) {  // nothing of this body collides
+        add_placeholder(&mb, static_cast<int>(i) - 1);
+        continue;
+      }
       auto collider = std::make_unique<btMultiBodyLinkCollider>(&mb, static_cast<int>(i) - 1);
       collider->setCollisionShape(compound.get());
       btTransform pose;
@@ -500,6 +572,14 @@ void BulletWorld::set_state(std::span<const double> qpos, std::span<const double
       const int link = joint_link_[ji] - 1;
       mb.setJointPos(link, qpos[qa] - j.ref);
       mb.setJointVel(link, qvel[va]);
+    }
+  }
+  if (engine_->rotors) {
+    for (std::size_t r = 0; r < rotor_joints_.size(); ++r) {
+      const auto& j = m.joints[static_cast<std::size_t>(rotor_joints_[r])];
+      engine_->rotors->setJointPos(static_cast<int>(r), 0.0);
+      engine_->rotors->setJointVel(static_cast<int>(r),
+                                   qvel[static_cast<std::size_t>(j.dof_address)]);
     }
   }
   refresh_kinematics();

@@ -20,7 +20,15 @@ class btMultiBodyDynamicsWorld;
 
 namespace bcpo::bullet {
 
+// How a hinge's armature (MuJoCo's rotor inertia: A added to the joint's own diagonal of the mass
+// matrix) is simulated.
+enum class ArmatureModel {
+  rotor,         // a world-fixed rotor of inertia A geared 1:1 to the joint: MuJoCo's dynamics
+  link_inertia,  // A about the joint axis added to the link's inertia (the parent feels it too)
+};
+
 struct WorldOptions {
+  ArmatureModel armature = ArmatureModel::rotor;
   int solver_iterations = 50;  // Bullet's constraint-solver iterations per physics step
   // Constraint force mixing of the friction rows. MuJoCo's soft friction creeps under a lasting
   // tangential load, Bullet's (0) holds: HalfCheetah then rests 2.8 cm higher than on MuJoCo,
@@ -81,6 +89,7 @@ class BulletWorld {
   std::vector<Link> links_;                     // index 0 is the base
   std::vector<int> body_last_link_;             // per body: the link carrying its mass (0 = base)
   std::vector<int> joint_link_;                 // per model joint: its link (0 = the free base)
+  std::vector<int> rotor_joints_;               // per rotor link: its model joint
   std::vector<double> actuator_forces_;         // per dof
   std::vector<envs::Vec3> body_principal_com_;  // per body: com in the body frame
   std::vector<envs::Mat3> body_principal_;      // per body: link frame in the body frame

@@ -236,6 +236,49 @@ TEST_CASE("bullet: cartpole falls and swings as MuJoCo's", "[bullet]") {
   CHECK(mujoco_period == Approx(2 * pi * std::sqrt(4 * 0.5 / (3 * 9.8))).epsilon(0.01));
 }
 
+TEST_CASE("bullet: joint dynamics follow MuJoCo's in free flight", "[bullet]") {
+  // No gravity, the floor far away and joint limits off (MuJoCo's are soft, Bullet's are not):
+  // the same torques for 0.2 s must move every joint as on MuJoCo, armature (as rotors),
+  // damping and stiffness included. Walker2d's light legs flail chaotically under larger
+  // torques, so it gets gentler ones.
+  const std::pair<const char*, double> cases[] = {
+      {"hopper", 0.1}, {"walker2d", 0.01}, {"halfcheetah", 0.1}, {"ant", 0.1}, {"humanoid", 0.1}};
+  for (const auto& [task, scale] : cases) {
+    INFO(task);
+    const auto m = bcpo::test::mujoco_compile(task);
+    m->opt.gravity[2] = 0;
+    m->geom_pos[2] = -100;  // the floor (geom 0)
+    for (int j = 0; j < m->njnt; ++j)
+      m->jnt_limited[j] = 0;
+    bcpo::envs::TaskModel model = bcpo::envs::task_model(task);
+    model.gravity = {0, 0, 0};
+    model.geoms[0].pos[2] = -100;
+    for (auto& j : model.joints)
+      j.range.reset();
+    bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+    BulletWorld world(model, {});
+    std::vector<double> ctrl(static_cast<std::size_t>(m->nu));
+    for (int a = 0; a < m->nu; ++a)
+      d->ctrl[a] = ctrl[static_cast<std::size_t>(a)] = scale * std::sin(1.0 + 2.3 * a);
+    for (int i = 0; i * m->opt.timestep < 0.2; ++i) {
+      mj_step(m.get(), d.get());
+      world.step(ctrl);
+    }
+    std::vector<double> qpos(static_cast<std::size_t>(m->nq)),
+        qvel(static_cast<std::size_t>(m->nv));
+    world.get_state(qpos, qvel);
+    const int first = model.joints[0].type == bcpo::envs::JointType::free ? 7 : 3;
+    double error = 0, motion = 0;
+    for (int i = first; i < m->nq; ++i) {
+      error = std::max(error, std::abs(qpos[static_cast<std::size_t>(i)] - d->qpos[i]));
+      motion = std::max(motion, std::abs(d->qpos[i] - m->qpos0[i]));
+    }
+    INFO("largest joint difference " << error << " rad, largest motion " << motion << " rad");
+    CHECK(motion > 0.005);
+    CHECK(error < 0.06 * motion);  // measured: 1.4% to 5.3% (ant)
+  }
+}
+
 TEST_CASE("bullet: halfcheetah settles to MuJoCo's rest height", "[bullet]") {
   const auto m = bcpo::test::mujoco_compile("halfcheetah");
   bcpo::test::MjDataPtr d(mj_makeData(m.get()));
