@@ -57,6 +57,9 @@ add_dependencies(test_learning bcpo bcpo_plugin_sac bcpo_plugin_td3 bcpo_plugin_
 if(BCPO_WITH_MUJOCO)
   add_dependencies(test_learning bcpo_plugin_mujoco)
 endif()
+if(BCPO_WITH_BULLET)
+  add_dependencies(test_learning bcpo_plugin_bullet)
+endif()
 
 # The SDK as a third party sees it: install into a temporary prefix, build the out-of-tree
 # example plugin against it with find_package(bcpo), and load it by name.

@@ -58,3 +58,11 @@ TEST_CASE("SAC learns the native CartPole: >= 475 within 30000 steps", "[slow]")
 TEST_CASE("SAC learns MuJoCo Hopper at kappa = 1: >= 1000 within 100000 steps", "[slow]") {
   CHECK(final_eval_return("hopper_sac.yaml", "", "sac_hopper") >= 1000.0);
 }
+
+TEST_CASE("SAC learns Bullet CartPole: >= 475 within 30000 steps", "[slow]") {
+  CHECK(final_eval_return("cartpole_sac_bullet.yaml", "", "sac_cartpole_bullet") >= 475.0);
+}
+
+TEST_CASE("SAC learns Bullet Hopper at kappa = 1: >= 1000 within 150000 steps", "[slow]") {
+  CHECK(final_eval_return("hopper_sac_bullet.yaml", "", "sac_hopper_bullet") >= 1000.0);
+}

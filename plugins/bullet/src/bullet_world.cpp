@@ -331,6 +331,10 @@ void BulletWorld::build(const WorldOptions& options) {
   world.setGravity(to_bt(to_eigen(m.gravity)));
   world.getSolverInfo().m_numIterations = options.solver_iterations;
   world.getSolverInfo().m_frictionCFM = options.friction_cfm;
+  // Bullet's split impulse corrects positions through pseudo-velocities that multibodies do not
+  // integrate: a limit or contact that starts violated (Ant's ankles start outside their ranges)
+  // would never be corrected. Baumgarte correction in the velocity solve instead.
+  world.getSolverInfo().m_splitImpulse = 0;
   world.addMultiBody(&mb);
   // Bullet solves a link's constraints (limits, gears) only in its collider's simulation island:
   // a link without one (a massless joint link, a rotor, a body without colliding geoms) would

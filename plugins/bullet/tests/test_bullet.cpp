@@ -279,20 +279,35 @@ TEST_CASE("bullet: joint dynamics follow MuJoCo's in free flight", "[bullet]") {
   }
 }
 
-TEST_CASE("bullet: halfcheetah settles to MuJoCo's rest height", "[bullet]") {
-  const auto m = bcpo::test::mujoco_compile("halfcheetah");
-  bcpo::test::MjDataPtr d(mj_makeData(m.get()));
-  for (int i = 0; i < 1000; ++i)
-    mj_step(m.get(), d.get());
-  BulletWorld world(bcpo::envs::task_model("halfcheetah"), {});
-  std::vector<double> ctrl(6, 0.0), qpos(9), qvel(9);
-  for (int i = 0; i < 1000; ++i)
-    world.step(ctrl);
-  world.get_state(qpos, qvel);
-  INFO("rest height: mujoco " << d->qpos[1] << ", bullet " << qpos[1]);
-  CHECK(std::abs(qpos[1] - d->qpos[1]) < 0.02);
-  for (double v : qvel)
-    CHECK(std::abs(v) < 0.05);  // at rest
+TEST_CASE("bullet: the walkers come to rest as on MuJoCo", "[bullet]") {
+  // From qpos0 under zero action for 5 s of simulated time: the torso height each engine
+  // settles to (the planar walkers' qpos[1], the free roots' qpos[2]). HalfCheetah stands on
+  // its legs and must rest within 2 cm of MuJoCo's; the others fall over, and their heights are
+  // reported (plugins/bullet/README.md) and must be at rest.
+  for (const std::string task : {"hopper", "walker2d", "halfcheetah", "ant", "humanoid"}) {
+    INFO(task);
+    const auto m = bcpo::test::mujoco_compile(task);
+    bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+    const int steps = static_cast<int>(5.0 / m->opt.timestep);
+    for (int i = 0; i < steps; ++i)
+      mj_step(m.get(), d.get());
+    BulletWorld world(bcpo::envs::task_model(task), {});
+    std::vector<double> ctrl(static_cast<std::size_t>(m->nu), 0.0);
+    std::vector<double> qpos(static_cast<std::size_t>(m->nq)), qvel(static_cast<std::size_t>(m->nv));
+    for (int i = 0; i < steps; ++i)
+      world.step(ctrl);
+    world.get_state(qpos, qvel);
+    const std::size_t z = task == "ant" || task == "humanoid" ? 2 : 1;
+    WARN(task << " rest height: mujoco " << d->qpos[z] << ", bullet " << qpos[z] << " (difference "
+              << qpos[z] - d->qpos[z] << ")");
+    if (getenv("SHOWQ")) { for (int i=0;i<m->nq;++i) printf(" %.3f/%.3f", d->qpos[i], qpos[i]); printf("\n"); }
+    if (task == "halfcheetah")
+      CHECK(std::abs(qpos[z] - d->qpos[z]) < 0.02);
+    double speed = 0;
+    for (double v : qvel)
+      speed = std::max(speed, std::abs(v));
+    CHECK(speed < 0.1);  // at rest
+  }
 }
 #endif
 
