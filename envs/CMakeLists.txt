@@ -30,7 +30,7 @@ string(APPEND mjcf_text "  };\n  return models;\n}\n\n}  // namespace bcpo::envs
 file(CONFIGURE OUTPUT "${mjcf_cpp}" CONTENT "${mjcf_text}" @ONLY)
 
 add_library(bcpo_envs STATIC src/task_spec.cpp src/task_config.cpp src/task_rules.cpp
-  src/mjcf_reader.cpp src/task_model.cpp "${mjcf_cpp}")
+  src/mjcf_reader.cpp src/task_model.cpp src/coordinate_env.cpp "${mjcf_cpp}")
 target_include_directories(bcpo_envs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(bcpo_envs PUBLIC bcpo_core PRIVATE bcpo_warnings tinyxml2::tinyxml2)
 # Linked into plugin modules (shared objects).

@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include "bcpo/envs/coordinate_env.hpp"
 #include "bcpo/envs/task_model.hpp"
 
 class btMultiBody;
@@ -36,42 +37,35 @@ struct WorldOptions {
   double friction_cfm = 1e-2;
 };
 
-// Where the world stands for one body (MuJoCo's xpos/xquat and xipos).
-struct BodyPose {
-  envs::Vec3 origin{};        // the body frame's origin (MuJoCo's xpos)
-  envs::Mat3 rotation{};      // body frame to world (xmat)
-  envs::Vec3 com{};           // centre of mass (xipos)
-  envs::Vec3 angular{};       // angular velocity, world frame
-  envs::Vec3 com_velocity{};  // linear velocity of the centre of mass, world frame
-};
+using envs::BodyPose;
 
-class BulletWorld {
+class BulletWorld final : public envs::TaskPhysics {
  public:
   BulletWorld(const envs::TaskModel& model, const WorldOptions& options);
-  ~BulletWorld();
+  ~BulletWorld() override;
   BulletWorld(const BulletWorld&) = delete;
   BulletWorld& operator=(const BulletWorld&) = delete;
 
-  const envs::TaskModel& model() const { return model_; }
+  const envs::TaskModel& model() const override { return model_; }
   int nq() const { return model_.nq; }
   int nv() const { return model_.nv; }
 
   // Sets the state (qpos, qvel as MuJoCo lays them out), updates the links' and colliders'
   // transforms, and forgets cached contacts (so a reset is a function of the state only).
-  void set_state(std::span<const double> qpos, std::span<const double> qvel);
-  void get_state(std::span<double> qpos, std::span<double> qvel) const;
+  void set_state(std::span<const double> qpos, std::span<const double> qvel) override;
+  void get_state(std::span<double> qpos, std::span<double> qvel) const override;
 
   // One physics step of model().timestep: actuator torques gear * ctrl, joint damping and
   // stiffness as joint torques, then Bullet's step (contacts, limits, integration).
-  void step(std::span<const double> ctrl);
+  void step(std::span<const double> ctrl) override;
 
   // Per body (0 = the world): pose and velocities after the last set_state or step.
-  BodyPose body_pose(int body) const;
+  BodyPose body_pose(int body) const override;
   // The joint torques of the actuators in the last step, per degree of freedom (qfrc_actuator).
-  std::span<const double> actuator_forces() const { return actuator_forces_; }
+  std::span<const double> actuator_forces() const override { return actuator_forces_; }
   // External (contact) wrench on each body in the last physics step, world frame, about the
   // body's centre of mass: (torque, force) per body.
-  std::array<envs::Vec3, 2> contact_wrench(int body) const;
+  std::array<envs::Vec3, 2> contact_wrench(int body) const override;
   // Sum of the link masses as Bullet has them.
   double total_mass() const;
   int contact_count() const;

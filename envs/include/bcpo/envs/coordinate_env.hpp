@@ -1,0 +1,123 @@
+#pragma once
+// The Env of an engine that simulates a task's TaskModel in MuJoCo's generalized coordinates: a
+// backend supplies only its engine behind TaskPhysics ("state in, state out"); CoordinateEnv
+// does everything else once for every such backend: spaces, contexts (a new TaskPhysics per
+// context, built from model_with_context), seeding and reset noise, the observation (Humanoid's
+// com-based per-body blocks included), rewards, health and termination from the task rules, the
+// step contract and the instability check.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bcpo/env.hpp"
+#include "bcpo/envs/task_config.hpp"
+#include "bcpo/envs/task_model.hpp"
+#include "bcpo/envs/task_rules.hpp"
+#include "bcpo/envs/task_spec.hpp"
+#include "bcpo/rng.hpp"
+
+namespace bcpo::envs {
+
+// Where the engine has one body (MuJoCo's xpos/xmat, xipos and the body's velocities).
+struct BodyPose {
+  Vec3 origin{};        // the body frame's origin
+  Mat3 rotation{};      // body frame to world
+  Vec3 com{};           // centre of mass
+  Vec3 angular{};       // angular velocity, world frame
+  Vec3 com_velocity{};  // linear velocity of the centre of mass, world frame
+};
+
+// One engine's simulation of one TaskModel.
+class TaskPhysics {
+ public:
+  virtual ~TaskPhysics() = default;
+  virtual const TaskModel& model() const = 0;
+  // qpos and qvel in MuJoCo's layout of model() (nq, nv values).
+  virtual void set_state(std::span<const double> qpos, std::span<const double> qvel) = 0;
+  virtual void get_state(std::span<double> qpos, std::span<double> qvel) const = 0;
+  // One physics step of model().timestep under the actuators' controls (clipped already).
+  virtual void step(std::span<const double> ctrl) = 0;
+  // Per body (0 = the world), after the last set_state or step.
+  virtual BodyPose body_pose(int body) const = 0;
+  // Joint forces of the actuators in the last step, per dof (MuJoCo's qfrc_actuator).
+  virtual std::span<const double> actuator_forces() const = 0;
+  // Contact wrench on a body in the last step, world frame, about its centre of mass:
+  // (torque, force).
+  virtual std::array<Vec3, 2> contact_wrench(int body) const = 0;
+};
+
+using PhysicsFactory = std::function<std::unique_ptr<TaskPhysics>(const TaskModel&)>;
+
+class CoordinateEnv : public Env {
+ public:
+  // `backend` names the engine in EnvInfo and in every message ("bullet"). `raw_physics`: the
+  // benchmark mode (bcpo bench env): step() only clips the action and runs frame_skip physics
+  // steps, with no observation, reward, health or instability check.
+  CoordinateEnv(std::string backend, const TaskSpec& spec, const TaskParams& params,
+                PhysicsFactory factory, bool raw_physics = false);
+  ~CoordinateEnv() override;
+
+  const EnvInfo& info() const override { return info_; }
+  const Context& context() const override;
+  void seed(std::uint64_t seed) override;
+  void reset(Eigen::VectorXf& observation) override;
+  void step(std::span<const float> action, StepResult& result) override;
+  double total_mass() const override;
+
+  const TaskSpec& spec() const { return spec_; }
+  bool raw_physics() const { return raw_; }
+  int steps() const { return steps_; }
+
+  // Test hooks.
+  const TaskPhysics& physics() const { return *physics_; }
+  std::span<const double> qpos() const { return qpos_; }
+  std::span<const double> qvel() const { return qvel_; }
+  // Sets qpos and qvel of the running episode (as Gymnasium's set_state).
+  void set_state(std::span<const double> qpos, std::span<const double> qvel);
+  void observe(Eigen::VectorXf& observation) const;
+  bool healthy() const;
+  const RewardTerms& last_reward_terms() const { return terms_; }
+  // How often the physics was rebuilt for a new context.
+  int context_applications() const { return context_applications_; }
+
+ protected:
+  void apply_context(const Context& context) override { pending_ = context; }
+
+ private:
+  enum class Phase { before_first_reset, running, ended };
+
+  void rebuild(const Context& context);
+  double forward_position() const;
+  void observe_humanoid_blocks(float* out) const;
+  void check_instability();
+  [[noreturn]] void fail_step(const std::string& what);
+
+  std::string backend_;
+  const TaskSpec& spec_;
+  TaskParams params_;
+  PhysicsFactory factory_;
+  bool raw_ = false;
+  EnvInfo info_;
+  const TaskModel& defaults_;  // the model at the default context
+  std::unique_ptr<TaskPhysics> physics_;
+  std::vector<double> qpos_, qvel_, ctrl_;
+  int torso_ = -1;
+  double mass_sum_ = 0.0;
+
+  Context pending_;
+  Context active_;
+  int context_applications_ = 0;
+  Rng rng_;
+  int steps_ = 0;
+  Phase phase_ = Phase::before_first_reset;
+  bool last_terminated_ = false;
+  RewardTerms terms_;
+};
+
+}  // namespace bcpo::envs
