@@ -12,6 +12,7 @@
 #include <catch2/catch.hpp>
 
 #include "message_of.hpp"
+#include "rollout.hpp"
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
@@ -22,7 +23,7 @@
 #include "bullet_env.hpp"
 
 #ifdef BCPO_TEST_WITH_MUJOCO
-#include "mujoco_reference.hpp"
+#include "engine_checks.hpp"
 #endif
 
 namespace {
@@ -44,78 +45,11 @@ std::unique_ptr<BulletEnv> make_with(const std::string& task, const std::string&
   return std::unique_ptr<BulletEnv>(static_cast<BulletEnv*>(env.release()));
 }
 
-std::vector<float> to_vector(const Eigen::VectorXf& v) {
-  return {v.data(), v.data() + v.size()};
-}
-
-struct Trajectory {
-  std::vector<std::vector<float>> observations;
-  std::vector<double> rewards;
-  bool operator==(const Trajectory&) const = default;
-};
-
-// Reset, then a fixed, varied action sequence until done or `steps`.
-Trajectory rollout(bcpo::Env& env, int steps) {
-  Trajectory t;
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  t.observations.push_back(to_vector(obs));
-  const auto& space = env.info().action_space;
-  std::vector<float> a(space.dim());
-  bcpo::StepResult r;
-  for (int i = 0; i < steps; ++i) {
-    for (std::size_t j = 0; j < a.size(); ++j)
-      a[j] = space.high[j] * static_cast<float>(std::sin(0.7 * i + 1.3 * j));
-    env.step(a, r);
-    t.observations.push_back(to_vector(r.observation));
-    t.rewards.push_back(r.reward);
-    if (r.done())
-      break;
-  }
-  return t;
-}
+using bcpo::test::rollout;
+using bcpo::test::Trajectory;
 
 bcpo::Context with(const bcpo::Env& env, const std::string& feature, double value) {
-  bcpo::Context c = env.info().context_space.defaults();
-  c.values[env.info().context_space.index_of(feature)] = value;
-  return c;
-}
-
-// Seconds until |theta| reaches 12 degrees, stepping a world with zero control from theta0.
-double fall_time(BulletWorld& world, double theta0) {
-  std::vector<double> qpos{0.0, theta0}, qvel{0.0, 0.0}, ctrl{0.0};
-  world.set_state(qpos, qvel);
-  const double limit = 12.0 * std::numbers::pi / 180.0;
-  for (int i = 1; i < 100000; ++i) {
-    world.step(ctrl);
-    world.get_state(qpos, qvel);
-    if (std::abs(qpos[1]) >= limit)
-      return i * world.model().timestep;
-  }
-  return -1;
-}
-
-// The mean period of small oscillations about a stable angle, from upward zero crossings of
-// (angle - centre) over `seconds` of simulated time; `sample(t)` steps once and returns the angle.
-template <typename Sample>
-double period(Sample sample, double centre, double dt, double seconds) {
-  std::vector<double> crossings;
-  double previous = sample() - centre;
-  for (int i = 1; i * dt < seconds; ++i) {
-    const double now = sample() - centre;
-    if (previous < 0 && now >= 0)
-      crossings.push_back((i - now / (now - previous)) * dt);  // interpolated
-    previous = now;
-  }
-  REQUIRE(crossings.size() >= 3);
-  return (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
-}
-
-// CartPole with the cart held in place: an immovable cart.
-bcpo::envs::TaskModel held_cartpole() {
-  bcpo::envs::TaskModel m = bcpo::envs::task_model("cartpole");
-  m.bodies[static_cast<std::size_t>(m.body_index("cart"))].mass = 1e9;
-  return m;
+  return bcpo::test::with_feature(env, feature, value);
 }
 
 }  // namespace
@@ -192,48 +126,20 @@ TEST_CASE("bullet: the trees have MuJoCo's kinematics and masses", "[bullet]") {
 
 TEST_CASE("bullet: cartpole falls and swings as MuJoCo's", "[bullet]") {
   // Time for the pole to fall from 0.1 rad to 12 degrees under zero force: within 5%.
-  const auto m = bcpo::test::mujoco_compile("cartpole");
-  bcpo::test::MjDataPtr d(mj_makeData(m.get()));
-  d->qpos[1] = 0.1;
-  double mujoco_fall = -1;
-  for (int i = 1; i < 100000; ++i) {
-    mj_step(m.get(), d.get());
-    if (std::abs(d->qpos[1]) >= 12.0 * std::numbers::pi / 180.0) {
-      mujoco_fall = i * m->opt.timestep;
-      break;
-    }
-  }
   BulletWorld world(bcpo::envs::task_model("cartpole"), {});
-  const double bullet_fall = fall_time(world, 0.1);
+  const double mujoco_fall = bcpo::test::mujoco_fall_time(0.1);
+  const double bullet_fall = bcpo::test::fall_time(world, 0.1);
   INFO("fall time: mujoco " << mujoco_fall << " s, bullet " << bullet_fall << " s");
   CHECK(bullet_fall == Approx(mujoco_fall).epsilon(0.05));
-
-  // The small-oscillation period of the hanging pole with the cart held: within 2%.
-  const double pi = std::numbers::pi;
-  mj_resetData(m.get(), d.get());
-  m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "cart")] = 1e9;
-  mj_setConst(m.get(), d.get());
-  d->qpos[1] = pi + 0.05;
-  const double mujoco_period = period(
-      [&] {
-        mj_step(m.get(), d.get());
-        return d->qpos[1];
-      },
-      pi, m->opt.timestep, 10.0);
-  BulletWorld held(held_cartpole(), {});
-  std::vector<double> qpos{0.0, pi + 0.05}, qvel{0.0, 0.0}, ctrl{0.0};
-  held.set_state(qpos, qvel);
-  const double bullet_period = period(
-      [&] {
-        held.step(ctrl);
-        held.get_state(qpos, qvel);
-        return qpos[1];
-      },
-      pi, held.model().timestep, 10.0);
+  // The small-oscillation period of the hanging pole with the cart held: within 2%, and both
+  // near the rod's analytic period 2 pi sqrt(4 l / (3 g)).
+  BulletWorld held(bcpo::test::held_cartpole(), {});
+  const double mujoco_period = bcpo::test::mujoco_hanging_period();
+  const double bullet_period = bcpo::test::hanging_period(held);
   INFO("period: mujoco " << mujoco_period << " s, bullet " << bullet_period << " s");
   CHECK(bullet_period == Approx(mujoco_period).epsilon(0.02));
-  // Both near the rod's analytic period 2 pi sqrt(4 l / (3 g)).
-  CHECK(mujoco_period == Approx(2 * pi * std::sqrt(4 * 0.5 / (3 * 9.8))).epsilon(0.01));
+  CHECK(mujoco_period ==
+        Approx(2 * std::numbers::pi * std::sqrt(4 * 0.5 / (3 * 9.8))).epsilon(0.01));
 }
 
 TEST_CASE("bullet: joint dynamics follow MuJoCo's in free flight", "[bullet]") {
@@ -280,33 +186,18 @@ TEST_CASE("bullet: joint dynamics follow MuJoCo's in free flight", "[bullet]") {
 }
 
 TEST_CASE("bullet: the walkers come to rest as on MuJoCo", "[bullet]") {
-  // From qpos0 under zero action for 5 s of simulated time: the torso height each engine
-  // settles to (the planar walkers' qpos[1], the free roots' qpos[2]). HalfCheetah stands on
-  // its legs and must rest within 2 cm of MuJoCo's; the others fall over, and their heights are
-  // reported (plugins/bullet/README.md) and must be at rest.
+  // From qpos0 under zero action for 5 s: the torso height each engine settles to. HalfCheetah
+  // stands on its legs and must rest within 2 cm of MuJoCo's; the others fall over, and their
+  // heights are reported (plugins/bullet/README.md). All must be at rest.
   for (const std::string task : {"hopper", "walker2d", "halfcheetah", "ant", "humanoid"}) {
     INFO(task);
-    const auto m = bcpo::test::mujoco_compile(task);
-    bcpo::test::MjDataPtr d(mj_makeData(m.get()));
-    const int steps = static_cast<int>(5.0 / m->opt.timestep);
-    for (int i = 0; i < steps; ++i)
-      mj_step(m.get(), d.get());
     BulletWorld world(bcpo::envs::task_model(task), {});
-    std::vector<double> ctrl(static_cast<std::size_t>(m->nu), 0.0);
-    std::vector<double> qpos(static_cast<std::size_t>(m->nq)), qvel(static_cast<std::size_t>(m->nv));
-    for (int i = 0; i < steps; ++i)
-      world.step(ctrl);
-    world.get_state(qpos, qvel);
-    const std::size_t z = task == "ant" || task == "humanoid" ? 2 : 1;
-    WARN(task << " rest height: mujoco " << d->qpos[z] << ", bullet " << qpos[z] << " (difference "
-              << qpos[z] - d->qpos[z] << ")");
-    if (getenv("SHOWQ")) { for (int i=0;i<m->nq;++i) printf(" %.3f/%.3f", d->qpos[i], qpos[i]); printf("\n"); }
+    const auto bullet = bcpo::test::rest(world, 5.0);
+    const double mujoco = bcpo::test::mujoco_rest_height(task, 5.0);
+    WARN(task << " rest height: mujoco " << mujoco << ", bullet " << bullet.height);
     if (task == "halfcheetah")
-      CHECK(std::abs(qpos[z] - d->qpos[z]) < 0.02);
-    double speed = 0;
-    for (double v : qvel)
-      speed = std::max(speed, std::abs(v));
-    CHECK(speed < 0.1);  // at rest
+      CHECK(std::abs(bullet.height - mujoco) < 0.02);
+    CHECK(bullet.speed < 0.1);
   }
 }
 #endif
@@ -335,10 +226,7 @@ TEST_CASE("bullet: each cartpole feature changes a fixed-action trajectory", "[b
   const Trajectory base = rollout(env, 60);
   for (const std::string feature : {"pole_mass", "pole_length", "cart_mass"}) {
     INFO(feature);
-    env.set_context(
-        with(env, feature,
-             1.6 * env.info().context_space.defaults().values[env.info().context_space.index_of(
-                       feature)]));
+    env.set_context(bcpo::test::scaled_feature(env, feature, 1.6));
     env.seed(3);
     const Trajectory changed = rollout(env, 60);
     CHECK_FALSE(changed == base);

@@ -1,0 +1,54 @@
+#pragma once
+// A fixed-action rollout of any Env and a context with one feature changed, for tests that
+// compare trajectories (determinism, the effect of each context feature).
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bcpo/env.hpp"
+
+namespace bcpo::test {
+
+struct Trajectory {
+  std::vector<std::vector<float>> observations;
+  std::vector<double> rewards;
+  bool operator==(const Trajectory&) const = default;
+};
+
+// Reset, then a fixed, varied action sequence until done or `steps`.
+inline Trajectory rollout(Env& env, int steps) {
+  Trajectory t;
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  t.observations.emplace_back(obs.data(), obs.data() + obs.size());
+  const auto& space = env.info().action_space;
+  std::vector<float> a(space.dim());
+  StepResult r;
+  for (int i = 0; i < steps; ++i) {
+    for (std::size_t j = 0; j < a.size(); ++j)
+      a[j] = space.high[j] * static_cast<float>(std::sin(0.7 * i + 1.3 * j));
+    env.step(a, r);
+    t.observations.emplace_back(r.observation.data(), r.observation.data() + r.observation.size());
+    t.rewards.push_back(r.reward);
+    if (r.done())
+      break;
+  }
+  return t;
+}
+
+// The default context with `feature` set to `value`.
+inline Context with_feature(const Env& env, const std::string& feature, double value) {
+  Context c = env.info().context_space.defaults();
+  c.values[env.info().context_space.index_of(feature)] = value;
+  return c;
+}
+
+// The default context with `feature` scaled by `factor`.
+inline Context scaled_feature(const Env& env, const std::string& feature, double factor) {
+  const auto& space = env.info().context_space;
+  return with_feature(env, feature, factor * space.defaults().values[space.index_of(feature)]);
+}
+
+}  // namespace bcpo::test
