@@ -60,6 +60,9 @@ endif()
 if(BCPO_WITH_BULLET)
   add_dependencies(test_learning bcpo_plugin_bullet)
 endif()
+if(BCPO_WITH_BOX2D)
+  add_dependencies(test_learning bcpo_plugin_box2d)
+endif()
 
 # The SDK as a third party sees it: install into a temporary prefix, build the out-of-tree
 # example plugin against it with find_package(bcpo), and load it by name.

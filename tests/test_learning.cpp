@@ -66,3 +66,11 @@ TEST_CASE("SAC learns Bullet CartPole: >= 475 within 30000 steps", "[slow]") {
 TEST_CASE("SAC learns Bullet Hopper at kappa = 1: >= 1000 within 150000 steps", "[slow]") {
   CHECK(final_eval_return("hopper_sac_bullet.yaml", "", "sac_hopper_bullet") >= 1000.0);
 }
+
+TEST_CASE("SAC learns Box2D CartPole: >= 475 within 30000 steps", "[slow]") {
+  CHECK(final_eval_return("cartpole_sac_box2d.yaml", "", "sac_cartpole_box2d") >= 475.0);
+}
+
+TEST_CASE("SAC learns Box2D Hopper at kappa = 1: >= 1000 within 150000 steps", "[slow]") {
+  CHECK(final_eval_return("hopper_sac_box2d.yaml", "", "sac_hopper_box2d") >= 1000.0);
+}

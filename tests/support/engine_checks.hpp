@@ -3,7 +3,9 @@
 // envs::TaskPhysics and on MuJoCo's own compilation of the model (tests of the bullet and box2d
 // backends). Include where the test links MuJoCo and defines BCPO_TEST_WITH_MUJOCO.
 #include <cmath>
+#include <algorithm>
 #include <functional>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -121,6 +123,45 @@ inline double mujoco_rest_height(std::string_view task, double seconds) {
   for (int i = 0; i * m->opt.timestep < seconds; ++i)
     mj_step(m.get(), d.get());
   return d->qpos[height_index(envs::task_model(task))];
+}
+
+// Free flight: no gravity, the floor far away and joint limits off; the same torques
+// (scale * sin(1 + 2.3 a) for actuator a) for 0.2 s on MuJoCo and on the engine. The largest
+// difference of a joint coordinate (the root's excluded) and the largest joint motion on MuJoCo.
+struct FreeFlight {
+  double error = 0;
+  double motion = 0;
+};
+inline FreeFlight free_flight(std::string_view task, double scale,
+                              const envs::PhysicsFactory& make) {
+  const auto m = mujoco_compile(task);
+  m->opt.gravity[2] = 0;
+  m->geom_pos[2] = -100;  // the floor (geom 0)
+  for (int j = 0; j < m->njnt; ++j)
+    m->jnt_limited[j] = 0;
+  envs::TaskModel model = envs::task_model(task);
+  model.gravity = {0, 0, 0};
+  model.geoms[0].pos[2] = -100;
+  for (auto& j : model.joints)
+    j.range.reset();
+  MjDataPtr d(mj_makeData(m.get()));
+  const auto physics = make(model);
+  std::vector<double> ctrl(static_cast<std::size_t>(m->nu));
+  for (int a = 0; a < m->nu; ++a)
+    d->ctrl[a] = ctrl[static_cast<std::size_t>(a)] = scale * std::sin(1.0 + 2.3 * a);
+  for (int i = 0; i * m->opt.timestep < 0.2; ++i) {
+    mj_step(m.get(), d.get());
+    physics->step(ctrl);
+  }
+  std::vector<double> qpos(static_cast<std::size_t>(m->nq)), qvel(static_cast<std::size_t>(m->nv));
+  physics->get_state(qpos, qvel);
+  const int first = model.joints[0].type == envs::JointType::free ? 7 : 3;
+  FreeFlight f;
+  for (int i = first; i < m->nq; ++i) {
+    f.error = std::max(f.error, std::abs(qpos[static_cast<std::size_t>(i)] - d->qpos[i]));
+    f.motion = std::max(f.motion, std::abs(d->qpos[i] - m->qpos0[i]));
+  }
+  return f;
 }
 
 }  // namespace bcpo::test

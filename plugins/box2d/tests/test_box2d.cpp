@@ -173,6 +173,24 @@ TEST_CASE("box2d: cartpole falls and swings as MuJoCo's", "[box2d]") {
   CHECK(box2d_period == Approx(mujoco_period).epsilon(0.02));
 }
 
+TEST_CASE("box2d: joint dynamics follow MuJoCo's in free flight", "[box2d]") {
+  // As for bullet (tests/support/engine_checks.hpp): the same torques for 0.2 s without gravity,
+  // floor or limits. Walker2d's light legs flail chaotically under larger torques.
+  const std::pair<const char*, double> cases[] = {
+      {"hopper", 0.1}, {"walker2d", 0.01}, {"halfcheetah", 0.1}};
+  for (const auto& [task, scale] : cases) {
+    INFO(task);
+    const auto flight = bcpo::test::free_flight(task, scale, [](const bcpo::envs::TaskModel& m) {
+      return std::make_unique<Box2dWorld>(m, bcpo::box2d::WorldOptions{});
+    });
+    INFO("largest joint difference " << flight.error << " rad, largest motion " << flight.motion
+                                     << " rad");
+    WARN(task << " free flight: " << 100 * flight.error / flight.motion << " % of the motion");
+    CHECK(flight.motion > 0.005);
+    CHECK(flight.error < 0.06 * flight.motion);
+  }
+}
+
 TEST_CASE("box2d: the walkers come to rest near MuJoCo's heights", "[box2d]") {
   // Reported in plugins/box2d/README.md. HalfCheetah stands on its legs: within 5 cm.
   for (const std::string task : {"hopper", "walker2d", "halfcheetah"}) {

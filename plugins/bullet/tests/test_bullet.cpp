@@ -151,37 +151,13 @@ TEST_CASE("bullet: joint dynamics follow MuJoCo's in free flight", "[bullet]") {
       {"hopper", 0.1}, {"walker2d", 0.01}, {"halfcheetah", 0.1}, {"ant", 0.1}, {"humanoid", 0.1}};
   for (const auto& [task, scale] : cases) {
     INFO(task);
-    const auto m = bcpo::test::mujoco_compile(task);
-    m->opt.gravity[2] = 0;
-    m->geom_pos[2] = -100;  // the floor (geom 0)
-    for (int j = 0; j < m->njnt; ++j)
-      m->jnt_limited[j] = 0;
-    bcpo::envs::TaskModel model = bcpo::envs::task_model(task);
-    model.gravity = {0, 0, 0};
-    model.geoms[0].pos[2] = -100;
-    for (auto& j : model.joints)
-      j.range.reset();
-    bcpo::test::MjDataPtr d(mj_makeData(m.get()));
-    BulletWorld world(model, {});
-    std::vector<double> ctrl(static_cast<std::size_t>(m->nu));
-    for (int a = 0; a < m->nu; ++a)
-      d->ctrl[a] = ctrl[static_cast<std::size_t>(a)] = scale * std::sin(1.0 + 2.3 * a);
-    for (int i = 0; i * m->opt.timestep < 0.2; ++i) {
-      mj_step(m.get(), d.get());
-      world.step(ctrl);
-    }
-    std::vector<double> qpos(static_cast<std::size_t>(m->nq)),
-        qvel(static_cast<std::size_t>(m->nv));
-    world.get_state(qpos, qvel);
-    const int first = model.joints[0].type == bcpo::envs::JointType::free ? 7 : 3;
-    double error = 0, motion = 0;
-    for (int i = first; i < m->nq; ++i) {
-      error = std::max(error, std::abs(qpos[static_cast<std::size_t>(i)] - d->qpos[i]));
-      motion = std::max(motion, std::abs(d->qpos[i] - m->qpos0[i]));
-    }
-    INFO("largest joint difference " << error << " rad, largest motion " << motion << " rad");
-    CHECK(motion > 0.005);
-    CHECK(error < 0.06 * motion);  // measured: 1.4% to 5.3% (ant)
+    const auto flight = bcpo::test::free_flight(task, scale, [](const bcpo::envs::TaskModel& m) {
+      return std::make_unique<BulletWorld>(m, bcpo::bullet::WorldOptions{});
+    });
+    INFO("largest joint difference " << flight.error << " rad, largest motion " << flight.motion
+                                     << " rad");
+    CHECK(flight.motion > 0.005);
+    CHECK(flight.error < 0.06 * flight.motion);  // measured: 1.1% to 5.3% (ant)
   }
 }
 
