@@ -31,10 +31,16 @@ file(CONFIGURE OUTPUT "${mjcf_cpp}" CONTENT "${mjcf_text}" @ONLY)
 
 add_library(bcpo_envs STATIC src/task_spec.cpp src/task_config.cpp src/task_rules.cpp
   src/mjcf_reader.cpp src/task_model.cpp src/coordinate_env.cpp "${mjcf_cpp}")
-target_include_directories(bcpo_envs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(bcpo_envs PUBLIC bcpo_core PRIVATE bcpo_warnings tinyxml2::tinyxml2)
+target_include_directories(bcpo_envs PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>"
+  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+target_link_libraries(bcpo_envs PUBLIC bcpo_core
+  PRIVATE $<BUILD_INTERFACE:bcpo_warnings> tinyxml2::tinyxml2)
 # Linked into plugin modules (shared objects).
-set_target_properties(bcpo_envs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(bcpo_envs PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME envs)
+# Part of the SDK as bcpo::envs: a third-party engine backend gets the same tasks, models and
+# task rules (CoordinateEnv over its own TaskPhysics).
+install(TARGETS bcpo_envs EXPORT bcpoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/bcpo DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(BCPO_BUILD_TESTS)
   # The reader against MuJoCo's own compiler where MuJoCo is built; its error paths always.
