@@ -13,7 +13,7 @@ test -f "$work/prefix/include/bcpo/plugin.hpp"
 test -f "$work/prefix/lib/cmake/bcpo/bcpoConfig.cmake"
 # bcpo::envs, for third-party engine backends: the tasks, models and CoordinateEnv.
 test -f "$work/prefix/include/bcpo/envs/coordinate_env.hpp"
-ls "$work/prefix"/lib*/libbcpo_envs.a "$work/prefix"/lib/*/libbcpo_envs.a 2>/dev/null | grep -q libbcpo_envs.a
+find "$work/prefix" -name libbcpo_envs.a | grep -q .
 ls "$work/prefix/lib/bcpo/plugins/"bcpo_uniform.so >/dev/null
 
 # The installed bcpo finds its installed plugins with no environment variable, and not the build
