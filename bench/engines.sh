@@ -4,6 +4,7 @@
 # physics steps/s and their ratio, then the median of each over the repeats.
 #
 #   bench/engines.sh [REPEATS] [STEPS]      (defaults 3 and 5000; BCPO=path/to/bcpo)
+# Each call times 3 repeats and reports their median (the first pays for warm-up).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bcpo=${BCPO:-"$root/build/bin/bcpo"}
@@ -17,7 +18,7 @@ trap 'rm -f "$results"' EXIT
 for task in cartpole hopper walker2d halfcheetah ant humanoid; do
   for ((r = 0; r < repeats; ++r)); do
     for backend in ${backends[$task]}; do
-      "$bcpo" bench env "$task" --backend "$backend" --steps "$steps" --repeats 1 --json |
+      "$bcpo" bench env "$task" --backend "$backend" --steps "$steps" --repeats 3 --json |
         python3 -c "import json,sys; d=json.load(sys.stdin); print('$task', '$backend', d['env_steps_per_second'], d['physics_steps_per_second'], d['ratio'])" >> "$results"
     done
   done
