@@ -36,7 +36,9 @@ target_include_directories(bcpo_envs PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_S
 target_link_libraries(bcpo_envs PUBLIC bcpo_core
   PRIVATE $<BUILD_INTERFACE:bcpo_warnings> tinyxml2::tinyxml2)
 # Linked into plugin modules (shared objects).
-set_target_properties(bcpo_envs PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME envs)
+# Hidden like the plugins it is linked into: each plugin keeps its own copy to itself.
+set_target_properties(bcpo_envs PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME envs
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # Part of the SDK as bcpo::envs: a third-party engine backend gets the same tasks, models and
 # task rules (CoordinateEnv over its own TaskPhysics).
 install(TARGETS bcpo_envs EXPORT bcpoTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -2,8 +2,8 @@
 // Physical quantities every engine backend must share with MuJoCo, measured the same way on any
 // envs::TaskPhysics and on MuJoCo's own compilation of the model (tests of the bullet and box2d
 // backends). Include where the test links MuJoCo and defines BCPO_TEST_WITH_MUJOCO.
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <numbers>

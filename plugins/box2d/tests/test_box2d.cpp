@@ -13,6 +13,7 @@
 
 #include "message_of.hpp"
 #include "rollout.hpp"
+#include "task_rule_checks.hpp"
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
@@ -238,33 +239,10 @@ TEST_CASE("box2d: the same seed gives the same trajectories, another seed anothe
 }
 
 TEST_CASE("box2d: rewards and termination follow the task rules on Box2D's state", "[box2d]") {
-  Box2dEnv env = make("hopper");
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  std::vector<double> qpos(env.qpos().begin(), env.qpos().end());
-  std::vector<double> qvel(env.qvel().size(), 0.0);
-  qpos[2] = 0.3;  // tilted beyond the healthy angle
-  env.set_state(qpos, qvel);
-  CHECK_FALSE(env.healthy());
-  bcpo::StepResult r;
-  env.step(std::vector<float>(3, 0.0f), r);
-  CHECK(r.terminated);
-  env.reset(obs);
-  env.step(std::vector<float>{1.0f, -2.0f, 0.5f}, r);
-  const auto& t = env.last_reward_terms();
-  CHECK(t.ctrl_cost == Approx(1e-3 * 2.25));
-  CHECK(r.reward == Approx(t.forward_reward + 1.0 - t.ctrl_cost));
-  CHECK(r.observation[0] == Approx(env.qpos()[1]));
-
+  Box2dEnv hopper = make("hopper");
+  bcpo::test::check_hopper_rules(hopper);
   Box2dEnv cartpole = make("cartpole");
-  cartpole.reset(obs);
-  int steps = 0;
-  do {
-    cartpole.step(std::vector<float>{1.0f}, r);
-    ++steps;
-  } while (!r.done());
-  CHECK(r.terminated);
-  CHECK(steps < 200);
+  bcpo::test::check_cartpole_rules(cartpole);
 }
 
 TEST_CASE("box2d: the step contract and bad input", "[box2d]") {

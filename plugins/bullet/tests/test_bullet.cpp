@@ -13,6 +13,7 @@
 
 #include "message_of.hpp"
 #include "rollout.hpp"
+#include "task_rule_checks.hpp"
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
@@ -230,39 +231,10 @@ TEST_CASE("bullet: the same seed gives the same trajectories, another seed anoth
 }
 
 TEST_CASE("bullet: rewards and termination follow the task rules on Bullet's state", "[bullet]") {
-  BulletEnv env = make("hopper");
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  std::vector<double> qpos(env.qpos().begin(), env.qpos().end());
-  std::vector<double> qvel(env.qvel().size(), 0.0);
-  qpos[2] = 0.3;  // tilted beyond the healthy angle
-  env.set_state(qpos, qvel);
-  CHECK_FALSE(env.healthy());
-  bcpo::StepResult r;
-  std::vector<float> a(3, 0.0f);
-  env.step(a, r);
-  CHECK(r.terminated);
-  CHECK(env.last_reward_terms().healthy_reward == 0.0);
-
-  env.reset(obs);
-  env.step(std::vector<float>{1.0f, -2.0f, 0.5f}, r);
-  const auto& t = env.last_reward_terms();
-  CHECK(t.ctrl_cost == Approx(1e-3 * (1 + 1 + 0.25)));
-  CHECK(t.healthy_reward == 1.0);
-  CHECK(r.reward == Approx(t.forward_reward + 1.0 - t.ctrl_cost));
-  CHECK(r.observation[0] == Approx(env.qpos()[1]));  // qpos[1:]
-  CHECK(r.observation[5] == Approx(std::clamp(env.qvel()[0], -10.0, 10.0)));
-
+  BulletEnv hopper = make("hopper");
+  bcpo::test::check_hopper_rules(hopper);
   BulletEnv cartpole = make("cartpole");
-  cartpole.reset(obs);
-  int steps = 0;
-  do {
-    cartpole.step(std::vector<float>{1.0f}, r);
-    ++steps;
-    CHECK(r.reward == 1.0);
-  } while (!r.done());
-  CHECK(r.terminated);
-  CHECK(steps < 200);  // pushed one way, the pole falls
+  bcpo::test::check_cartpole_rules(cartpole);
 }
 
 TEST_CASE("bullet: the step contract and bad input", "[bullet]") {
