@@ -1,6 +1,7 @@
 // Config keys shared by every physics backend's tasks.
 #include "bcpo/envs/task_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -47,6 +48,35 @@ ConfigSchema task_config_schema() {
                   "reward per step while healthy (default: the task's; hopper, walker2d, ant, "
                   "humanoid only)");
   return schema;
+}
+
+ConfigSchema task_config_schema(const std::vector<std::string>& tasks) {
+  ConfigSchema schema;
+  const ConfigSchema shared = task_config_schema();
+  for (const ParamSpec& p : shared.params()) {
+    ParamSpec& mine = schema.optional(p.key, p.type, p.description);
+    mine = p;
+    if (p.key == "task")
+      mine.choices = tasks;
+  }
+  return schema;
+}
+
+std::string task_list(const std::vector<std::string>& tasks) {
+  std::string list;
+  for (const auto& t : tasks)
+    list += (list.empty() ? "" : ", ") + t;
+  return list;
+}
+
+const TaskSpec& read_task(const ConfigSection& cfg, const std::vector<std::string>& tasks,
+                          const std::string& backend) {
+  const TaskSpec& spec = read_task(cfg);
+  if (std::find(tasks.begin(), tasks.end(), spec.name) == tasks.end()) {
+    cfg.fail("task", "the " + backend + " backend does not simulate '" + spec.name +
+                         "'; it simulates: " + task_list(tasks));
+  }
+  return spec;
 }
 
 const TaskSpec& read_task(const ConfigSection& cfg) {

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <catch2/catch.hpp>
+
 #include "bcpo/env.hpp"
 
 namespace bcpo::test {
@@ -49,6 +51,35 @@ inline Context with_feature(const Env& env, const std::string& feature, double v
 inline Context scaled_feature(const Env& env, const std::string& feature, double factor) {
   const auto& space = env.info().context_space;
   return with_feature(env, feature, factor * space.defaults().values[space.index_of(feature)]);
+}
+
+// Each of the env's context features, scaled by 1.6, changes a seeded fixed-action trajectory,
+// and the defaults restore it exactly.
+inline void check_features_change_trajectory(Env& env, int steps = 60) {
+  env.seed(3);
+  const Trajectory base = rollout(env, steps);
+  for (const auto& feature : env.info().context_space.features()) {
+    INFO(feature.name);
+    env.set_context(scaled_feature(env, feature.name, 1.6));
+    env.seed(3);
+    CHECK_FALSE(rollout(env, steps) == base);
+    env.set_context(env.info().context_space.defaults());
+    env.seed(3);
+    CHECK(rollout(env, steps) == base);
+  }
+}
+
+// Two envs of one seed give the same trajectory, a second episode of one env repeats it (nothing
+// of the last episode carries over), and another seed starts elsewhere.
+inline void check_seeding(Env& a, Env& b, int steps = 80) {
+  a.seed(11);
+  b.seed(11);
+  const Trajectory ta = rollout(a, steps);
+  CHECK(ta == rollout(b, steps));
+  a.seed(11);
+  CHECK(rollout(a, steps) == ta);
+  b.seed(12);
+  CHECK_FALSE(rollout(b, steps).observations.front() == ta.observations.front());
 }
 
 }  // namespace bcpo::test

@@ -15,17 +15,11 @@ const std::vector<std::string>& supported_tasks() {
 
 namespace {
 
-std::string task_list() {
-  std::string list;
-  for (const auto& t : supported_tasks())
-    list += (list.empty() ? "" : ", ") + t;
-  return list;
-}
-
 const envs::TaskSpec& checked(const envs::TaskSpec& spec, const WorldOptions& options) {
   const auto& tasks = supported_tasks();
   if (std::find(tasks.begin(), tasks.end(), spec.name) == tasks.end()) {
-    throw Error("box2d: task '" + spec.name + "' is not planar; box2d simulates: " + task_list());
+    throw Error("box2d: task '" + spec.name +
+                "' is not planar; box2d simulates: " + envs::task_list(supported_tasks()));
   }
   if (options.velocity_iterations < 1 || options.position_iterations < 1)
     throw Error("box2d/" + spec.name + ": solver iterations must be >= 1");
@@ -44,14 +38,7 @@ Box2dEnv::Box2dEnv(const envs::TaskSpec& spec, const envs::TaskParams& params,
           raw_physics) {}
 
 ConfigSchema config_schema() {
-  ConfigSchema schema;
-  const ConfigSchema shared = envs::task_config_schema();
-  for (const ParamSpec& p : shared.params()) {
-    ParamSpec& mine = schema.optional(p.key, p.type, p.description);
-    mine = p;
-    if (p.key == "task")
-      mine.choices = supported_tasks();
-  }
+  ConfigSchema schema = envs::task_config_schema(supported_tasks());
   schema
       .integer("velocity_iterations", 10,
                "Box2D's velocity-solver iterations per physics step (contacts, joints, limits)")
@@ -69,12 +56,7 @@ ConfigSchema config_schema() {
 }
 
 std::unique_ptr<Env> make_env(const ConfigSection& cfg) {
-  const envs::TaskSpec& spec = envs::read_task(cfg);
-  const auto& tasks = supported_tasks();
-  if (std::find(tasks.begin(), tasks.end(), spec.name) == tasks.end()) {
-    cfg.fail("task", "the box2d backend simulates the planar tasks only (" + task_list() + "); '" +
-                         spec.name + "' is not planar");
-  }
+  const envs::TaskSpec& spec = envs::read_task(cfg, supported_tasks(), "box2d");
   const envs::TaskParams params = envs::read_task_params(spec, cfg);
   WorldOptions options;
   for (const char* key : {"velocity_iterations", "position_iterations"}) {

@@ -209,17 +209,7 @@ TEST_CASE("box2d: the walkers come to rest near MuJoCo's heights", "[box2d]") {
 
 TEST_CASE("box2d: each cartpole feature changes a fixed-action trajectory", "[box2d]") {
   Box2dEnv env = make("cartpole");
-  env.seed(3);
-  const Trajectory base = rollout(env, 60);
-  for (const std::string feature : {"pole_mass", "pole_length", "cart_mass"}) {
-    INFO(feature);
-    env.set_context(bcpo::test::scaled_feature(env, feature, 1.6));
-    env.seed(3);
-    CHECK_FALSE(rollout(env, 60) == base);
-    env.set_context(env.info().context_space.defaults());
-    env.seed(3);
-    CHECK(rollout(env, 60) == base);
-  }
+  bcpo::test::check_features_change_trajectory(env);
 }
 
 TEST_CASE("box2d: the same seed gives the same trajectories, another seed another reset",
@@ -227,14 +217,7 @@ TEST_CASE("box2d: the same seed gives the same trajectories, another seed anothe
   for (const std::string task : {"cartpole", "hopper", "walker2d"}) {
     INFO(task);
     Box2dEnv a = make(task), b = make(task);
-    a.seed(11);
-    b.seed(11);
-    const Trajectory ta = rollout(a, 80);
-    CHECK(ta == rollout(b, 80));
-    a.seed(11);
-    CHECK(rollout(a, 80) == ta);  // a second episode repeats the first
-    b.seed(12);
-    CHECK_FALSE(rollout(b, 80).observations.front() == ta.observations.front());
+    bcpo::test::check_seeding(a, b);
   }
 }
 

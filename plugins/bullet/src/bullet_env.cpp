@@ -39,14 +39,7 @@ BulletEnv::BulletEnv(const envs::TaskSpec& spec, const envs::TaskParams& params,
           raw_physics) {}
 
 ConfigSchema config_schema() {
-  ConfigSchema schema;
-  const ConfigSchema shared = envs::task_config_schema();
-  for (const ParamSpec& p : shared.params()) {
-    ParamSpec& mine = schema.optional(p.key, p.type, p.description);
-    mine = p;
-    if (p.key == "task")
-      mine.choices = supported_tasks();
-  }
+  ConfigSchema schema = envs::task_config_schema(supported_tasks());
   schema
       .integer("solver_iterations", 50,
                "iterations of Bullet's constraint solver (contacts, joint limits) per physics "
@@ -66,15 +59,7 @@ ConfigSchema config_schema() {
 }
 
 std::unique_ptr<Env> make_env(const ConfigSection& cfg) {
-  const envs::TaskSpec& spec = envs::read_task(cfg);
-  const auto& tasks = supported_tasks();
-  if (std::find(tasks.begin(), tasks.end(), spec.name) == tasks.end()) {
-    std::string list;
-    for (const auto& t : tasks)
-      list += (list.empty() ? "" : ", ") + t;
-    cfg.fail("task",
-             "the bullet backend does not simulate '" + spec.name + "'; it simulates: " + list);
-  }
+  const envs::TaskSpec& spec = envs::read_task(cfg, supported_tasks(), "bullet");
   const envs::TaskParams params = envs::read_task_params(spec, cfg);
   WorldOptions options;
   if (cfg.has("solver_iterations")) {

@@ -199,18 +199,7 @@ TEST_CASE("bullet: kappa scales every mass at the next reset", "[bullet]") {
 
 TEST_CASE("bullet: each cartpole feature changes a fixed-action trajectory", "[bullet]") {
   BulletEnv env = make("cartpole");
-  env.seed(3);
-  const Trajectory base = rollout(env, 60);
-  for (const std::string feature : {"pole_mass", "pole_length", "cart_mass"}) {
-    INFO(feature);
-    env.set_context(bcpo::test::scaled_feature(env, feature, 1.6));
-    env.seed(3);
-    const Trajectory changed = rollout(env, 60);
-    CHECK_FALSE(changed == base);
-    env.set_context(env.info().context_space.defaults());
-    env.seed(3);
-    CHECK(rollout(env, 60) == base);
-  }
+  bcpo::test::check_features_change_trajectory(env);
 }
 
 TEST_CASE("bullet: the same seed gives the same trajectories, another seed another reset",
@@ -218,15 +207,7 @@ TEST_CASE("bullet: the same seed gives the same trajectories, another seed anoth
   for (const std::string task : {"cartpole", "hopper", "ant"}) {
     INFO(task);
     BulletEnv a = make(task), b = make(task);
-    a.seed(11);
-    b.seed(11);
-    const Trajectory ta = rollout(a, 80);
-    CHECK(ta == rollout(b, 80));
-    // A second episode of the same env repeats too (contacts of the last episode forgotten).
-    a.seed(11);
-    CHECK(rollout(a, 80) == ta);
-    b.seed(12);
-    CHECK_FALSE(rollout(b, 80).observations.front() == ta.observations.front());
+    bcpo::test::check_seeding(a, b);
   }
 }
 

@@ -4,6 +4,7 @@
 // keys; read_task_params() then checks the keys that only some tasks have (healthy_reward for
 // halfcheetah is an error, not silently ignored).
 #include <string>
+#include <vector>
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_spec.hpp"
@@ -27,8 +28,17 @@ TaskParams default_params(const TaskSpec& spec);
 // schema default (true); the others default to the task's own values.
 ConfigSchema task_config_schema();
 
+// task_config_schema() with `task` limited to `tasks`, for a backend that simulates only some.
+ConfigSchema task_config_schema(const std::vector<std::string>& tasks);
+
 // The task a validated section names (cfg.fail on a missing or unknown one).
 const TaskSpec& read_task(const ConfigSection& cfg);
+// The same, and cfg.fail naming `backend` and the tasks it simulates when the task is not one
+// of `tasks`.
+const TaskSpec& read_task(const ConfigSection& cfg, const std::vector<std::string>& tasks,
+                          const std::string& backend);
+// "cartpole, hopper, ..."
+std::string task_list(const std::vector<std::string>& tasks);
 // The task's defaults overridden by the section. A key the task has no use for (healthy_reward,
 // forward_reward_weight or ctrl_cost_weight where the task has no such term,
 // terminate_when_unhealthy: false for a task that cannot be unhealthy) fails with the key's
