@@ -586,6 +586,7 @@ void BulletWorld::set_state(std::span<const double> qpos, std::span<const double
                                    qvel[static_cast<std::size_t>(j.dof_address)]);
     }
   }
+  kinematics_stale_ = true;  // and the colliders must follow the new state now
   refresh_kinematics();
   // Forget the contacts of the previous state: a reset must not depend on the last episode.
   btMultiBodyDynamicsWorld& world = *engine_->world;
@@ -598,7 +599,10 @@ void BulletWorld::set_state(std::span<const double> qpos, std::span<const double
   std::fill(actuator_forces_.begin(), actuator_forces_.end(), 0.0);
 }
 
-void BulletWorld::refresh_kinematics() {
+void BulletWorld::refresh_kinematics() const {
+  if (!kinematics_stale_)
+    return;
+  kinematics_stale_ = false;
   auto& e = *engine_;
   btMultiBody& mb = *e.body;
   mb.forwardKinematics(e.world_to_local, e.local_origin);
@@ -672,10 +676,11 @@ void BulletWorld::step(std::span<const double> ctrl) {
     mb.addJointTorque(link, -j.damping * mb.getJointVel(link) - j.stiffness * (q - j.springref));
   }
   engine_->world->stepSimulation(m.timestep, 0, m.timestep);
-  refresh_kinematics();
+  kinematics_stale_ = true;  // Bullet moved the colliders itself
 }
 
 BodyPose BulletWorld::body_pose(int body) const {
+  refresh_kinematics();
   BodyPose pose;
   if (body == 0) {
     pose.rotation = to_array(Matrix3d(Matrix3d::Identity()));
@@ -693,6 +698,7 @@ BodyPose BulletWorld::body_pose(int body) const {
 }
 
 std::array<envs::Vec3, 2> BulletWorld::contact_wrench(int body) const {
+  refresh_kinematics();
   Vector3d torque = Vector3d::Zero(), force = Vector3d::Zero();
   if (body <= 0)
     return {to_array(torque), to_array(force)};

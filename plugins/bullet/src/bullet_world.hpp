@@ -75,12 +75,15 @@ class BulletWorld final : public envs::TaskPhysics {
   struct Engine;
 
   void build(const WorldOptions& options);
-  void refresh_kinematics();
+  // The links' world poses and velocities, recomputed only when asked for after a step: a
+  // control step of several physics steps pays once.
+  void refresh_kinematics() const;
   int last_link_of(int body) const { return body_last_link_[static_cast<std::size_t>(body)]; }
 
   envs::TaskModel model_;
   std::unique_ptr<Engine> engine_;
-  std::vector<Link> links_;                     // index 0 is the base
+  mutable std::vector<Link> links_;  // index 0 is the base (poses refreshed on demand)
+  mutable bool kinematics_stale_ = true;
   std::vector<int> body_last_link_;             // per body: the link carrying its mass (0 = base)
   std::vector<int> joint_link_;                 // per model joint: its link (0 = the free base)
   std::vector<int> rotor_joints_;               // per rotor link: its model joint
