@@ -7,6 +7,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "message_of.hpp"
+
 #include "bcpo/envs/task_model.hpp"
 #include "bcpo/envs/task_spec.hpp"
 #include "bcpo/error.hpp"
@@ -23,13 +25,9 @@ using bcpo::envs::read_mjcf;
 using bcpo::envs::TaskModel;
 using Catch::Matchers::Contains;
 
+// The error reading `xml` as model.xml gives (the check fails when there is none).
 std::string error_of(const std::string& xml) {
-  try {
-    read_mjcf(xml, "model.xml");
-  } catch (const bcpo::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return bcpo::test::message_of<bcpo::Error>([&] { read_mjcf(xml, "model.xml"); });
 }
 
 // |a - b| <= tol * scale.

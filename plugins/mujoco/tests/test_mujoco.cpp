@@ -18,6 +18,7 @@
 #include <catch2/catch.hpp>
 
 #include "message_of.hpp"
+#include "rollout.hpp"
 
 #include "bcpo/config.hpp"
 #include "bcpo/envs/task_config.hpp"
@@ -63,41 +64,11 @@ std::unique_ptr<MujocoEnv> make_with(const std::string& task, const std::string&
   return std::unique_ptr<MujocoEnv>(static_cast<MujocoEnv*>(env.release()));
 }
 
-std::vector<float> to_vector(const Eigen::VectorXf& v) {
-  return {v.data(), v.data() + v.size()};
-}
-
-struct Trajectory {
-  std::vector<std::vector<float>> observations;
-  std::vector<double> rewards;
-  bool operator==(const Trajectory&) const = default;
-};
-
-// Reset, then a fixed, varied action sequence until done or `steps`.
-Trajectory rollout(bcpo::Env& env, int steps) {
-  Trajectory t;
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  t.observations.push_back(to_vector(obs));
-  const auto& space = env.info().action_space;
-  std::vector<float> a(space.dim());
-  bcpo::StepResult r;
-  for (int i = 0; i < steps; ++i) {
-    for (std::size_t j = 0; j < a.size(); ++j)
-      a[j] = space.high[j] * static_cast<float>(std::sin(0.7 * i + 1.3 * j));
-    env.step(a, r);
-    t.observations.push_back(to_vector(r.observation));
-    t.rewards.push_back(r.reward);
-    if (r.done())
-      break;
-  }
-  return t;
-}
+using bcpo::test::rollout;
+using bcpo::test::Trajectory;
 
 bcpo::Context with(const bcpo::Env& env, const std::string& feature, double value) {
-  bcpo::Context c = env.info().context_space.defaults();
-  c.values[env.info().context_space.index_of(feature)] = value;
-  return c;
+  return bcpo::test::with_feature(env, feature, value);
 }
 
 // Mass of a capsule of radius r and half-length h at density rho.
