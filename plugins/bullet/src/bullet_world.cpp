@@ -198,20 +198,7 @@ void BulletWorld::build(const WorldOptions& options) {
     body_rotation[b] = to_eigen_quat(m.bodies[b].world_quat).toRotationMatrix();
     body_origin[b] = to_eigen(m.bodies[b].world_pos);
   }
-  // Added inertia of a hinge's armature, in its body's frame: A u u^T about the link's centre.
-  const bool rotors = options.armature == ArmatureModel::rotor;
-  const auto armature_term = [&](int joint) -> Matrix3d {
-    if (joint < 0 || rotors)
-      return Matrix3d::Zero();
-    const auto& j = m.joints[static_cast<std::size_t>(joint)];
-    if (j.type != JointType::hinge || j.armature == 0)
-      return Matrix3d::Zero();
-    const Vector3d u = to_eigen(j.axis);
-    return j.armature * u * u.transpose();
-  };
-
   body_principal_.assign(nbody, envs::Mat3{});
-  body_principal_com_.assign(nbody, envs::Vec3{});
   body_last_link_.assign(nbody, 0);
   joint_link_.assign(m.joints.size(), 0);
 
@@ -236,7 +223,6 @@ void BulletWorld::build(const WorldOptions& options) {
       base.link.origin0 = body_origin[static_cast<std::size_t>(base_body_)] +
                           body_rotation[static_cast<std::size_t>(base_body_)] * to_eigen(body.com);
       body_principal_[static_cast<std::size_t>(base_body_)] = to_array(p.axes);
-      body_principal_com_[static_cast<std::size_t>(base_body_)] = body.com;
       joint_link_[static_cast<std::size_t>(body.joints[0])] = 0;
     }
     plans.push_back(base);
@@ -254,17 +240,14 @@ void BulletWorld::build(const WorldOptions& options) {
       plan.link.body = static_cast<int>(b);
       plan.link.joint = joint;
       plan.parent = parent_link;
-      Matrix3d inertia = armature_term(joint);
-      if (last)
-        inertia += to_eigen(body.inertia);
-      const Principal p = principal_axes(inertia);
+      // A massless joint link has no inertia: armature is a geared rotor (below).
+      const Principal p = principal_axes(last ? to_eigen(body.inertia) : Matrix3d::Zero());
       plan.moments = p.moments;
       plan.link.rotation0 = body_rotation[b] * p.axes;
       if (last) {
         plan.mass = body.mass;
         plan.link.origin0 = body_origin[b] + body_rotation[b] * to_eigen(body.com);
         body_principal_[b] = to_array(p.axes);
-        body_principal_com_[b] = body.com;
       } else {
         plan.link.origin0 = body_origin[b];  // massless: its centre is the body's origin
       }
@@ -371,7 +354,7 @@ void BulletWorld::build(const WorldOptions& options) {
   // Armature as rotors: a separate fixed-base body of massless links, each spinning about its own
   // axis with inertia A, its velocity tied to its joint's by a gear constraint (ratio 1). Its
   // kinetic energy is A qdot^2 / 2, MuJoCo's armature term, and it exerts nothing on the parent.
-  if (rotors) {
+  {
     std::vector<std::size_t> geared;
     for (std::size_t ji = 0; ji < m.joints.size(); ++ji) {
       if (m.joints[ji].type == JointType::hinge && m.joints[ji].armature > 0)
@@ -564,7 +547,7 @@ void BulletWorld::set_state(std::span<const double> qpos, std::span<const double
           Quaterniond(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]).normalized();
       const Matrix3d rb = body_quat.toRotationMatrix();
       const Matrix3d axes = to_eigen(body_principal_[b]);
-      const Vector3d com = rb * to_eigen(body_principal_com_[b]);
+      const Vector3d com = rb * to_eigen(model_.bodies[b].com);
       const Vector3d origin(qpos[qa], qpos[qa + 1], qpos[qa + 2]);
       mb.setBasePos(to_bt(Vector3d(origin + com)));
       mb.setWorldToBaseRot(to_bt((body_quat * Quaterniond(axes)).conjugate()));
@@ -632,7 +615,7 @@ void BulletWorld::get_state(std::span<double> qpos, std::span<double> qvel) cons
       const Quaterniond base = from_bt(mb.getWorldToBaseRot()).conjugate();
       const Quaterniond body_quat = base * Quaterniond(to_eigen(body_principal_[b])).conjugate();
       const Matrix3d rb = body_quat.toRotationMatrix();
-      const Vector3d com = rb * to_eigen(body_principal_com_[b]);
+      const Vector3d com = rb * to_eigen(model_.bodies[b].com);
       const Vector3d origin = from_bt(mb.getBasePos()) - com;
       const Vector3d omega = from_bt(mb.getBaseOmega());
       const Vector3d v_origin = from_bt(mb.getBaseVel()) - omega.cross(com);
@@ -691,7 +674,7 @@ BodyPose BulletWorld::body_pose(int body) const {
   const Matrix3d rb = link.rotation * to_eigen(body_principal_[b]).transpose();
   pose.rotation = to_array(rb);
   pose.com = to_array(link.origin);
-  pose.origin = to_array(Vector3d(link.origin - rb * to_eigen(body_principal_com_[b])));
+  pose.origin = to_array(Vector3d(link.origin - rb * to_eigen(model_.bodies[b].com)));
   pose.angular = to_array(link.angular);
   pose.com_velocity = to_array(link.linear);
   return pose;
@@ -736,14 +719,6 @@ double BulletWorld::total_mass() const {
   for (int i = 0; i < mb.getNumLinks(); ++i)
     mass += mb.getLinkMass(i);
   return mass;
-}
-
-int BulletWorld::contact_count() const {
-  int n = 0;
-  btCollisionDispatcher& dispatcher = engine_->dispatcher;
-  for (int i = 0; i < dispatcher.getNumManifolds(); ++i)
-    n += dispatcher.getManifoldByIndexInternal(i)->getNumContacts();
-  return n;
 }
 
 }  // namespace bcpo::bullet

@@ -21,15 +21,9 @@ class btMultiBodyDynamicsWorld;
 
 namespace bcpo::bullet {
 
-// How a hinge's armature (MuJoCo's rotor inertia: A added to the joint's own diagonal of the mass
-// matrix) is simulated.
-enum class ArmatureModel {
-  rotor,         // a world-fixed rotor of inertia A geared 1:1 to the joint: MuJoCo's dynamics
-  link_inertia,  // A about the joint axis added to the link's inertia (the parent feels it too)
-};
-
+// A hinge's armature (MuJoCo's rotor inertia: A on the joint's own diagonal of the mass matrix)
+// is a world-fixed rotor of inertia A geared 1:1 to the joint (plugins/bullet/README.md).
 struct WorldOptions {
-  ArmatureModel armature = ArmatureModel::rotor;
   int solver_iterations = 50;  // Bullet's constraint-solver iterations per physics step
   // Constraint force mixing of the friction rows. MuJoCo's soft friction creeps under a lasting
   // tangential load, Bullet's (0) holds: HalfCheetah then rests 2.8 cm higher than on MuJoCo,
@@ -68,7 +62,6 @@ class BulletWorld final : public envs::TaskPhysics {
   std::array<envs::Vec3, 2> contact_wrench(int body) const override;
   // Sum of the link masses as Bullet has them.
   double total_mass() const;
-  int contact_count() const;
 
  private:
   struct Link;  // one Bullet link (or the base) and what it stands for
@@ -84,12 +77,11 @@ class BulletWorld final : public envs::TaskPhysics {
   std::unique_ptr<Engine> engine_;
   mutable std::vector<Link> links_;  // index 0 is the base (poses refreshed on demand)
   mutable bool kinematics_stale_ = true;
-  std::vector<int> body_last_link_;             // per body: the link carrying its mass (0 = base)
-  std::vector<int> joint_link_;                 // per model joint: its link (0 = the free base)
-  std::vector<int> rotor_joints_;               // per rotor link: its model joint
-  std::vector<double> actuator_forces_;         // per dof
-  std::vector<envs::Vec3> body_principal_com_;  // per body: com in the body frame
-  std::vector<envs::Mat3> body_principal_;      // per body: link frame in the body frame
+  std::vector<int> body_last_link_;         // per body: the link carrying its mass (0 = base)
+  std::vector<int> joint_link_;             // per model joint: its link (0 = the free base)
+  std::vector<int> rotor_joints_;           // per rotor link: its model joint
+  std::vector<double> actuator_forces_;     // per dof
+  std::vector<envs::Mat3> body_principal_;  // per body: link frame in the body frame
   bool floating_base_ = false;
   int base_body_ = 0;
 };
