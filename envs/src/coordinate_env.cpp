@@ -143,9 +143,13 @@ void CoordinateEnv::observe_humanoid_blocks(float* out) const {
   // the root body), for every body including the world.
   const auto& bodies = physics_->model().bodies;
   const std::size_t nbody = bodies.size();
+  // Each body's pose once per observation (the blocks below read it four times).
+  poses_.resize(nbody);  // allocates only on the first observation
+  for (std::size_t b = 1; b < nbody; ++b)
+    poses_[b] = physics_->body_pose(static_cast<int>(b));
   double cx = 0, cy = 0, cz = 0;
   for (std::size_t b = 1; b < nbody; ++b) {
-    const auto p = physics_->body_pose(static_cast<int>(b)).com;
+    const auto& p = poses_[b].com;
     cx += bodies[b].mass * p[0];
     cy += bodies[b].mass * p[1];
     cz += bodies[b].mass * p[2];
@@ -161,7 +165,7 @@ void CoordinateEnv::observe_humanoid_blocks(float* out) const {
         *out++ = 0.0f;
       continue;
     }
-    const BodyPose pose = physics_->body_pose(static_cast<int>(b));
+    const BodyPose& pose = poses_[b];
     const double m = bodies[b].mass;
     const auto& r = pose.rotation;
     const auto& local = bodies[b].inertia;
@@ -192,7 +196,7 @@ void CoordinateEnv::observe_humanoid_blocks(float* out) const {
         *out++ = 0.0f;
       continue;
     }
-    const BodyPose pose = physics_->body_pose(static_cast<int>(b));
+    const BodyPose& pose = poses_[b];
     const Vec3 arm{c[0] - pose.com[0], c[1] - pose.com[1], c[2] - pose.com[2]};
     const Vec3 spin = cross(pose.angular, arm);
     for (int k = 0; k < 3; ++k)
@@ -207,7 +211,7 @@ void CoordinateEnv::observe_humanoid_blocks(float* out) const {
   float* world_slot = out;
   out += 6;
   for (std::size_t b = 1; b < nbody; ++b) {
-    const BodyPose pose = physics_->body_pose(static_cast<int>(b));
+    const BodyPose& pose = poses_[b];
     const auto [torque_com, force] = physics_->contact_wrench(static_cast<int>(b));
     const Vec3 arm{pose.com[0] - c[0], pose.com[1] - c[1], pose.com[2] - c[2]};
     const Vec3 shift = cross(arm, force);

@@ -758,18 +758,8 @@ class Reader {
       body.com = com;
       body.inertia = inertia;
     }
-    if (settotalmass_ > 0) {
-      const double total = model_.total_mass();
-      const double scale = settotalmass_ / total;
-      for (std::size_t b = 1; b < model_.bodies.size(); ++b) {
-        model_.bodies[b].mass *= scale;
-        for (auto& row : model_.bodies[b].inertia)
-          for (auto& x : row)
-            x *= scale;
-      }
-      for (auto& g : model_.geoms)
-        g.mass *= scale;
-    }
+    if (settotalmass_ > 0)
+      model_.scale_masses(settotalmass_ / model_.total_mass());
     if (model_.bodies.size() < 2)
       fail(root, "has no bodies");
   }

@@ -1,4 +1,5 @@
 // TaskModel's lookups, the embedded models and the rotation helpers.
+#include <map>
 #include <mutex>
 #include <string>
 
@@ -13,6 +14,17 @@ double TaskModel::total_mass() const {
   for (const ModelBody& b : bodies)
     m += b.mass;
   return m;
+}
+
+void TaskModel::scale_masses(double factor) {
+  for (std::size_t b = 1; b < bodies.size(); ++b) {
+    bodies[b].mass *= factor;
+    for (auto& row : bodies[b].inertia)
+      for (double& x : row)
+        x *= factor;
+  }
+  for (ModelGeom& g : geoms)
+    g.mass *= factor;
 }
 
 namespace {
@@ -46,20 +58,16 @@ std::string_view task_mjcf(std::string_view task) {
 }
 
 const TaskModel& task_model(std::string_view task) {
-  // Read once per process: every Env of a task shares the (immutable) model.
+  // Read once per process: every Env of a task shares the (immutable) model. A map's nodes never
+  // move, so the references handed out stay valid.
   static std::mutex mutex;
-  static std::vector<std::pair<std::string, TaskModel>> cache;
+  static std::map<std::string, TaskModel, std::less<>> cache;
   const std::lock_guard<std::mutex> lock(mutex);
-  for (const auto& [name, model] : cache) {
-    if (name == task)
-      return model;
-  }
+  if (const auto it = cache.find(task); it != cache.end())
+    return it->second;
   for (const auto& m : embedded_mjcf()) {
-    if (m.task == task) {
-      cache.reserve(embedded_mjcf().size());  // references stay valid
-      cache.emplace_back(std::string(task), read_mjcf(m.xml, std::string(m.file)));
-      return cache.back().second;
-    }
+    if (m.task == task)
+      return cache.emplace(std::string(task), read_mjcf(m.xml, std::string(m.file))).first->second;
   }
   task_spec(task);
   throw Error("no embedded model for task '" + std::string(task) + "'");
@@ -69,15 +77,7 @@ TaskModel model_with_context(const TaskModel& defaults, const TaskSpec& spec,
                              const Context& context) {
   TaskModel m = defaults;
   if (spec.task != Task::cartpole) {
-    const double kappa = context.values[kKappa];
-    for (std::size_t b = 1; b < m.bodies.size(); ++b) {
-      m.bodies[b].mass *= kappa;
-      for (auto& row : m.bodies[b].inertia)
-        for (double& x : row)
-          x *= kappa;
-    }
-    for (ModelGeom& g : m.geoms)
-      g.mass *= kappa;
+    m.scale_masses(context.values[kKappa]);
     return m;
   }
   const int cart = m.body_index("cart");

@@ -118,6 +118,7 @@ class CoordinateEnv : public Env {
   Phase phase_ = Phase::before_first_reset;
   bool last_terminated_ = false;
   RewardTerms terms_;
+  mutable std::vector<BodyPose> poses_;  // Humanoid's observation: per body, this step
 };
 
 }  // namespace bcpo::envs

@@ -110,6 +110,8 @@ struct TaskModel {
   std::vector<double> qpos0;
 
   double total_mass() const;
+  // Multiplies every body's (and geom's) mass and inertia: settotalmass, kappa.
+  void scale_masses(double factor);
   // -1 when there is no body of that name.
   int body_index(std::string_view name) const;
   int joint_index(std::string_view name) const;
