@@ -125,6 +125,38 @@ TEST_CASE("bullet: the trees have MuJoCo's kinematics and masses", "[bullet]") {
   }
 }
 
+TEST_CASE("bullet: humanoid's cinert and cvel blocks equal MuJoCo's at the same state",
+          "[bullet]") {
+  // Both are functions of the state alone (qfrc_actuator and cfrc_ext depend on the step).
+  const auto m = bcpo::test::mujoco_compile("humanoid");
+  bcpo::test::MjDataPtr d(mj_makeData(m.get()));
+  BulletEnv env = make("humanoid");
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  bcpo::Rng rng = bcpo::Rng::derive(4, "bullet-humanoid");
+  std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq), qvel(static_cast<std::size_t>(m->nv));
+  for (auto& q : qpos)
+    q += rng.uniform(-0.3, 0.3);
+  for (auto& v : qvel)
+    v = rng.uniform(-1.0, 1.0);
+  mj_normalizeQuat(m.get(), qpos.data());
+  std::copy(qpos.begin(), qpos.end(), d->qpos);
+  std::copy(qvel.begin(), qvel.end(), d->qvel);
+  mj_forward(m.get(), d.get());
+  env.set_state(qpos, qvel);
+  env.observe(obs);
+  const int cinert = (m->nq - 2) + m->nv;  // after qpos[2:] and qvel
+  const int cvel = cinert + 10 * m->nbody;
+  for (int i = 0; i < 10 * m->nbody; ++i) {
+    INFO("cinert[" << i << "]");
+    CHECK(obs[cinert + i] == Approx(d->cinert[i]).margin(1e-5));
+  }
+  for (int i = 0; i < 6 * m->nbody; ++i) {
+    INFO("cvel[" << i << "]");
+    CHECK(obs[cvel + i] == Approx(d->cvel[i]).margin(1e-5));
+  }
+}
+
 TEST_CASE("bullet: cartpole falls and swings as MuJoCo's", "[bullet]") {
   // Time for the pole to fall from 0.1 rad to 12 degrees under zero force: within 5%.
   BulletWorld world(bcpo::envs::task_model("cartpole"), {});
