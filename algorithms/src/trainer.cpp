@@ -692,9 +692,13 @@ void Trainer::report_progress(double now) {
 
 TrainSummary Trainer::run() {
   if (resumed_) {
-    // Rows written after the checkpoint are replayed by this run: cut them off.
+    // Rows written after the checkpoint are replayed by this run: cut them off. A checkpoint
+    // taken before the first row (the header waits for the first update's metrics) may find
+    // no file, and there is nothing to cut.
     std::error_code ec;
-    fs::resize_file(dir_ / "metrics.csv", metrics_bytes_, ec);
+    const fs::path metrics = dir_ / "metrics.csv";
+    if (metrics_bytes_ > 0 || fs::exists(metrics, ec))
+      fs::resize_file(metrics, metrics_bytes_, ec);
     if (ec)
       throw Error((dir_ / "metrics.csv").string() + ": cannot truncate: " + ec.message());
   }
