@@ -3,9 +3,94 @@
 #include <cmath>
 #include <sstream>
 
+#include "bcpo/context_sampler.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/rng.hpp"
 
 namespace bcpo {
+
+namespace {
+
+bool is_index(double x) {
+  return std::isfinite(x) && x == std::floor(x);
+}
+
+bool integral(const Range& r) {
+  return is_index(r.low) && is_index(r.high);
+}
+
+void check_categorical(const ContextFeature& f) {
+  const double last = static_cast<double>(f.categories.size()) - 1.0;
+  const auto fail = [&](const std::string& why) {
+    throw Error("categorical context feature '" + f.name + "': " + why);
+  };
+  if (f.valid != Range{0.0, last})
+    fail("the validity bounds must be [0, " + std::to_string(f.categories.size() - 1) + "]");
+  if (!integral(f.train) || !integral(f.ood) || !integral(f.extreme) || !is_index(f.default_value))
+    fail("the default and the ranges must be category indices");
+  for (std::size_t i = 0; i < f.categories.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (f.categories[i] == f.categories[j])
+        fail("category '" + f.categories[i] + "' is listed twice");
+    }
+  }
+  if (f.category_weights.empty())
+    return;
+  if (f.category_weights.size() != f.categories.size()) {
+    fail(std::to_string(f.category_weights.size()) + " weights for " +
+         std::to_string(f.categories.size()) + " categories");
+  }
+  for (double w : f.category_weights) {
+    if (!std::isfinite(w) || w < 0)
+      fail("weights must be finite and >= 0");
+  }
+  double in_train = 0;
+  for (int i : f.categories_in(f.train))
+    in_train += f.category_weights[static_cast<std::size_t>(i)];
+  if (!(in_train > 0))
+    fail("the categories of the train range all have weight 0");
+}
+
+}  // namespace
+
+std::string ContextFeature::value_text(double value) const {
+  if (categorical() && is_index(value) && value >= 0 &&
+      value < static_cast<double>(categories.size()))
+    return categories[static_cast<std::size_t>(value)];
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+std::vector<int> ContextFeature::categories_in(const Range& range) const {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < categories.size(); ++i) {
+    if (range.contains(static_cast<double>(i)))
+      out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+double ContextFeature::category_probability(double value) const {
+  if (!categorical() || !is_index(value) || !train.contains(value) || value < 0 ||
+      value >= static_cast<double>(categories.size()))
+    return 0.0;
+  const std::vector<int> members = categories_in(train);
+  if (category_weights.empty())
+    return 1.0 / static_cast<double>(members.size());
+  double total = 0;
+  for (int i : members)
+    total += category_weights[static_cast<std::size_t>(i)];
+  return category_weights[static_cast<std::size_t>(value)] / total;
+}
+
+std::optional<int> ContextFeature::category_index(std::string_view name) const {
+  for (std::size_t i = 0; i < categories.size(); ++i) {
+    if (categories[i] == name)
+      return static_cast<int>(i);
+  }
+  return std::nullopt;
+}
 
 ContextSpace::ContextSpace(std::vector<ContextFeature> features) : features_(std::move(features)) {
   for (std::size_t i = 0; i < features_.size(); ++i) {
@@ -22,6 +107,10 @@ ContextSpace::ContextSpace(std::vector<ContextFeature> features) : features_(std
                   "': the default and the train, ood and extreme ranges must be ordered and lie "
                   "inside the validity bounds");
     }
+    if (f.categorical())
+      check_categorical(f);
+    else if (!f.category_weights.empty())
+      throw Error("context feature '" + f.name + "' has category weights but no categories");
   }
 }
 
@@ -74,6 +163,13 @@ void ContextSpace::validate(const Context& context) const {
           << f.valid.low << ", " << f.valid.high << "]";
       throw ContextError(msg.str());
     }
+    if (f.categorical() && !is_index(v)) {
+      std::ostringstream msg;
+      msg << "context feature '" << f.name << "' = " << v
+          << " is not a category index (0: " << f.categories.front() << " ... "
+          << f.categories.size() - 1 << ": " << f.categories.back() << ")";
+      throw ContextError(msg.str());
+    }
   }
 }
 
@@ -100,9 +196,28 @@ std::string ContextSpace::format(const Context& context) const {
   for (std::size_t i = 0; i < features_.size() && i < context.values.size(); ++i) {
     if (i > 0)
       out << ' ';
-    out << features_[i].name << '=' << context.values[i];
+    out << features_[i].name << '=' << features_[i].value_text(context.values[i]);
   }
   return out.str();
+}
+
+double draw_category(const ContextFeature& feature, Rng& rng) {
+  const std::vector<int> members = feature.categories_in(feature.train);
+  if (members.empty())
+    throw ContextError("context feature '" + feature.name + "' has no category to draw");
+  const double u = rng.uniform();
+  double acc = 0;
+  for (int i : members) {
+    acc += feature.category_probability(i);
+    if (u < acc)
+      return i;
+  }
+  // Rounding past the end: the last category with weight.
+  for (auto it = members.rbegin(); it != members.rend(); ++it) {
+    if (feature.category_probability(*it) > 0)
+      return *it;
+  }
+  return members.back();
 }
 
 }  // namespace bcpo

@@ -2,6 +2,13 @@
 // Context features: the hidden physical parameters (masses, lengths, a global mass scale kappa)
 // that change an environment's dynamics between episodes. An Env declares its features; a
 // ContextSampler draws values for them; an Encoder tries to infer them from observations.
+//
+// A feature is real-valued or categorical. A categorical feature (the mixture backend's
+// `engine`) names its categories; its values are their indices 0, 1, ..., K - 1, its validity
+// bounds are [0, K - 1], and its train, ood and extreme ranges are ranges of indices (every
+// category in the range belongs to it). Samplers draw it with its category weights restricted to
+// the train range (draw_category), the oracle sees its index mapped to [-1, 1] like any other
+// feature, and evaluation grids list each category of the range.
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -29,6 +36,19 @@ struct ContextFeature {
   Range train;    // the paper's training range (a config may narrow or move it within `valid`)
   Range ood;      // out-of-distribution evaluation range
   Range extreme;  // extreme-variation range
+  std::vector<std::string> categories{};   // empty: a real-valued feature
+  std::vector<double> category_weights{};  // a categorical's draw weights (empty: equally likely)
+
+  bool categorical() const { return !categories.empty(); }
+  // The category name of an index value of a categorical feature, the number otherwise.
+  std::string value_text(double value) const;
+  // The indices of the categories inside `range` (empty for a real-valued feature).
+  std::vector<int> categories_in(const Range& range) const;
+  // A categorical feature's probability of `value` under its weights restricted to the train
+  // range (0 outside it or for a value that is not an index).
+  double category_probability(double value) const;
+  // The index of a category name; nullopt for an unknown name.
+  std::optional<int> category_index(std::string_view name) const;
 };
 
 // The values of every feature of an environment, in the order of its ContextSpace.
@@ -58,11 +78,12 @@ class ContextSpace {
   // Throws ContextError naming the feature, value and bounds when a value is outside `valid`
   // (or not finite), or when the context has the wrong number of values.
   void validate(const Context& context) const;
-  // Maps each value to [-1, 1] over the feature's train range (the oracle's z).
+  // Maps each value to [-1, 1] over the feature's train range (the oracle's z; a categorical's
+  // index like a number).
   std::vector<double> normalize(const Context& context) const;
   // The same into size() floats at `out`, without allocating (for per-batch use).
   void normalize_into(const Context& context, float* out) const;
-  // "pole_mass=0.1 pole_length=0.5 cart_mass=1"
+  // "pole_mass=0.1 pole_length=0.5 cart_mass=1" (a categorical by its category name)
   std::string format(const Context& context) const;
 
  private:

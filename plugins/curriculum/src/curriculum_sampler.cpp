@@ -71,7 +71,7 @@ CurriculumOptions curriculum_options(const ConfigSection& cfg, const ContextSpac
     cfg.fail("grow_every", "must be at most " + std::to_string(kIntMax));
   std::size_t dims = 0;
   for (const auto& f : space.features())
-    dims += f.train.width() > 0 ? 1 : 0;
+    dims += f.train.width() > 0 && !f.categorical() ? 1 : 0;
   if (capped_cells(final_bins, dims) > CurriculumSampler::kMaxCells) {
     cfg.fail("bins_final", std::to_string(final_bins) + " bins over " + std::to_string(dims) +
                                " varying context features make more than " +
@@ -91,7 +91,9 @@ CurriculumSampler::CurriculumSampler(ContextSpace space, CurriculumOptions optio
     throw Error("curriculum sampler: invalid options");
   }
   for (std::size_t i = 0; i < space_.size(); ++i) {
-    if (space_[i].train.width() > 0)
+    if (space_[i].categorical())
+      categorical_.push_back(i);
+    else if (space_[i].train.width() > 0)
       active_.push_back(i);
   }
   if (capped_cells(options_.bins_final, active_.size()) > kMaxCells)
@@ -171,6 +173,8 @@ Context CurriculumSampler::sample(Rng& rng) {
     const double v = r.low + (static_cast<double>(b) + rng.uniform()) * r.width() / bins_;
     c.values[f] = std::clamp(v, r.low, r.high);
   }
+  for (const std::size_t f : categorical_)
+    c.values[f] = draw_category(space_[f], rng);
   return c;
 }
 
@@ -252,7 +256,10 @@ double CurriculumSampler::probability(const Context& context) const {
   const std::optional<std::size_t> cell = cell_of(context);
   if (!cell)
     return 0.0;
-  return probs_[*cell] / cell_volume_;
+  double p = probs_[*cell] / cell_volume_;
+  for (const std::size_t f : categorical_)
+    p *= space_[f].category_probability(context.values[f]);
+  return p;
 }
 
 void CurriculumSampler::save(std::ostream& out) const {

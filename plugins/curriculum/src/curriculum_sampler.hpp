@@ -4,7 +4,8 @@
 // by one every grow_every observed episodes. A grid cell (one bin per feature) is drawn by a
 // softmax over the cells' average returns, normalized by the spread of those returns, so the
 // cells where the agent does well (the easy ones) come first; within a cell the context is
-// uniform. See README.md for the details.
+// uniform. A categorical feature (the mixture's engine) is not binned: it is drawn with its
+// category weights, independently of the cell. See README.md for the details.
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -63,6 +64,7 @@ class CurriculumSampler final : public ContextSampler {
   ContextSpace space_;
   CurriculumOptions options_;
   std::vector<std::size_t> active_;
+  std::vector<std::size_t> categorical_;  // drawn by their weights, outside the cells
   int bins_ = 1;
   std::int64_t episodes_ = 0;
   std::vector<double> mean_;   // per cell: average return

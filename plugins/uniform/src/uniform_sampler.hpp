@@ -1,5 +1,6 @@
 #pragma once
-// The `uniform` context sampler: every feature independently uniform over its train range.
+// The `uniform` context sampler: every feature independently uniform over its train range (a
+// categorical one by its category weights).
 #include "bcpo/context_sampler.hpp"
 
 namespace bcpo::plugins {
@@ -16,7 +17,7 @@ class UniformSampler final : public ContextSampler {
 
  private:
   ContextSpace space_;
-  double density_ = 1.0;  // product of 1 / width over the features with a non-empty range
+  double density_ = 1.0;  // product of 1 / width over the real features with a non-empty range
 };
 
 }  // namespace bcpo::plugins
