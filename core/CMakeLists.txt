@@ -4,6 +4,7 @@ add_library(bcpo_core SHARED
   src/config.cpp
   src/context.cpp
   src/context_config.cpp
+  src/env.cpp
   src/io.cpp
   src/nn/distributions.cpp
   src/nn/gemm.cpp

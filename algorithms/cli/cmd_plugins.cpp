@@ -58,7 +58,10 @@ void print_json(const Registry& registry) {
                  json_string(default_text(p)), json_string(p.description));
       first_key = false;
     }
-    fmt::print("]}}");
+    fmt::print("]");
+    if (const auto& other = r.entry.schema.other_keys())
+      fmt::print(", \"other_keys\": {}", json_string(*other));
+    fmt::print("}}");
     first = false;
   }
   fmt::print("\n]\n");
@@ -77,6 +80,8 @@ void print_table(const Registry& registry, bool keys) {
           fmt::print("      {:<22} {:<9} {:<14} {}\n", p.key, type_name(p.type), default_text(p),
                      p.description);
         }
+        if (const auto& other = r->entry.schema.other_keys())
+          fmt::print("      {:<22} {:<9} {:<14} {}\n", "(other keys)", "", "", *other);
       }
     }
   }

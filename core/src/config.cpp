@@ -827,6 +827,8 @@ void validate_section(ConfigNode& section, const std::string& path, const Config
     if (std::find(reserved.begin(), reserved.end(), e.key) != reserved.end())
       continue;
     const ParamSpec* spec = schema.find(e.key);
+    if (spec == nullptr && schema.other_keys())
+      continue;  // the owner hands it on to a schema that checks it
     if (spec == nullptr) {
       const std::string close = closest_match(e.key, valid);
       std::vector<std::string> sorted = valid;

@@ -44,6 +44,17 @@ PluginEntry env_backend_plugin(std::string name, std::string version, std::strin
   return make_entry(std::move(name), PluginKind::env_backend, std::move(version),
                     std::move(description), std::move(schema), std::move(factory));
 }
+PluginEntry env_backend_plugin(std::string name, std::string version, std::string description,
+                               ConfigSchema schema, SimpleEnvFactory factory) {
+  EnvFactory adapted;
+  if (factory) {
+    adapted = [make = std::move(factory)](const ConfigSection& env, const EnvArgs&) {
+      return make(env);
+    };
+  }
+  return env_backend_plugin(std::move(name), std::move(version), std::move(description),
+                            std::move(schema), std::move(adapted));
+}
 PluginEntry agent_plugin(std::string name, std::string version, std::string description,
                          ConfigSchema schema, AgentFactory factory) {
   return make_entry(std::move(name), PluginKind::agent, std::move(version), std::move(description),

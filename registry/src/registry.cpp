@@ -329,8 +329,12 @@ const PluginRecord& Registry::resolve(PluginKind kind, ConfigNode& section,
 
 std::shared_ptr<Env> Registry::make_env(ConfigNode& section, const std::string& path) const {
   const PluginRecord& r = resolve(PluginKind::env_backend, section, path);
+  EnvArgs args;
+  args.make_env = [this](ConfigNode& part, const std::string& part_path) {
+    return make_env(part, part_path);
+  };
   return instantiate<Env>(
-      r, [&] { return std::get<EnvFactory>(r.entry.factory)(ConfigSection(section, path)); });
+      r, [&] { return std::get<EnvFactory>(r.entry.factory)(ConfigSection(section, path), args); });
 }
 
 std::shared_ptr<Agent> Registry::make_agent(ConfigNode& section, const AgentArgs& args,

@@ -156,9 +156,16 @@ class ConfigSchema {
   const ParamSpec* find(std::string_view key) const;
   std::vector<std::string> keys() const;
 
+  // Accepts keys the schema does not declare, for an owner that hands them on to a schema that
+  // checks them (the mixture backend passes them to each of its backends). `description` says
+  // where they go, for listings.
+  void accept_other_keys(std::string description) { other_keys_ = std::move(description); }
+  const std::optional<std::string>& other_keys() const { return other_keys_; }
+
  private:
   ParamSpec& add(ParamSpec spec);
   std::vector<ParamSpec> params_;
+  std::optional<std::string> other_keys_;
 };
 
 // Checks the map `section`, found at dotted `path` (e.g. "agent"), against `schema`; `owner`

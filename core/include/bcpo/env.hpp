@@ -76,4 +76,9 @@ class BCPO_API Env {
   virtual void apply_context(const Context& context) = 0;
 };
 
+// Why an Env with info `b` cannot stand in for one with info `a` (the same policy driving it):
+// another task, observation or action size or bounds, context features (names, default,
+// ranges, categories), control step or time limit. "" when it can.
+std::string env_difference(const EnvInfo& a, const EnvInfo& b);
+
 }  // namespace bcpo

@@ -44,7 +44,19 @@ const char* to_string(PluginKind kind);
 // The plural used in listings: "env backends", ...
 const char* plural(PluginKind kind);
 
-using EnvFactory = std::function<std::unique_ptr<Env>(const ConfigSection& env)>;
+// What the host hands an env backend's factory besides its config section.
+struct EnvArgs {
+  // Makes another backend's Env from a section shaped like `env:` (its `backend` key names the
+  // plugin), validated against that plugin's schema with errors located at `path`: how a
+  // composite backend (mixture) builds its parts from the registry without knowing them. The
+  // function is valid during the factory call only; the Env it returns keeps its library loaded.
+  std::function<std::shared_ptr<Env>(ConfigNode& section, const std::string& path)> make_env;
+};
+
+using EnvFactory =
+    std::function<std::unique_ptr<Env>(const ConfigSection& env, const EnvArgs& args)>;
+// The factory of a backend that needs nothing but its section (every engine backend).
+using SimpleEnvFactory = std::function<std::unique_ptr<Env>(const ConfigSection& env)>;
 using AgentFactory =
     std::function<std::unique_ptr<Agent>(const ConfigSection& agent, const AgentArgs& args)>;
 using EncoderFactory =
@@ -68,6 +80,8 @@ struct PluginManifest {
 
 PluginEntry env_backend_plugin(std::string name, std::string version, std::string description,
                                ConfigSchema schema, EnvFactory factory);
+PluginEntry env_backend_plugin(std::string name, std::string version, std::string description,
+                               ConfigSchema schema, SimpleEnvFactory factory);
 PluginEntry agent_plugin(std::string name, std::string version, std::string description,
                          ConfigSchema schema, AgentFactory factory);
 PluginEntry encoder_plugin(std::string name, std::string version, std::string description,
