@@ -17,3 +17,5 @@ endif()
 if(BCPO_WITH_BOX2D)
   add_subdirectory(box2d)
 endif()
+# After the engines: its tests use those that were built.
+add_subdirectory(mixture)

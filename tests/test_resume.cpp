@@ -3,12 +3,8 @@
 // checkpoints of another config are refused without touching the run folder.
 #include <catch2/catch.hpp>
 
+#include "background_run.hpp"
 #include "run_command.hpp"
-
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <array>
 #include <chrono>
@@ -23,44 +19,22 @@
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
 
-extern char** environ;
-
 namespace {
 
 using Result = bcpo::test::CommandResult;
+using bcpo::test::metrics_without_timing;
+using bcpo::test::wait_exit;
 
 Result run(const std::string& args) {
   return bcpo::test::run_command("'" BCPO_EXE "' " + args);
 }
 
-// Starts `bcpo args` in the background (output to `log`); returns its pid.
 pid_t start(const std::string& args, const fs::path& log) {
-  const std::string command = "exec '" BCPO_EXE "' " + args + " >'" + log.string() + "' 2>&1";
-  const char* argv[] = {"/bin/sh", "-c", command.c_str(), nullptr};
-  pid_t pid = -1;
-  REQUIRE(::posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) == 0);
-  return pid;
+  return bcpo::test::start_background("'" BCPO_EXE "' " + args, log);
 }
 
-int wait_exit(pid_t pid, bool* signaled = nullptr) {
-  int status = 0;
-  REQUIRE(::waitpid(pid, &status, 0) == pid);
-  if (signaled)
-    *signaled = WIFSIGNALED(status);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-// Waits until `file` exists (the first checkpoint), or the process ended, or 60 s passed.
 bool wait_for(const fs::path& file, pid_t pid) {
-  for (int i = 0; i < 6000; ++i) {
-    if (fs::exists(file))
-      return true;
-    int status = 0;
-    if (::waitpid(pid, &status, WNOHANG) == pid)
-      return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return false;
+  return bcpo::test::wait_for_file(file, pid);
 }
 
 std::string read(const fs::path& p) {
@@ -69,34 +43,6 @@ std::string read(const fs::path& p) {
 
 fs::path temp_dir(const std::string& name) {
   return bcpo::test::fresh_temp_dir("resume", name);
-}
-
-// metrics.csv without the wall-clock column (steps_per_second).
-std::string metrics_without_timing(const fs::path& path) {
-  std::stringstream in(read(path));
-  std::string line, out;
-  std::size_t timing = std::string::npos;
-  bool header = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ','))
-      cells.push_back(cell);
-    if (header) {
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        if (cells[i] == "steps_per_second")
-          timing = i;
-      }
-      header = false;
-    }
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      if (i != timing)
-        out += cells[i] + ",";
-    }
-    out += "\n";
-  }
-  return out;
 }
 
 // BCPO (kl) on the native CartPole with two varied features, small networks, checkpoints every
