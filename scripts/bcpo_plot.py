@@ -26,7 +26,7 @@ INSTALL_MESSAGE = "bcpo plot needs python3 with matplotlib: sudo apt-get install
 
 METHOD_LABELS = {"kl": "BCPO (KL)", "infonce": "BCPO (InfoNCE)", "dr": "DR", "oracle": "Oracle"}
 METHOD_ORDER = ["DR", "Oracle", "BCPO (KL)", "BCPO (InfoNCE)"]
-EVAL_NON_FEATURES = {"in_train", "return_mean", "return_std", "episodes"}
+EVAL_NON_FEATURES = {"backend", "in_train", "return_mean", "return_std", "episodes"}
 DPI = 120
 
 

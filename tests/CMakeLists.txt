@@ -75,7 +75,10 @@ set_tests_properties("install: third-party plugin builds against the installed S
 bcpo_add_test(test_eval SOURCES test_eval.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_eval PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_eval bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
-  bcpo_plugin_oracle bcpo_plugin_kl bcpo_plugin_dr)
+  bcpo_plugin_oracle bcpo_plugin_kl bcpo_plugin_dr bcpo_plugin_mixture)
+if(TARGET bcpo_plugin_mujoco)  # bcpo eval --backend mujoco of a native run
+  add_dependencies(test_eval bcpo_plugin_mujoco)
+endif()
 
 # `bcpo plot` on fabricated run folders (needs python3-matplotlib, which install-deps.sh installs).
 add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"

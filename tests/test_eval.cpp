@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "bcpo/error.hpp"
@@ -95,7 +96,8 @@ fs::path temp_dir(const std::string& name) {
 
 // A small native-cartpole run config (the 3-D context of configs/base/cartpole.yaml) with the
 // given encoder (none when empty).
-bcpo::ConfigNode small_config(const std::string& encoder) {
+bcpo::ConfigNode small_config(const std::string& encoder,
+                              const std::vector<std::string>& extra = {}) {
   std::vector<std::string> overrides = {"env.max_steps=60", "agent.name=sac",
                                         "agent.actor_hidden=[16,16]",
                                         "agent.critic_hidden=[16,16]"};
@@ -105,6 +107,7 @@ bcpo::ConfigNode small_config(const std::string& encoder) {
     overrides.push_back("encoder.hidden=[16]");
     overrides.push_back("encoder.window=5");
   }
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
   return bcpo::load_run_config(fs::path(BCPO_SOURCE_DIR "/configs/cartpole_native.yaml"),
                                overrides);
 }
@@ -115,9 +118,9 @@ struct Built {
   bcpo::RunComponents run;
 };
 
-Built build(const std::string& encoder) {
+Built build(const std::string& encoder, const std::vector<std::string>& extra = {}) {
   Built b;
-  b.config = small_config(encoder);
+  b.config = small_config(encoder, extra);
   b.registry = std::make_unique<bcpo::Registry>(
       bcpo::Registry::default_search_path(bcpo::config_plugin_path(b.config)));
   b.run = bcpo::resolve_run(b.config, *b.registry);
@@ -125,9 +128,10 @@ Built build(const std::string& encoder) {
 }
 
 // A run folder holding a freshly initialised model, as `bcpo train` leaves it.
-fs::path model_dir(const std::string& name, const std::string& encoder) {
+fs::path model_dir(const std::string& name, const std::string& encoder,
+                   const std::vector<std::string>& overrides = {}) {
   const fs::path dir = temp_dir(name);
-  Built b = build(encoder);
+  Built b = build(encoder, overrides);
   bcpo::save_run_model(dir, b.config, *b.run.agent, b.run.encoder.get());
   return dir;
 }
@@ -301,17 +305,18 @@ TEST_CASE("bcpo eval writes eval.csv and prints the table and the returns") {
   const auto rows = read_csv(dir / "eval.csv");
   REQUIRE(rows.size() == 1 + 25);
   // Feature columns named as the features (as scripts/bcpo_plot.py reads them).
-  CHECK(rows[0] == std::vector<std::string>{"pole_mass", "pole_length", "cart_mass", "in_train",
-                                            "return_mean", "return_std", "episodes"});
+  CHECK(rows[0] == std::vector<std::string>{"backend", "pole_mass", "pole_length", "cart_mass",
+                                            "in_train", "return_mean", "return_std", "episodes"});
   int in = 0;
   for (std::size_t i = 1; i < rows.size(); ++i) {
-    REQUIRE(rows[i].size() == 7);
-    CHECK(rows[i][6] == "2");
-    in += rows[i][3] == "1";
+    REQUIRE(rows[i].size() == 8);
+    CHECK(rows[i][0] == "native");
+    CHECK(rows[i][7] == "2");
+    in += rows[i][4] == "1";
   }
   CHECK(in == 3 * 6 - 2);
-  CHECK(rows[1][0] == "0.05");  // the first pole mass of the OOD range
-  CHECK(rows[1][1] == "0.5");
+  CHECK(rows[1][1] == "0.05");  // the first pole mass of the OOD range
+  CHECK(rows[1][2] == "0.5");
 
   // The same seed prints the same numbers; the grid only from the in range: no OOD return.
   const std::string first = read(dir / "eval.csv");
@@ -390,7 +395,7 @@ TEST_CASE("bcpo embed with a window encoder, refused for dr") {
   CHECK_FALSE(fs::exists(dr / "embedding.csv"));
 }
 
-TEST_CASE("write_eval_csv: a column per feature, values to 6 significant digits") {
+TEST_CASE("write_eval_csv: the backend, a column per feature, values to 6 significant digits") {
   const bcpo::ContextSpace space = cartpole_space();
   bcpo::GridSummary summary;
   bcpo::GridResult r;
@@ -399,9 +404,97 @@ TEST_CASE("write_eval_csv: a column per feature, values to 6 significant digits"
   r.returns = {10.0, 12.5};
   summary.points.push_back(r);
   const fs::path file = temp_dir("csv") / "eval.csv";
-  bcpo::write_eval_csv(file, space, summary);
+  bcpo::write_eval_csv(file, space, summary, "native");
   CHECK(read(file) ==
-        "pole_mass,pole_length,cart_mass,in_train,return_mean,return_std,episodes\n"
-        "0.090625,0.333333,1,1,11.25,1.25,2\n");
+        "backend,pole_mass,pole_length,cart_mass,in_train,return_mean,return_std,episodes\n"
+        "native,0.090625,0.333333,1,1,11.25,1.25,2\n");
   CHECK_FALSE(fs::exists(file.string() + ".tmp"));
+}
+
+bool built(const std::string& plugin) {
+  return fs::exists(fs::path(BCPO_TEST_PLUGIN_DIR) / ("bcpo_" + plugin + ".so"));
+}
+
+TEST_CASE("bcpo eval --backend evaluates on another engine, side by side with the own") {
+  if (!built("mujoco")) {
+    WARN("the mujoco backend is not built");
+    return;
+  }
+  const fs::path dir = model_dir("eval_backend", "oracle");
+  REQUIRE(run_cli("eval '" + dir.string() + "' --episodes 1").exit_code == 0);
+  const Result r = run_cli("eval '" + dir.string() + "' --backend mujoco --episodes 1");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("backend mujoco (trained on native), grid ood: 25 points"));
+  const auto rows = read_csv(dir / "eval_mujoco.csv");
+  REQUIRE(rows.size() == 1 + 25);
+  CHECK(rows[0][0] == "backend");
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    CHECK(rows[i][0] == "mujoco");
+  // The run's own evaluation is still there, and both sit in eval_summary.json.
+  CHECK(read_csv(dir / "eval.csv")[1][0] == "native");
+  const std::string summary = read(dir / "eval_summary.json");
+  CHECK_THAT(summary, Contains("\"mujoco\": {\n    \"ood\": {\"in_dist_return\": ") &&
+                          Contains("\"native\": {\n    \"ood\": {\"in_dist_return\": ") &&
+                          Contains("\"points\": 25, \"episodes\": 1, \"seed\": 0"));
+  // Another grid adds an entry, the others stay.
+  REQUIRE(
+      run_cli("eval '" + dir.string() + "' --backend mujoco --grid in --episodes 1").exit_code ==
+      0);
+  const std::string both = read(dir / "eval_summary.json");
+  CHECK_THAT(both, Contains("\"in\": {") && Contains("\"ood\": {") && Contains("\"native\""));
+}
+
+TEST_CASE("bcpo eval --backend: unknown backends and tasks a backend lacks are clear errors") {
+  const fs::path dir = model_dir("eval_backend_bad", "oracle");
+  const Result unknown = run_cli("eval '" + dir.string() + "' --backend mujocoo --episodes 1");
+  CHECK(unknown.exit_code == 1);
+  CHECK_THAT(unknown.output, Contains("mujocoo") && Contains("native") && Contains("mixture"));
+  CHECK_FALSE(fs::exists(dir / "eval_mujocoo.csv"));
+  if (built("mujoco")) {
+    CHECK_THAT(unknown.output, Contains("did you mean 'mujoco'"));
+    // Pendulum is a native task only.
+    const fs::path pendulum = temp_dir("eval_pendulum");
+    bcpo::ConfigNode config = bcpo::load_run_config(
+        fs::path(BCPO_SOURCE_DIR "/configs/pendulum_native.yaml"),
+        {"agent.name=sac", "agent.actor_hidden=[16,16]", "agent.critic_hidden=[16,16]"});
+    bcpo::Registry registry(bcpo::Registry::default_search_path());
+    bcpo::RunComponents run = bcpo::resolve_run(config, registry);
+    bcpo::save_run_model(pendulum, config, *run.agent, run.encoder.get());
+    const Result lacks = run_cli("eval '" + pendulum.string() + "' --backend mujoco");
+    CHECK(lacks.exit_code == 1);
+    CHECK_THAT(lacks.output, Contains("--backend mujoco: cannot simulate this run's task "
+                                      "'pendulum'"));
+  }
+}
+
+TEST_CASE("bcpo eval --backend of a mixture run pins its engine feature") {
+  if (!built("mujoco")) {
+    WARN("the mujoco backend is not built");
+    return;
+  }
+  const fs::path dir =
+      model_dir("eval_mixture", "oracle", {"env.backend=mixture", "env.backends=[native, mujoco]"});
+  const Result all = run_cli("eval '" + dir.string() + "' --episodes 1");
+  INFO(all.output);
+  REQUIRE(all.exit_code == 0);
+  const auto rows = read_csv(dir / "eval.csv");
+  REQUIRE(rows[0][4] == "engine");
+  std::set<std::string> engines;
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    engines.insert(rows[i][0]);
+  CHECK(engines == std::set<std::string>{"native", "mujoco"});
+
+  const Result pinned = run_cli("eval '" + dir.string() + "' --backend mujoco --episodes 1");
+  INFO(pinned.output);
+  REQUIRE(pinned.exit_code == 0);
+  const auto mujoco = read_csv(dir / "eval_mujoco.csv");
+  REQUIRE(mujoco.size() == 1 + 25);
+  for (std::size_t i = 1; i < mujoco.size(); ++i) {
+    CHECK(mujoco[i][0] == "mujoco");
+    CHECK(mujoco[i][4] == "1");
+  }
+  const Result other = run_cli("eval '" + dir.string() + "' --backend bullet --episodes 1");
+  CHECK(other.exit_code == 1);
+  CHECK_THAT(other.output, Contains("trained on the mixture of native, mujoco; pick one"));
 }

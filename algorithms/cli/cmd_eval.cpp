@@ -1,6 +1,13 @@
-// bcpo eval RUN_DIR [--grid in|ood|extreme|A:B:STEP] [--episodes N] [--seed S]: evaluate a
-// trained run's model over a grid of contexts with the deterministic policy, write
-// RUN_DIR/eval.csv and print a table and the in-distribution / OOD returns.
+// bcpo eval RUN_DIR [--grid in|ood|extreme|A:B:STEP] [--episodes N] [--seed S] [--backend B]:
+// evaluate a trained run's model over a grid of contexts with the deterministic policy, write
+// an eval CSV and print a table and the in-distribution / OOD returns.
+//
+// --backend evaluates on another physics backend: the same task and context grid, the env
+// section rebuilt for that backend from the keys it also declares (the others, the trained
+// backend's own, are listed and dropped). A run trained on the mixture keeps its env and pins
+// the engine feature instead. The CSV is RUN_DIR/eval.csv on the run's own backend and
+// RUN_DIR/eval_<backend>.csv on another (so engines sit side by side); every evaluation is also
+// recorded in RUN_DIR/eval_summary.json under its backend and grid.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -20,20 +27,111 @@
 namespace bcpo::cli {
 namespace {
 
-int run_eval(const GridRunOptions& o) {
+struct EvalOptions : GridRunOptions {
+  std::string backend;  // empty: the run's own
+};
+
+// The run's env section for `backend`: the keys that backend declares, taken from the trained
+// section; `dropped` gets the others.
+ConfigNode env_section_for(const ConfigNode& trained, const PluginRecord& target,
+                           std::vector<std::string>& dropped) {
+  ConfigNode section = ConfigNode::map(trained.location());
+  const Location where{"--backend", 0, 0};
+  section.set("backend", ConfigNode::scalar(target.entry.name, where), where);
+  for (const auto& e : trained.entries()) {
+    if (e.key == "backend")
+      continue;
+    if (target.entry.schema.find(e.key) != nullptr || target.entry.schema.other_keys())
+      section.set(e.key, e.value, e.key_location);
+    else
+      dropped.push_back(e.key);
+  }
+  return section;
+}
+
+int run_eval(const EvalOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
   const std::filesystem::path dir(o.run_dir);
   RunModel model = load_run_model(dir);
   const ContextSpace& space = model.run.context_space;
-  const std::vector<GridPoint> grid = make_context_grid(space, o.grid);
-  const GridSummary summary =
-      evaluate_grid(*model.run.eval_env, *model.run.agent, model.run.encoder.get(), space, grid,
-                    o.episodes, o.seed);
-  const std::filesystem::path csv = dir / "eval.csv";
-  write_eval_csv(csv, space, summary);
-  fmt::print("grid {}: {} points x {} episodes (seed {})\n", o.grid, grid.size(), o.episodes,
-             o.seed);
+  const EnvInfo& trained = model.run.eval_env->info();
+  std::shared_ptr<Env> env = model.run.eval_env;
+  std::string backend = trained.backend;
+  ContextSpace grid_space = space;  // the space the grid is cut from (a pinned engine)
+
+  if (!o.backend.empty() && o.backend != trained.backend) {
+    const std::optional<std::size_t> engine = space.find("engine");
+    if (engine && space[*engine].categorical()) {
+      // A mixture run: the same env, the engine pinned.
+      const ContextFeature& feature = space[*engine];
+      const std::optional<int> index = feature.category_index(o.backend);
+      if (!index) {
+        std::string names;
+        for (const auto& c : feature.categories)
+          names += (names.empty() ? "" : ", ") + c;
+        throw Error(
+            fmt::format("--backend {}: the run was trained on the mixture of {}; pick one "
+                        "of them",
+                        o.backend, names));
+      }
+      std::vector<ContextFeature> features = space.features();
+      ContextFeature& pinned = features[*engine];
+      const Range only{static_cast<double>(*index), static_cast<double>(*index)};
+      pinned.default_value = *index;
+      pinned.ood = pinned.extreme = only;
+      if (!pinned.train.contains(*index))
+        pinned.train = only;  // outside the run's engines: every point is out of distribution
+      grid_space = ContextSpace(std::move(features));
+    } else {
+      const PluginRecord& target = model.registry->find(PluginKind::env_backend, o.backend);
+      const ConfigNode* section = model.config.find("env");
+      if (section == nullptr)
+        throw Error(dir.string() + ": the run's config has no env section");
+      std::vector<std::string> dropped;
+      ConfigNode swapped = env_section_for(*section, target, dropped);
+      try {
+        env = model.registry->make_env(swapped, "env");
+      } catch (const std::exception& e) {
+        throw Error(fmt::format("--backend {}: cannot simulate this run's task '{}': {}", o.backend,
+                                trained.task, e.what()));
+      }
+      const std::string why = env_difference(trained, env->info());
+      if (!why.empty()) {
+        throw Error(fmt::format("--backend {}: cannot evaluate a policy trained on {} there: {}",
+                                o.backend, trained.backend, why));
+      }
+      if (!dropped.empty()) {
+        std::string keys;
+        for (const auto& k : dropped)
+          keys += (keys.empty() ? "" : ", ") + ("env." + k);
+        fmt::print("backend {}: not used by {}: {}\n", trained.backend, o.backend, keys);
+      }
+    }
+    backend = o.backend;
+  }
+
+  std::vector<GridPoint> grid = make_context_grid(grid_space, o.grid);
+  // In or out of distribution by the run's own train ranges.
+  for (GridPoint& p : grid) {
+    p.in_train = true;
+    for (std::size_t f = 0; f < space.size(); ++f) {
+      const Range& r = space[f].train;
+      const double v = p.context.values[f];
+      const double tol = 1e-9 * std::max({1.0, std::abs(r.low), std::abs(r.high)});
+      if (v < r.low - tol || v > r.high + tol)
+        p.in_train = false;
+    }
+  }
+  const GridSummary summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space,
+                                            grid, o.episodes, o.seed);
+  const std::filesystem::path csv =
+      dir / (backend == trained.backend ? std::string("eval.csv") : "eval_" + backend + ".csv");
+  write_eval_csv(csv, space, summary, backend);
+  record_eval_summary(dir / "eval_summary.json", backend, o.grid, summary, o.episodes, o.seed);
+  fmt::print("backend {}{}, grid {}: {} points x {} episodes (seed {})\n", backend,
+             backend == trained.backend ? "" : " (trained on " + trained.backend + ")", o.grid,
+             grid.size(), o.episodes, o.seed);
   print_grid_table(space, summary);
   fmt::print("eval_csv: {}\n", csv.string());
   fmt::print("in_dist_return: {}\nood_return: {}\n", format_return(summary.in_dist_return),
@@ -42,10 +140,15 @@ int run_eval(const GridRunOptions& o) {
 }
 
 const RegisterCommand command{
-    "eval", "Evaluate a trained run over a grid of contexts (writes RUN_DIR/eval.csv)",
+    "eval",
+    "Evaluate a trained run over a grid of contexts, on its backend or another (writes "
+    "RUN_DIR/eval.csv or eval_<backend>.csv, and eval_summary.json)",
     [](CLI::App& app) -> Action {
-      auto o = std::make_shared<GridRunOptions>();
+      auto o = std::make_shared<EvalOptions>();
       add_grid_run_options(app, *o);
+      app.add_option("--backend", o->backend,
+                     "Evaluate on this env backend (default: the run's own); a mixture run pins "
+                     "its engine feature to it");
       return [o]() -> int { return run_eval(*o); };
     }};
 

@@ -35,7 +35,10 @@ void print_grid_table(const ContextSpace& space, const GridSummary& summary) {
     const GridResult& r = summary.points[i];
     std::string line;
     for (std::size_t f = 0; f < space.size(); ++f)
-      line += fmt::format("{:>{}}  ", fmt::format("{:.6g}", r.point.context.values[f]), widths[f]);
+      line += fmt::format("{:>{}}  ",
+                          space[f].categorical() ? space[f].value_text(r.point.context.values[f])
+                                                 : fmt::format("{:.6g}", r.point.context.values[f]),
+                          widths[f]);
     line += fmt::format("{:<4}  {:>{}} \u00b1 {:>{}}", r.point.in_train ? "in" : "ood", means[i],
                         mean_width, stds[i], std_width);
     fmt::print("{}\n", line);

@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <string_view>
 
 #include <fmt/format.h>
 
+#include "bcpo/config.hpp"
 #include "bcpo/contextual_policy.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/rng.hpp"
@@ -111,6 +115,11 @@ std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::s
   if (named != nullptr) {
     for (std::size_t f = 0; f < space.size(); ++f) {
       const Range& r = space[f].*named;
+      if (space[f].categorical()) {
+        for (int i : space[f].categories_in(r))
+          values[f].push_back(i);
+        continue;
+      }
       for (int i = 0; i <= kNamedGridSteps; ++i)
         values[f].push_back(i == kNamedGridSteps ? r.high
                                                  : r.low + r.width() * i / kNamedGridSteps);
@@ -118,6 +127,11 @@ std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::s
   } else {
     const std::vector<double> scales = parse_scale_grid(grid);
     for (std::size_t f = 0; f < space.size(); ++f) {
+      // Scaling a category index means nothing: a categorical stays at its default.
+      if (space[f].categorical()) {
+        values[f].push_back(space[f].default_value);
+        continue;
+      }
       for (double s : scales)
         values[f].push_back(s * space[f].default_value);
     }
@@ -254,19 +268,106 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
   return summary;
 }
 
+std::string point_backend(const ContextSpace& space, const Context& context,
+                          const std::string& backend) {
+  if (const auto engine = space.find("engine"); engine && space[*engine].categorical())
+    return space[*engine].value_text(context.values[*engine]);
+  return backend;
+}
+
 void write_eval_csv(const std::filesystem::path& path, const ContextSpace& space,
-                    const GridSummary& summary) {
-  std::string text;
+                    const GridSummary& summary, const std::string& backend) {
+  std::string text = "backend,";
   for (const ContextFeature& f : space.features())
     text += fmt::format("{},", f.name);
   text += "in_train,return_mean,return_std,episodes\n";
   for (const GridResult& r : summary.points) {
+    text += point_backend(space, r.point.context, backend) + ",";
     for (double v : r.point.context.values)
       text += fmt::format("{:.6g},", v);
     text += fmt::format("{},{:.10g},{:.10g},{}\n", r.point.in_train ? 1 : 0, r.mean(), r.stddev(),
                         r.returns.size());
   }
   write_file_atomically(path, text);
+}
+
+namespace {
+
+struct EvalEntry {
+  std::string in_dist, ood, points, episodes, seed;  // JSON texts
+};
+using EvalTable = std::map<std::string, std::map<std::string, EvalEntry>>;
+
+std::string json_value(double x) {
+  return std::isfinite(x) ? fmt::format("{:.10g}", x) : std::string("null");
+}
+
+EvalTable read_eval_table(const std::filesystem::path& file) {
+  EvalTable table;
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    return table;
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto fail = [&](const std::string& why) -> EvalTable {
+    throw Error(
+        fmt::format("{}: {} (not an eval summary written by bcpo; move it away to start "
+                    "a new one)",
+                    file.string(), why));
+  };
+  ConfigNode root;
+  try {
+    root = parse_yaml(text, file.string());
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  if (!root.is_map())
+    return fail("expected an object of backends");
+  const auto text_of = [](const ConfigNode* n) {
+    return n == nullptr || n->is_null() ? std::string("null") : n->text();
+  };
+  for (const auto& backend : root.entries()) {
+    if (!backend.value.is_map())
+      return fail("entry '" + backend.key + "' is not an object of grids");
+    for (const auto& grid : backend.value.entries()) {
+      if (!grid.value.is_map())
+        return fail("entry '" + backend.key + "." + grid.key + "' is not an object");
+      const ConfigNode& g = grid.value;
+      table[backend.key][grid.key] = EvalEntry{
+          text_of(g.find("in_dist_return")), text_of(g.find("ood_return")),
+          text_of(g.find("points")), text_of(g.find("episodes")), text_of(g.find("seed"))};
+    }
+  }
+  return table;
+}
+
+}  // namespace
+
+void record_eval_summary(const std::filesystem::path& file, const std::string& backend,
+                         const std::string& grid, const GridSummary& summary, int episodes,
+                         std::uint64_t seed) {
+  EvalTable table = read_eval_table(file);
+  table[backend][grid] = EvalEntry{
+      json_value(summary.in_dist_return), json_value(summary.ood_return),
+      std::to_string(summary.points.size()), std::to_string(episodes), std::to_string(seed)};
+  std::string text = "{";
+  bool first_backend = true;
+  for (const auto& [name, grids] : table) {
+    text += fmt::format("{}\n  {}: {{", first_backend ? "" : ",", json_string(name));
+    bool first_grid = true;
+    for (const auto& [grid_name, e] : grids) {
+      text += fmt::format(
+          "{}\n    {}: {{\"in_dist_return\": {}, \"ood_return\": {}, \"points\": {}, "
+          "\"episodes\": {}, \"seed\": {}}}",
+          first_grid ? "" : ",", json_string(grid_name), e.in_dist, e.ood, e.points, e.episodes,
+          e.seed);
+      first_grid = false;
+    }
+    text += "\n  }";
+    first_backend = false;
+  }
+  text += "\n}\n";
+  write_file_atomically(file, text);
 }
 
 }  // namespace bcpo

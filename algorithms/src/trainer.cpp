@@ -172,19 +172,37 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
                                                     run_.context_space, obs_dim_, act_dim_);
   sample_.batch.latents.resize(latent_dim_, options_.batch_size);
 
-  // Context bins of the I(C; Z) estimate: the varied features' train ranges cut evenly, about
-  // mi_bins cells in all.
+  // Context bins of the I(C; Z) estimate: the varied real features' train ranges cut evenly,
+  // about mi_bins cells in all; a categorical feature has a bin per category of its range.
+  std::size_t real_features = 0;
+  int category_cells = 1;
   for (std::size_t i = 0; i < run_.context_space.size(); ++i) {
-    if (run_.context_space[i].train.width() > 0)
+    const ContextFeature& f = run_.context_space[i];
+    if (f.categorical()) {
+      const int k = static_cast<int>(f.categories_in(f.train).size());
+      if (k > 1) {
+        active_features_.push_back(i);
+        category_cells *= k;
+      }
+    } else if (f.train.width() > 0) {
       active_features_.push_back(i);
+      ++real_features;
+    }
   }
   if (!active_features_.empty()) {
-    const double per = std::pow(static_cast<double>(options_.mi_bins),
-                                1.0 / static_cast<double>(active_features_.size()));
-    bins_per_feature_ = std::max(2, static_cast<int>(std::lround(per)));
+    const double per = real_features == 0
+                           ? 1.0
+                           : std::pow(static_cast<double>(options_.mi_bins) / category_cells,
+                                      1.0 / static_cast<double>(real_features));
+    const int real_bins = std::max(2, static_cast<int>(std::lround(per)));
     num_bins_ = 1;
-    for (std::size_t i = 0; i < active_features_.size(); ++i)
-      num_bins_ *= bins_per_feature_;
+    for (std::size_t i : active_features_) {
+      const ContextFeature& f = run_.context_space[i];
+      const int bins =
+          f.categorical() ? static_cast<int>(f.categories_in(f.train).size()) : real_bins;
+      bins_of_feature_.push_back(bins);
+      num_bins_ *= bins;
+    }
   }
   fano_bound_ =
       (1.0 - options_.fano_delta) * std::log(static_cast<double>(num_bins_)) - std::log(2.0);
@@ -345,12 +363,15 @@ void Trainer::update_agent() {
 
 int Trainer::context_bin(const Context& context) const {
   int cell = 0;
-  for (std::size_t i : active_features_) {
+  for (std::size_t k = 0; k < active_features_.size(); ++k) {
+    const std::size_t i = active_features_[k];
+    const int bins = bins_of_feature_[k];
     const Range& r = run_.context_space[i].train;
-    const double u = (context.values[i] - r.low) / r.width();
-    const int bin =
-        std::clamp(static_cast<int>(std::floor(u * bins_per_feature_)), 0, bins_per_feature_ - 1);
-    cell = cell * bins_per_feature_ + bin;
+    // A categorical's categories in its train range are consecutive indices from r.low.
+    const double u = run_.context_space[i].categorical() ? (context.values[i] - r.low + 0.5) / bins
+                                                         : (context.values[i] - r.low) / r.width();
+    const int bin = std::clamp(static_cast<int>(std::floor(u * bins)), 0, bins - 1);
+    cell = cell * bins + bin;
   }
   return cell;
 }
@@ -771,7 +792,10 @@ TrainSummary Trainer::run() {
     summary_.grid = grid;
     summary_.in_dist_return = grid.in_dist_return;
     summary_.ood_return = grid.ood_return;
-    write_eval_csv(dir_ / "eval.csv", run_.context_space, grid);
+    const std::string& backend = run_.eval_env->info().backend;
+    write_eval_csv(dir_ / "eval.csv", run_.context_space, grid, backend);
+    record_eval_summary(dir_ / "eval_summary.json", backend, options_.eval_grid, grid,
+                        options_.eval_grid_episodes, seed);
   }
   summary_.total_steps = step_;
   summary_.episodes = episodes_;
@@ -801,6 +825,8 @@ void Trainer::write_summary() const {
   const EvalResult& last = summary_.evaluations.back();
   std::ostringstream json;
   json << "{\n";
+  json << "  \"backend\": " << json_string(run_.env->info().backend) << ",\n";
+  json << "  \"task\": " << json_string(run_.env->info().task) << ",\n";
   json << "  \"total_steps\": " << summary_.total_steps << ",\n";
   json << "  \"episodes\": " << summary_.episodes << ",\n";
   json << "  \"updates\": " << summary_.updates << ",\n";

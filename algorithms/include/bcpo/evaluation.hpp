@@ -10,6 +10,8 @@
 //  With one context feature the grid is its list of values; with several (CartPole), each feature
 //  is varied along its list while the others stay at their defaults (one axis at a time), and the
 //  default context is listed once.
+//  A categorical feature (the mixture's engine) lists each category of its range (in, ood,
+//  extreme) and stays at its default on an A:B:STEP grid.
 //  A point is in-distribution when every feature lies inside this run's train range.
 //
 // Evaluation: deterministic policy, z = the encoder mean (ContextualPolicy with sample = false),
@@ -70,9 +72,27 @@ struct GridSummary {
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
                           const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed);
 
-// eval.csv: one row per point: the context values (a column per feature), in_train (0/1),
+// eval.csv: one row per point: the backend that simulated it (for a mixture run, the point's
+// engine), the context values (a column per feature; a categorical's index), in_train (0/1),
 // return_mean, return_std, episodes.
 void write_eval_csv(const std::filesystem::path& path, const ContextSpace& space,
-                    const GridSummary& summary);
+                    const GridSummary& summary, const std::string& backend);
+
+// RUN_DIR/eval_summary.json gathers every grid evaluation of a run, one entry per backend and
+// grid, so the returns of several engines sit side by side:
+//   {"mujoco": {"ood": {"in_dist_return": 500, "ood_return": 431.2, "points": 25,
+//                       "episodes": 3, "seed": 0}},
+//    "bullet": {"ood": {...}}}
+// record_eval_summary replaces the (backend, grid) entry and keeps the others; the file is
+// rewritten atomically. A file that is not such an object is an error naming it (it is not
+// overwritten).
+void record_eval_summary(const std::filesystem::path& file, const std::string& backend,
+                         const std::string& grid, const GridSummary& summary, int episodes,
+                         std::uint64_t seed);
+
+// The backend each grid point ran on: the point's engine for a context space with a categorical
+// `engine` feature, else `backend`.
+std::string point_backend(const ContextSpace& space, const Context& context,
+                          const std::string& backend);
 
 }  // namespace bcpo

@@ -214,8 +214,9 @@ class Trainer {
   Eigen::MatrixXf recent_contexts_;  // normalized, a column per recent episode
   bool auto_window_ = false;         // encoder.auto_window, read once
   int max_window_ = 0;               // encoder.max_window
-  int bins_per_feature_ = 1, num_bins_ = 1;
+  int num_bins_ = 1;
   std::vector<std::size_t> active_features_;
+  std::vector<int> bins_of_feature_;  // per active feature
   std::vector<std::string> encoder_metric_names_;
   std::vector<double> encoder_metric_sums_, encoder_metrics_;
   int mi_index_ = -1, loss_index_ = -1, kl_index_ = -1;
