@@ -11,6 +11,8 @@ Writes into --out (default ./plots), at 120 dpi:
   ood_vs_context.png    evaluation return vs each context feature, training range shaded
   embedding.png         the encoder's z coloured by context (PCA to 2-D above 2 dimensions)
   mi_vs_fano.png        the I(C;Z) estimate against the Fano bound over training
+  sim2sim.png           train engine x eval engine, median OOD return per method, from the
+                        runs' eval_summary.json (bcpo eval --backend) when they hold 2+ engines
 A figure no run has the data for is skipped with a note. Exit codes: 0 written, 2 bad
 arguments (a folder that is not a run folder), 3 matplotlib missing.
 """
@@ -175,6 +177,9 @@ class Run:
         self.summary = read_json(os.path.join(path, "summary.json"))
         eval_path = os.path.join(path, "eval.csv")
         self.eval = read_csv(eval_path) if os.path.isfile(eval_path) else None
+        self.eval_summary = read_json(os.path.join(path, "eval_summary.json"))
+        env = self.config.get("env")
+        self.backend = str(env.get("backend")) if isinstance(env, dict) else None
         emb_path = os.path.join(path, "embedding.csv")
         self.embedding = read_csv(emb_path) if os.path.isfile(emb_path) else None
         name = self.config.get("name")
@@ -585,6 +590,65 @@ def plot_mi(np, plt, groups, out_dir):
     return save(fig, out_dir, "mi_vs_fano.png")
 
 
+ENGINE_ORDER = ["mujoco", "bullet", "box2d", "native", "mixture"]
+
+
+def engine_key(name):
+    return (ENGINE_ORDER.index(name) if name in ENGINE_ORDER else len(ENGINE_ORDER), name)
+
+
+def sim2sim_cells(runs, metric="ood_return", grid="ood"):
+    """{method: {(train engine, eval engine): [values over runs]}} from eval_summary.json."""
+    cells = {}
+    for run in runs:
+        if not run.backend or not isinstance(run.eval_summary, dict):
+            continue
+        for engine, grids in run.eval_summary.items():
+            if engine == "mixture" or not isinstance(grids, dict):
+                continue  # a mixture run's own evaluation mixes the engines
+            entry = grids.get(grid)
+            value = entry.get(metric) if isinstance(entry, dict) else None
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                cells.setdefault(run.method, {}).setdefault((run.backend, engine), []).append(
+                    float(value))
+    return cells
+
+
+def plot_sim2sim(np, plt, runs, out_dir):
+    cells = sim2sim_cells(runs)
+    evaluated = {e for per in cells.values() for (_, e) in per}
+    if len(evaluated) < 2:
+        print("plot: no runs evaluated on two or more engines; skipping sim2sim.png")
+        return None
+    methods = sorted(cells, key=lambda m: METHOD_ORDER.index(m) if m in METHOD_ORDER else 99)
+    fig, axes = subplot_grid(plt, len(methods), width=4.6, height=3.9)
+    values = [v for per in cells.values() for vs in per.values() for v in vs]
+    lo, hi = min(values), max(values)
+    image = None
+    for ax, method in zip(axes, methods):
+        per = cells[method]
+        trained = sorted({t for (t, _) in per}, key=engine_key)
+        on = sorted({e for (_, e) in per}, key=engine_key)
+        matrix = np.full((len(trained), len(on)), np.nan)
+        for i, t in enumerate(trained):
+            for j, e in enumerate(on):
+                vs = per.get((t, e))
+                if vs:
+                    matrix[i, j] = float(np.median(vs))
+                    ax.text(j, i, f"{np.median(vs):.0f}\n[{min(vs):.0f}-{max(vs):.0f}]",
+                            ha="center", va="center", fontsize="x-small")
+        image = ax.imshow(matrix, cmap="viridis", vmin=lo, vmax=hi, alpha=0.85)
+        ax.set_xticks(range(len(on)), on)
+        ax.set_yticks(range(len(trained)), trained)
+        ax.set_xlabel("evaluated on")
+        ax.set_ylabel("trained on")
+        n = max(len(vs) for vs in per.values())
+        ax.set_title(f"{method}: OOD return (median, n={n})", fontsize="medium")
+    if image is not None:
+        fig.colorbar(image, ax=list(axes[: len(methods)]), shrink=0.8)
+    return save(fig, out_dir, "sim2sim.png")
+
+
 def main(argv):
     parser = argparse.ArgumentParser(
         prog="bcpo plot",
@@ -631,6 +695,7 @@ def main(argv):
     plot_ood(np, plt, groups, args.out, colors)
     plot_embedding(np, plt, groups, args.out)
     plot_mi(np, plt, groups, args.out)
+    plot_sim2sim(np, plt, runs, args.out)
     return 0
 
 

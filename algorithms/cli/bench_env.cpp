@@ -1,6 +1,12 @@
 // bcpo bench env TASK [--backend B] [--steps N] [--repeats R] [--json]: the cost of an env's
 // step() over the bare physics engine.
 //
+// With --backend mixture [--backends a,b,c] [--weights wa,wb,wc]: the mixture's env steps/s,
+// episodes on engines drawn with the weights, against each engine alone on the same actions,
+// and the rate the mixture would have if it added no cost: N / sum_i(n_i / r_i), n_i the steps
+// that engine i simulated and r_i its rate alone (the time-weighted, harmonic mean), beside
+// the plain weighted mean of the rates.
+//
 // The backend must offer the boolean config key `raw_physics` (the mujoco backend does): an env
 // made with raw_physics: true runs, per step(), only the engine's own step function frame_skip
 // times on the same model, with no observation, reward or termination. Both envs get the same
@@ -15,7 +21,10 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "bcpo/config.hpp"
+#include "bcpo/context_sampler.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/rng.hpp"
@@ -28,6 +37,8 @@ namespace {
 struct EnvBenchOptions {
   std::string task;
   std::string backend = "mujoco";
+  std::vector<std::string> backends{"mujoco", "bullet", "box2d"};  // of a mixture
+  std::vector<double> weights;                                     // of a mixture
   int steps = 20000;
   int repeats = 5;
 };
@@ -37,6 +48,16 @@ std::shared_ptr<Env> make(const Registry& registry, const EnvBenchOptions& o, bo
   ConfigNode node = ConfigNode::map(where);
   node.set("backend", ConfigNode::scalar(o.backend, where), where);
   node.set("task", ConfigNode::scalar(o.task, where), where);
+  if (o.backend == "mixture") {
+    ConfigNode list = ConfigNode::sequence(where), weights = ConfigNode::sequence(where);
+    for (const auto& b : o.backends)
+      list.push_back(ConfigNode::scalar(b, where));
+    node.set("backends", list, where);
+    for (double w : o.weights)
+      weights.push_back(ConfigNode::scalar(fmt::format("{}", w), where));
+    if (!o.weights.empty())
+      node.set("weights", weights, where);
+  }
   if (raw)
     node.set("raw_physics", ConfigNode::scalar("true", where), where);
   return registry.make_env(node);
@@ -48,8 +69,114 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+std::vector<float> random_actions(const EnvInfo& info, int steps) {
+  const std::size_t dim = info.action_space.dim();
+  std::vector<float> actions(static_cast<std::size_t>(steps) * dim);
+  Rng rng = Rng::derive(0, "bench-env-actions");
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    const std::size_t j = i % dim;
+    actions[i] =
+        static_cast<float>(rng.uniform(info.action_space.low[j], info.action_space.high[j]));
+  }
+  return actions;
+}
+
+template <class Body>
+double seconds(const Body& body) {
+  const auto start = std::chrono::steady_clock::now();
+  body();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+bench::Figures mixture_bench(const Registry& registry, const EnvBenchOptions& o) {
+  const std::shared_ptr<Env> mixture = make(registry, o, false);
+  const EnvInfo& info = mixture->info();
+  const ContextSpace& space = info.context_space;
+  const ContextFeature& engine_feature = space[space.index_of("engine")];
+  std::vector<std::shared_ptr<Env>> parts;
+  for (const auto& b : o.backends) {
+    EnvBenchOptions single = o;
+    single.backend = b;
+    parts.push_back(make(registry, single, false));
+  }
+  const std::vector<float> actions = random_actions(info, o.steps);
+  const std::size_t dim = info.action_space.dim();
+  const auto action = [&](int i) {
+    return std::span<const float>(actions.data() + static_cast<std::size_t>(i) * dim, dim);
+  };
+  // The engine of each episode, drawn before timing as a sampler would draw it.
+  std::vector<int> engines;
+  Rng rng = Rng::derive(0, "bench-env-engines");
+  for (int i = 0; i < o.steps + 1; ++i)
+    engines.push_back(static_cast<int>(draw_category(engine_feature, rng)));
+
+  Eigen::VectorXf obs;
+  StepResult result;
+  std::vector<double> steps_on(parts.size(), 0.0);
+  // Every episode sets its context, as training does, in the mixture and alone.
+  const auto run_mixture = [&] {
+    std::fill(steps_on.begin(), steps_on.end(), 0.0);
+    Context c = space.defaults();
+    std::size_t episode = 0;
+    mixture->seed(0);
+    int i = 0;
+    while (i < o.steps) {
+      c.values.back() = engines[episode++];
+      mixture->set_context(c);
+      mixture->reset(obs);
+      do {
+        mixture->step(action(i++), result);
+        steps_on[static_cast<std::size_t>(c.values.back())] += 1;
+      } while (!result.done() && i < o.steps);
+    }
+  };
+  const auto run_part = [&](Env& env) {
+    const Context c = env.info().context_space.defaults();
+    env.seed(0);
+    int i = 0;
+    while (i < o.steps) {
+      env.set_context(c);
+      env.reset(obs);
+      do {
+        env.step(action(i++), result);
+      } while (!result.done() && i < o.steps);
+    }
+  };
+  run_mixture();  // warm-up; counts the steps on each engine
+  for (auto& p : parts)
+    run_part(*p);
+  std::vector<double> mixture_times;
+  std::vector<std::vector<double>> part_times(parts.size());
+  for (int r = 0; r < o.repeats; ++r) {  // interleaved, so drift hits all alike
+    mixture_times.push_back(seconds(run_mixture));
+    for (std::size_t k = 0; k < parts.size(); ++k)
+      part_times[k].push_back(seconds([&] { run_part(*parts[k]); }));
+  }
+  bench::Figures figures;
+  const double mixture_sps = o.steps / median(mixture_times);
+  figures.emplace_back("env_steps_per_second", mixture_sps);
+  double expected_time = 0, weighted_mean = 0;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const double rate = o.steps / median(part_times[k]);
+    const double share = steps_on[k] / o.steps;
+    figures.emplace_back(o.backends[k] + "_env_steps_per_second", rate);
+    figures.emplace_back(o.backends[k] + "_share_of_steps", share);
+    figures.emplace_back(o.backends[k] + "_weight",
+                         engine_feature.category_probability(static_cast<double>(k)));
+    expected_time += steps_on[k] / rate;
+    weighted_mean += engine_feature.category_probability(static_cast<double>(k)) * rate;
+  }
+  const double expected = o.steps / expected_time;
+  figures.emplace_back("expected_steps_per_second", expected);
+  figures.emplace_back("weighted_mean_steps_per_second", weighted_mean);
+  figures.emplace_back("ratio_to_expected", mixture_sps / expected);
+  return figures;
+}
+
 bench::Figures env_bench(const EnvBenchOptions& o) {
   const Registry registry(Registry::default_search_path());
+  if (o.backend == "mixture")
+    return mixture_bench(registry, o);
   const PluginRecord& record = registry.find(PluginKind::env_backend, o.backend);
   if (!record.entry.schema.find("raw_physics")) {
     throw Error("bench env: backend '" + o.backend +
@@ -61,13 +188,7 @@ bench::Figures env_bench(const EnvBenchOptions& o) {
 
   // The actions, drawn before timing.
   const std::size_t dim = info.action_space.dim();
-  std::vector<float> actions(static_cast<std::size_t>(o.steps) * dim);
-  Rng rng = Rng::derive(0, "bench-env-actions");
-  for (std::size_t i = 0; i < actions.size(); ++i) {
-    const std::size_t j = i % dim;
-    actions[i] =
-        static_cast<float>(rng.uniform(info.action_space.low[j], info.action_space.high[j]));
-  }
+  const std::vector<float> actions = random_actions(info, o.steps);
   const auto action = [&](int i) {
     return std::span<const float>(actions.data() + static_cast<std::size_t>(i) * dim, dim);
   };
@@ -95,12 +216,6 @@ bench::Figures env_bench(const EnvBenchOptions& o) {
         raw->reset(obs);
     }
   };
-  const auto seconds = [](const auto& body) {
-    const auto start = std::chrono::steady_clock::now();
-    body();
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-
   run_env();  // warm-up; records where the episodes end
   run_raw();
   std::vector<double> env_times, raw_times;
@@ -128,6 +243,11 @@ const RegisterBench env_bench_registration{
       auto json = std::make_shared<bool>(false);
       app.add_option("task", o->task, "Task, e.g. hopper")->required();
       app.add_option("--backend", o->backend, "Env backend plugin")->capture_default_str();
+      app.add_option("--backends", o->backends, "The engines of a mixture")
+          ->delimiter(',')
+          ->capture_default_str();
+      app.add_option("--weights", o->weights, "The mixture's engine weights (default: equal)")
+          ->delimiter(',');
       app.add_option("--steps", o->steps, "Env steps per repeat")
           ->check(CLI::PositiveNumber)
           ->capture_default_str();
