@@ -624,7 +624,6 @@ def plot_sim2sim(np, plt, runs, out_dir):
     fig, axes = subplot_grid(plt, len(methods), width=4.6, height=3.9)
     values = [v for per in cells.values() for vs in per.values() for v in vs]
     lo, hi = min(values), max(values)
-    image = None
     for ax, method in zip(axes, methods):
         per = cells[method]
         trained = sorted({t for (t, _) in per}, key=engine_key)
@@ -644,8 +643,7 @@ def plot_sim2sim(np, plt, runs, out_dir):
         ax.set_ylabel("trained on")
         n = max(len(vs) for vs in per.values())
         ax.set_title(f"{method}: OOD return (median, n={n})", fontsize="medium")
-    if image is not None:
-        fig.colorbar(image, ax=list(axes[: len(methods)]), shrink=0.8)
+        fig.colorbar(image, ax=ax, shrink=0.8)
     return save(fig, out_dir, "sim2sim.png")
 
 

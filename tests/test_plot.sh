@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# `bcpo plot` on fabricated run folders: 2 methods x 2 seeds with a 1-D context (kappa), and a
+# `bcpo plot` on fabricated run folders: 2 methods x 2 seeds with a 1-D context (kappa), each
+# evaluated on two engines, and a
 # CartPole-like run with a 3-D context grid. Checks every figure is a real PNG, the notes for
 # figures without data, and that a folder that is not a run folder is an error naming it.
 # Usage: test_plot.sh BCPO_EXE
@@ -26,6 +27,8 @@ make_run() {
       echo "  name: $encoder"
       echo "  latent_dim: 3"
     fi
+    echo "env:"
+    echo "  backend: mujoco"
     echo "context:"
     echo "  train:"
     echo "    kappa: [1.0, 2.0]"
@@ -68,6 +71,9 @@ make_run() {
       print k "," (d == 0 ? 1 : 0) "," off + 200 - 80 * d + 5 * rand() ",10,5"
     }
   }' >"$dir/eval.csv"
+  # Evaluated on two engines (bcpo eval --backend): the sim2sim figure's data.
+  printf '{"mujoco": {"ood": {"in_dist_return": %d, "ood_return": %d}}, "bullet": {"ood": {"in_dist_return": %d, "ood_return": %d}}}\n' \
+    $((offset + 180)) $((offset + 120 + seed)) $((offset + 150)) $((offset + 90 + seed)) >"$dir/eval_summary.json"
   if [ "$mi" = 1 ]; then
     awk -v seed="$seed" 'BEGIN {
       srand(seed + 5)
@@ -108,7 +114,7 @@ check_png() {
   [ "$size" -gt 10000 ] || fail "$file is only $size bytes"
   echo "$log" | grep -qF "$file" || fail "the written path $file was not printed"
 }
-for figure in learning_curves ood_vs_context embedding mi_vs_fano; do
+for figure in learning_curves ood_vs_context embedding mi_vs_fano sim2sim; do
   check_png "$out/$figure.png"
 done
 
@@ -137,7 +143,7 @@ log=$("$exe" plot "$cart" --out "$out2" 2>&1) || fail "bcpo plot on the CartPole
 echo "$log"
 check_png "$out2/learning_curves.png"
 check_png "$out2/ood_vs_context.png"
-for figure in embedding mi_vs_fano; do
+for figure in embedding mi_vs_fano sim2sim; do
   [ ! -e "$out2/$figure.png" ] || fail "$figure.png written without data"
   echo "$log" | grep -q "skipping $figure.png" || fail "no note for skipping $figure.png"
 done
