@@ -5,6 +5,7 @@ add_library(bcpo_core SHARED
   src/context.cpp
   src/context_config.cpp
   src/env.cpp
+  src/error.cpp
   src/io.cpp
   src/nn/distributions.cpp
   src/nn/gemm.cpp

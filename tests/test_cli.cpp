@@ -155,3 +155,20 @@ TEST_CASE("bcpo bench gemm and bench sac report their figures") {
                              Contains("batch: 16"));
   CHECK(run("bench gemm --rows 0").exit_code != 0);
 }
+
+TEST_CASE("an error thrown inside a plugin during training exits 1 with its message once") {
+  // The exception is made by the agent plugin's code; the plugin is unloaded as the run's objects
+  // go away before main prints it (a segfault before error types had their key functions in the
+  // core and the trainer's errors were copied at the boundary).
+  const fs::path dir = fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid()));
+  for (const std::string agent : {"td3", "sac"}) {
+    INFO(agent);
+    const Result r = run("train " BCPO_SOURCE_DIR "/configs/pendulum_" + agent +
+                         ".yaml agent.lr=1e30 --quiet --overwrite --out '" +
+                         (dir / ("diverge_" + agent)).string() + "'");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("diverged: lower the learning rate"));
+    const auto first = r.output.find("diverged");
+    CHECK(r.output.find("diverged", first + 1) == std::string::npos);
+  }
+}
