@@ -8,6 +8,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_C
 add_library(bcpo_algorithms STATIC
   src/contextual_policy.cpp
   src/evaluation.cpp
+  src/grid.cpp
   src/run_config.cpp
   src/run_model.cpp
   src/trainer.cpp

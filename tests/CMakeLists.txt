@@ -37,7 +37,8 @@ add_dependencies(test_registry ${BCPO_BROKEN_PLUGIN_TARGETS} bcpo_plugin_uniform
 
 bcpo_add_test(test_cli SOURCES test_cli.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_cli PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
-add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native bcpo_plugin_kl)
+add_dependencies(test_cli bcpo bcpo_plugin_uniform bcpo_plugin_native bcpo_plugin_kl bcpo_plugin_sac
+  bcpo_plugin_td3)
 if(BCPO_WITH_MUJOCO)
   add_dependencies(test_cli bcpo_plugin_mujoco)  # the embedded default runs on it
 endif()
@@ -90,3 +91,8 @@ bcpo_add_test(test_resume SOURCES test_resume.cpp)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
   bcpo_plugin_kl)
+
+# Ablation grids: expansion, validation, the local launcher (kills and resumes real runs).
+bcpo_add_test(test_grid SOURCES test_grid.cpp LIBRARIES bcpo_algorithms)
+target_compile_definitions(test_grid PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_grid bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)

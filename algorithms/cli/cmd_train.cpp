@@ -14,6 +14,7 @@
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
 #include "output.hpp"
+#include "train_command.hpp"
 
 namespace bcpo::cli {
 namespace {
@@ -26,14 +27,7 @@ extern "C" void on_stop_signal(int signal) {
   stop_signal.store(signal);
 }
 
-struct TrainArgs {
-  std::string file;
-  std::vector<std::string> overrides;
-  std::string out;
-  std::string resume;
-  bool overwrite = false;
-  bool quiet = false;
-};
+}  // namespace
 
 int train(const TrainArgs& a) {
   namespace fs = std::filesystem;
@@ -101,7 +95,13 @@ int train(const TrainArgs& a) {
   trainer.set_stop_flag(&stop_signal);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
-  const TrainSummary summary = trainer.run();
+  TrainSummary summary;
+  try {
+    summary = trainer.run();
+  } catch (...) {
+    // Copied while the plugins that may have thrown are still loaded.
+    rethrow_as_core_error();
+  }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (*line_open)
@@ -124,6 +124,8 @@ int train(const TrainArgs& a) {
   fmt::print("wall_seconds: {:.1f}\n", summary.wall_seconds);
   return 0;
 }
+
+namespace {
 
 const RegisterCommand command{
     "train", "Train an agent from a config (the embedded default when none is given)",

@@ -1,0 +1,468 @@
+#include "bcpo/grid.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
+
+namespace bcpo {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+ConfigSchema grid_schema() {
+  ConfigSchema s;
+  s.string("name", "", "the grid's name (default output folder runs/grids/<name>)").make_required();
+  s.optional("out", ParamType::string, "output folder (default runs/grids/<name>)");
+  s.strings("configs", {}, "base configs, relative to the grid file")
+      .make_required()
+      .items(1, 1000);
+  s.optional("axes", ParamType::mapping, "dotted key -> list of values (cartesian product)");
+  s.optional("zip", ParamType::mapping, "group -> {dotted key -> list}: lists that vary together");
+  s.integers("seeds", {0}, "the seeds of every cell").items(1, 100000);
+  s.optional("overrides", ParamType::mapping, "dotted key -> value, for every run");
+  s.integer("max_retries", 0, "times a failed run is retried").at_least(0).at_most(100);
+  s.optional("launcher", ParamType::mapping, "{name: local, jobs: N} or {name: slurm, ...}");
+  return s;
+}
+
+// A value as an override's right-hand side (YAML flow style).
+std::string flow(const ConfigNode& n) {
+  switch (n.kind()) {
+    case ConfigNode::Kind::null:
+      return "null";
+    case ConfigNode::Kind::scalar: {
+      if (!n.quoted())
+        return n.text();
+      std::string out = "'";
+      for (char c : n.text())
+        out += c == '\'' ? std::string("''") : std::string(1, c);
+      return out + "'";
+    }
+    case ConfigNode::Kind::sequence: {
+      std::string out = "[";
+      for (std::size_t i = 0; i < n.items().size(); ++i)
+        out += (i ? ", " : "") + flow(n.items()[i]);
+      return out + "]";
+    }
+    case ConfigNode::Kind::map: {
+      std::string out = "{";
+      for (std::size_t i = 0; i < n.entries().size(); ++i)
+        out += (i ? ", " : "") + n.entries()[i].key + ": " + flow(n.entries()[i].value);
+      return out + "}";
+    }
+  }
+  return "null";
+}
+
+// A value for a folder name: scalars as they are, lists joined by 'x', maps as k-v; characters
+// outside [A-Za-z0-9._+-] become '-'.
+std::string value_slug(const ConfigNode& n) {
+  std::string raw;
+  if (n.is_scalar()) {
+    raw = n.text();
+  } else if (n.is_sequence()) {
+    for (std::size_t i = 0; i < n.items().size(); ++i)
+      raw += (i ? "x" : "") + value_slug(n.items()[i]);
+  } else if (n.is_map()) {
+    for (std::size_t i = 0; i < n.entries().size(); ++i)
+      raw += (i ? "_" : "") + n.entries()[i].key + "-" + value_slug(n.entries()[i].value);
+  } else {
+    raw = "null";
+  }
+  for (char& c : raw) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '+' || c == '-';
+    if (!ok)
+      c = '-';
+  }
+  return raw.empty() ? "empty" : raw;
+}
+
+struct Axis {
+  std::vector<std::string> keys;                // one, or a zip group's members
+  std::vector<std::vector<ConfigNode>> values;  // per key, the list
+  std::size_t size() const { return values.front().size(); }
+};
+
+const std::vector<ConfigNode>& list_at(const ConfigNode& value, const std::string& key) {
+  if (!value.is_sequence() || value.items().empty()) {
+    throw ConfigError(value.location().str() + ": key '" + key +
+                      "': expected a non-empty list of values, got " + value.describe());
+  }
+  return value.items();
+}
+
+std::string short_key(const std::string& key) {
+  const auto dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
+}
+
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace
+
+std::string config_fingerprint(const ConfigNode& resolved) {
+  return fmt::format("{:016x}", fnv1a(to_yaml(resolved)));
+}
+
+std::vector<std::string> GridRun::train_overrides() const {
+  std::vector<std::string> all = overrides;
+  all.push_back("seed=" + std::to_string(seed));
+  return all;
+}
+
+Grid load_grid(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec))
+    throw ConfigError(file.string() + ": grid file not found");
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ConfigNode root = parse_yaml(text, file.string());
+  validate_section(root, "", grid_schema(), "grid file");
+  const ConfigSection cfg(root, "");
+  Grid grid;
+  grid.file = fs::absolute(file);
+  grid.name = cfg.string("name");
+  grid.max_retries = static_cast<int>(cfg.integer("max_retries"));
+  grid.out = fs::absolute(cfg.has("out") ? fs::path(cfg.string("out"))
+                                         : fs::path("runs") / "grids" / grid.name);
+
+  if (const ConfigNode* launcher = root.find("launcher")) {
+    grid.launcher.section = *launcher;
+    const ConfigNode* name = launcher->find("name");
+    grid.launcher.name = name != nullptr ? name->text() : "local";
+    if (grid.launcher.name != "local" && grid.launcher.name != "slurm") {
+      throw ConfigError((name ? name->location() : launcher->location()).str() +
+                        ": key 'launcher.name': unknown launcher '" + grid.launcher.name +
+                        "'; expected local or slurm");
+    }
+    if (grid.launcher.name == "local") {
+      for (const auto& e : launcher->entries()) {
+        if (e.key != "name" && e.key != "jobs") {
+          throw ConfigError(e.key_location.str() + ": unknown key 'launcher." + e.key +
+                            "' for the local launcher; valid keys: jobs, name");
+        }
+      }
+      if (const ConfigNode* jobs = launcher->find("jobs")) {
+        const auto n = parse_integer(*jobs);
+        if (!n || *n < 1 || *n > 4096) {
+          throw ConfigError(jobs->location().str() +
+                            ": key 'launcher.jobs': expected an integer in [1, 4096], got " +
+                            jobs->describe());
+        }
+        grid.launcher.jobs = static_cast<int>(*n);
+      }
+    }
+  }
+
+  std::vector<Axis> axes;
+  std::set<std::string> varied;
+  const auto claim = [&](const std::string& key, const Location& where) {
+    if (key == "seed") {
+      throw ConfigError(where.str() + ": key 'seed': seeds are given by 'seeds:', not an axis");
+    }
+    if (!varied.insert(key).second) {
+      throw ConfigError(where.str() + ": key '" + key + "' is varied (or set) twice in the grid");
+    }
+  };
+  if (const ConfigNode* section = root.find("axes")) {
+    for (const auto& e : section->entries()) {
+      claim(e.key, e.key_location);
+      axes.push_back({{e.key}, {list_at(e.value, "axes." + e.key)}});
+    }
+  }
+  if (const ConfigNode* section = root.find("zip")) {
+    for (const auto& group : section->entries()) {
+      if (!group.value.is_map() || group.value.entries().empty()) {
+        throw ConfigError(group.value.location().str() + ": key 'zip." + group.key +
+                          "': expected a map of dotted keys to lists, got " +
+                          group.value.describe());
+      }
+      Axis axis;
+      for (const auto& e : group.value.entries()) {
+        claim(e.key, e.key_location);
+        axis.keys.push_back(e.key);
+        axis.values.push_back(list_at(e.value, "zip." + group.key + "." + e.key));
+        if (axis.values.back().size() != axis.values.front().size()) {
+          throw ConfigError(e.value.location().str() + ": key 'zip." + group.key + "." + e.key +
+                            "': " + std::to_string(axis.values.back().size()) + " values, but '" +
+                            axis.keys.front() + "' has " +
+                            std::to_string(axis.values.front().size()) +
+                            " (a zip group's lists vary together)");
+        }
+      }
+      axes.push_back(std::move(axis));
+    }
+  }
+  std::vector<std::string> common;
+  if (const ConfigNode* section = root.find("overrides")) {
+    for (const auto& e : section->entries()) {
+      claim(e.key, e.key_location);
+      common.push_back(e.key + "=" + flow(e.value));
+    }
+  }
+  for (const auto& a : axes)
+    grid.axis_keys.insert(grid.axis_keys.end(), a.keys.begin(), a.keys.end());
+  // A short name per varied key; the whole key where two would share a last part.
+  std::map<std::string, int> short_count;
+  for (const auto& k : grid.axis_keys)
+    ++short_count[short_key(k)];
+  const auto label = [&](const std::string& k) {
+    return short_count[short_key(k)] > 1 ? k : short_key(k);
+  };
+
+  const fs::path base = grid.file.parent_path();
+  std::vector<fs::path> configs;
+  const ConfigNode& listed = *root.find("configs");
+  for (const auto& item : listed.items()) {
+    fs::path p = fs::path(item.text());
+    if (p.is_relative())
+      p = base / p;
+    if (!fs::is_regular_file(p, ec)) {
+      throw ConfigError(item.location().str() +
+                        ": key 'configs': config file not found: " + p.lexically_normal().string());
+    }
+    configs.push_back(p.lexically_normal());
+  }
+  const std::vector<std::int64_t> seeds = cfg.integers("seeds");
+  std::size_t cells_per_config = 1;
+  for (const auto& a : axes)
+    cells_per_config *= a.size();
+  constexpr std::size_t kMaxRuns = 10'000'000;
+  if (configs.size() * cells_per_config * seeds.size() > kMaxRuns) {
+    throw ConfigError(grid.file.string() + ": the grid expands to more than " +
+                      std::to_string(kMaxRuns) + " runs");
+  }
+  std::map<fs::path, std::size_t> folders;
+  for (const fs::path& config : configs) {
+    for (std::size_t cell = 0; cell < cells_per_config; ++cell) {
+      std::vector<std::string> overrides;
+      std::string slug = config.stem().string();
+      std::size_t rest = cell;
+      // The last axis varies fastest.
+      std::vector<std::size_t> picks(axes.size());
+      for (std::size_t a = axes.size(); a-- > 0;) {
+        picks[a] = rest % axes[a].size();
+        rest /= axes[a].size();
+      }
+      for (std::size_t a = 0; a < axes.size(); ++a) {
+        for (std::size_t k = 0; k < axes[a].keys.size(); ++k) {
+          const ConfigNode& v = axes[a].values[k][picks[a]];
+          overrides.push_back(axes[a].keys[k] + "=" + flow(v));
+          slug += "__" + label(axes[a].keys[k]) + "=" + value_slug(v);
+        }
+      }
+      overrides.insert(overrides.end(), common.begin(), common.end());
+      if (slug.size() > 150)  // keep folder names usable; the hash keeps them distinct
+        slug = slug.substr(0, 130) + fmt::format("__{:016x}", fnv1a(slug));
+      grid.cell_first_run.push_back(grid.runs.size());
+      for (std::int64_t seed : seeds) {
+        GridRun run;
+        run.index = grid.runs.size();
+        run.config = config;
+        run.overrides = overrides;
+        run.seed = seed;
+        run.cell = slug;
+        run.folder = grid.out / slug / ("seed" + std::to_string(seed));
+        const auto [it, inserted] = folders.emplace(run.folder, run.index);
+        if (!inserted) {
+          throw ConfigError(grid.file.string() + ": runs " + std::to_string(it->second) + " and " +
+                            std::to_string(run.index) + " would share the folder " +
+                            run.folder.string() +
+                            " (two values with the same folder name, or "
+                            "a seed listed twice)");
+        }
+        grid.runs.push_back(std::move(run));
+      }
+    }
+  }
+  return grid;
+}
+
+void write_grid_json(const Grid& grid) {
+  std::string text = "{\n";
+  text += fmt::format("  \"name\": {},\n  \"file\": {},\n  \"out\": {},\n", json_string(grid.name),
+                      json_string(grid.file.string()), json_string(grid.out.string()));
+  text += fmt::format("  \"max_retries\": {},\n  \"launcher\": {},\n  \"axes\": [",
+                      grid.max_retries, json_string(grid.launcher.name));
+  for (std::size_t i = 0; i < grid.axis_keys.size(); ++i)
+    text += (i ? ", " : "") + json_string(grid.axis_keys[i]);
+  text += "],\n  \"runs\": [";
+  for (const GridRun& r : grid.runs) {
+    text += fmt::format("{}\n    {{\"index\": {}, \"config\": {}, \"overrides\": [",
+                        r.index ? "," : "", r.index, json_string(r.config.string()));
+    for (std::size_t i = 0; i < r.overrides.size(); ++i)
+      text += (i ? ", " : "") + json_string(r.overrides[i]);
+    text += fmt::format("], \"seed\": {}, \"cell\": {}, \"folder\": {}, \"config_hash\": {}}}",
+                        r.seed, json_string(r.cell), json_string(r.folder.string()),
+                        json_string(r.config_hash));
+  }
+  text += "\n  ]\n}\n";
+  std::error_code ec;
+  fs::create_directories(grid.out, ec);
+  if (ec)
+    throw Error(grid.out.string() + ": cannot create the grid folder: " + ec.message());
+  write_file_atomically(grid.out / "grid.json", text);
+}
+
+Grid read_grid_json(const fs::path& dir) {
+  const fs::path file = dir / "grid.json";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw Error(file.string() + ": missing; is " + dir.string() +
+                " the output folder of a `bcpo grid` run?");
+  }
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto fail = [&](const std::string& why) -> Grid {
+    throw Error(file.string() + ": " + why + " (not a grid table written by bcpo grid)");
+  };
+  ConfigNode root;
+  try {
+    root = parse_yaml(text, file.string());
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  const auto text_of = [&](const ConfigNode& map, const char* key) -> std::string {
+    const ConfigNode* n = map.find(key);
+    if (n == nullptr || !n->is_scalar())
+      fail(std::string("no '") + key + "'");
+    return n->text();
+  };
+  if (!root.is_map())
+    return fail("not an object");
+  Grid grid;
+  grid.name = text_of(root, "name");
+  grid.file = text_of(root, "file");
+  grid.out = text_of(root, "out");
+  grid.max_retries = static_cast<int>(parse_integer(*root.find("max_retries")).value_or(0));
+  grid.launcher.name = text_of(root, "launcher");
+  if (const ConfigNode* axes = root.find("axes"); axes && axes->is_sequence()) {
+    for (const auto& a : axes->items())
+      grid.axis_keys.push_back(a.text());
+  }
+  const ConfigNode* runs = root.find("runs");
+  if (runs == nullptr || !runs->is_sequence())
+    return fail("no 'runs' list");
+  std::string last_cell;
+  for (const auto& r : runs->items()) {
+    if (!r.is_map())
+      return fail("a run is not an object");
+    GridRun run;
+    run.index = grid.runs.size();
+    run.config = text_of(r, "config");
+    run.seed = parse_integer(*r.find("seed")).value_or(0);
+    run.cell = text_of(r, "cell");
+    run.folder = text_of(r, "folder");
+    if (const ConfigNode* h = r.find("config_hash"); h && h->is_scalar())
+      run.config_hash = h->text();
+    if (const ConfigNode* o = r.find("overrides"); o && o->is_sequence()) {
+      for (const auto& item : o->items())
+        run.overrides.push_back(item.text());
+    }
+    if (grid.runs.empty() || run.cell != last_cell)
+      grid.cell_first_run.push_back(run.index);
+    last_cell = run.cell;
+    grid.runs.push_back(std::move(run));
+  }
+  return grid;
+}
+
+const char* to_string(RunState state) {
+  switch (state) {
+    case RunState::pending:
+      return "pending";
+    case RunState::running:
+      return "running";
+    case RunState::done:
+      return "done";
+    case RunState::interrupted:
+      return "interrupted";
+    case RunState::failed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+RunStatus run_status(const GridRun& run) {
+  RunStatus s;
+  std::error_code ec;
+  const fs::path record = run.folder / "grid_run.json";
+  if (fs::exists(record, ec)) {
+    try {
+      std::ifstream in(record, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+      const ConfigNode root = parse_yaml(text, record.string());
+      if (const ConfigNode* n = root.find("attempts"))
+        s.attempts = static_cast<int>(parse_integer(*n).value_or(0));
+      if (const ConfigNode* n = root.find("exit_code"))
+        s.exit_code = static_cast<int>(parse_integer(*n).value_or(0));
+      if (const ConfigNode* n = root.find("last_lines"))
+        s.last_lines = n->text();
+      if (const ConfigNode* n = root.find("state")) {
+        for (RunState st : {RunState::running, RunState::failed, RunState::interrupted}) {
+          if (n->text() == to_string(st))
+            s.state = st;
+        }
+      }
+    } catch (const std::exception&) {
+      s.state = RunState::failed;
+      s.last_lines = record.string() + ": unreadable";
+    }
+  }
+  if (fs::exists(run.folder / "summary.json", ec) &&
+      fs::exists(run.folder / "model" / "config.yaml", ec)) {
+    s.state = RunState::done;
+  } else if (s.state != RunState::failed && s.state != RunState::running &&
+             fs::exists(run.folder / "checkpoint.bcpo", ec)) {
+    s.state = RunState::interrupted;
+  }
+  return s;
+}
+
+void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
+                    const std::string& last_lines) {
+  std::error_code ec;
+  fs::create_directories(run.folder, ec);
+  write_file_atomically(
+      run.folder / "grid_run.json",
+      fmt::format("{{\"state\": {}, \"attempts\": {}, \"exit_code\": {}, \"last_lines\": {}}}\n",
+                  json_string(to_string(state)), attempts, exit_code, json_string(last_lines)));
+}
+
+std::string tail_of_file(const fs::path& file, int lines) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    return "";
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  const std::streamoff start = std::max<std::streamoff>(0, size - 16384);
+  in.seekg(start);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> all;
+  std::stringstream ss(text);
+  for (std::string line; std::getline(ss, line);)
+    all.push_back(line);
+  std::string out;
+  for (std::size_t i = all.size() > static_cast<std::size_t>(lines) ? all.size() - lines : 0;
+       i < all.size(); ++i)
+    out += all[i] + "\n";
+  return out;
+}
+
+}  // namespace bcpo
