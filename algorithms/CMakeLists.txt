@@ -9,6 +9,7 @@ add_library(bcpo_algorithms STATIC
   src/contextual_policy.cpp
   src/evaluation.cpp
   src/grid.cpp
+  src/report.cpp
   src/run_config.cpp
   src/run_model.cpp
   src/trainer.cpp

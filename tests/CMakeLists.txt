@@ -96,3 +96,4 @@ add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin
 bcpo_add_test(test_grid SOURCES test_grid.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_grid PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_grid bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
+bcpo_add_test(test_report SOURCES test_report.cpp LIBRARIES bcpo_algorithms)

@@ -198,6 +198,17 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
           bcpo::test::metrics_without_timing(run.folder / "metrics.csv"));
   }
 
+  // The report: 4 cells of 2 runs each.
+  const auto report = bcpo_cli("report '" + out.string() + "' --metric final_eval_return");
+  INFO(report.output);
+  REQUIRE(report.exit_code == 0);
+  CHECK_THAT(report.output, Contains("8 runs in 4 groups") &&
+                                Contains("| cartpole_sac, agent.lr=1e-3 | 2 |") &&
+                                Contains("| pendulum_sac, agent.lr=3e-4 | 2 |"));
+  CHECK(fs::exists(out / "report.csv"));
+  CHECK_THAT(bcpo_cli("report '" + out.string() + "' --by config").output,
+             Contains("| pendulum_sac | 4 |"));
+
   // A grid file that would change a started run is refused, naming it.
   std::string changed = tiny_grid(out, 3000);
   changed.replace(changed.find("train.warmup_steps: 200"), 23, "train.warmup_steps: 300");
@@ -224,6 +235,11 @@ TEST_CASE("grid: a failing run is recorded with its exit code and log, the other
       bcpo::test::read_file(out / "cartpole_sac__lr=1e30" / "seed0" / "grid_run.json");
   CHECK_THAT(record, Contains("\"state\": \"failed\"") && Contains("\"attempts\": 2") &&
                          Contains("\"exit_code\": 1") && Contains("diverged"));
+  // The report leaves them out and lists them.
+  const auto report = bcpo_cli("report '" + out.string() + "'");
+  CHECK_THAT(report.output, Contains("| cartpole_sac, agent.lr=1e30 | 0 |") &&
+                                Contains("Not included (4 runs: failed or not finished)") &&
+                                Contains("(failed, exit 1)"));
   // Retries used up: a re-run does not start them again.
   const auto again = bcpo_cli("grid '" + file.string() + "'");
   CHECK_THAT(again.output, Contains("4 done, 0 to run, 4 failed for good"));

@@ -1,0 +1,178 @@
+// bcpo report GRID_DIR [--by KEYS] [--metric M ...]: per group of runs (default: per grid cell),
+// the median, interquartile mean and mean of each metric with 95% stratified bootstrap
+// confidence intervals (2000 resamples, fixed seed), written to GRID_DIR/report.md and
+// report.csv. Runs that failed or have not finished are listed, never averaged in.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "bcpo/error.hpp"
+#include "bcpo/grid.hpp"
+#include "bcpo/io.hpp"
+#include "bcpo/report.hpp"
+#include "command.hpp"
+
+namespace bcpo::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReportArgs {
+  std::string dir;
+  std::vector<std::string> by;
+  std::vector<std::string> metrics{"final_eval_return", "in_dist_return", "ood_return",
+                                   "steps_to_80", "wall_seconds"};
+  int resamples = 2000;
+  std::uint64_t seed = 0;
+};
+
+// The value a run has for a grouping key: the config's file stem, or an axis's value.
+std::string key_value(const GridRun& run, const std::string& key) {
+  if (key == "config")
+    return run.config.stem().string();
+  for (const auto& o : run.overrides) {
+    if (o.size() > key.size() && o.compare(0, key.size(), key) == 0 && o[key.size()] == '=')
+      return o.substr(key.size() + 1);
+  }
+  return "";
+}
+
+std::string number(double x) {
+  return std::isfinite(x) ? fmt::format("{:.4g}", x) : std::string("n/a");
+}
+
+int report(const ReportArgs& a) {
+  const fs::path dir(a.dir);
+  const Grid grid = read_grid_json(dir);
+  std::vector<std::string> by = a.by;
+  if (by.empty()) {
+    by.push_back("config");
+    by.insert(by.end(), grid.axis_keys.begin(), grid.axis_keys.end());
+  }
+  for (const auto& k : by) {
+    if (k != "config" &&
+        std::find(grid.axis_keys.begin(), grid.axis_keys.end(), k) == grid.axis_keys.end()) {
+      std::string known = "config";
+      for (const auto& axis : grid.axis_keys)
+        known += ", " + axis;
+      throw Error(fmt::format("--by {}: not an axis of the grid; its keys: {}", k, known));
+    }
+  }
+
+  // group -> stratum (cell) -> metric -> values
+  std::map<std::string, std::map<std::string, std::map<std::string, std::vector<double>>>> data;
+  std::map<std::string, int> runs_in_group;
+  std::vector<std::string> group_order;
+  std::vector<std::string> excluded;
+  std::set<std::string> missing_metric;
+  for (const GridRun& run : grid.runs) {
+    std::string group;
+    for (const auto& k : by)
+      group += (group.empty() ? "" : ", ") + (k == "config" ? "" : k + "=") + key_value(run, k);
+    if (!runs_in_group.count(group)) {
+      group_order.push_back(group);
+      runs_in_group[group] = 0;
+    }
+    const RunStatus s = run_status(run);
+    if (s.state != RunState::done) {
+      excluded.push_back(fmt::format(
+          "{} ({}{})", run.folder.string(), to_string(s.state),
+          s.state == RunState::failed ? fmt::format(", exit {}", s.exit_code) : std::string()));
+      continue;
+    }
+    ++runs_in_group[group];
+    const auto metrics = read_run_metrics(run.folder);
+    for (const auto& m : a.metrics) {
+      const auto it = metrics.find(m);
+      if (it == metrics.end()) {
+        missing_metric.insert(m);
+        continue;
+      }
+      data[group][run.cell][m].push_back(it->second);
+    }
+  }
+
+  std::string csv =
+      "group,metric,runs,median,median_low,median_high,iqm,iqm_low,iqm_high,mean,"
+      "mean_low,mean_high\n";
+  std::string md = fmt::format("# Report: grid {}\n\n", grid.name);
+  md += fmt::format(
+      "`bcpo report {}{}`: {} runs in {} groups (by {}); each value with its 95% stratified "
+      "bootstrap confidence interval ({} resamples, seed {}; runs resampled within each grid "
+      "cell).\n",
+      dir.string(), a.by.empty() ? "" : " --by ...", grid.runs.size(), group_order.size(),
+      fmt::format("{}", fmt::join(by, ", ")), a.resamples, a.seed);
+  for (const auto& m : a.metrics) {
+    md += fmt::format(
+        "\n## {}\n\n| group | runs | median [95% CI] | IQM [95% CI] | mean [95% CI] |\n"
+        "|---|---|---|---|---|\n",
+        m);
+    for (const auto& group : group_order) {
+      std::vector<std::vector<double>> strata;
+      std::vector<double> pooled;
+      if (data.count(group)) {
+        for (const auto& [cell, metrics] : data.at(group)) {
+          const auto it = metrics.find(m);
+          if (it == metrics.end())
+            continue;
+          strata.push_back(it->second);
+          pooled.insert(pooled.end(), it->second.begin(), it->second.end());
+        }
+      }
+      std::string row = fmt::format("| {} | {} |", group, pooled.size());
+      std::string line = fmt::format("\"{}\",{},{}", group, m, pooled.size());
+      for (Statistic st : {Statistic::median, Statistic::iqm, Statistic::mean}) {
+        const double value = statistic(st, pooled);
+        const Interval ci = stratified_bootstrap(strata, st, a.resamples, a.seed);
+        row += fmt::format(" {} [{}, {}] |", number(value), number(ci.low), number(ci.high));
+        line += fmt::format(",{:.10g},{:.10g},{:.10g}", value, ci.low, ci.high);
+      }
+      md += row + "\n";
+      csv += line + "\n";
+    }
+  }
+  if (!excluded.empty()) {
+    md += fmt::format("\n## Not included ({} runs: failed or not finished)\n\n", excluded.size());
+    for (const auto& e : excluded)
+      md += "- " + e + "\n";
+  }
+  if (!missing_metric.empty()) {
+    md += fmt::format("\nMetrics some finished runs lack (left out for those runs): {}\n",
+                      fmt::format("{}", fmt::join(missing_metric, ", ")));
+  }
+  write_file_atomically(dir / "report.md", md);
+  write_file_atomically(dir / "report.csv", csv);
+  fmt::print("{}\nreport: {}\nreport_csv: {}\n", md, (dir / "report.md").string(),
+             (dir / "report.csv").string());
+  return 0;
+}
+
+const RegisterCommand command{
+    "report",
+    "Statistics of a grid's runs per cell or group: median, IQM and mean with bootstrap CIs "
+    "(writes report.md and report.csv)",
+    [](CLI::App& app) -> Action {
+      auto a = std::make_shared<ReportArgs>();
+      app.add_option("grid_dir", a->dir, "A grid's output folder (with grid.json)")->required();
+      app.add_option("--by", a->by,
+                     "Group by these keys (config and/or grid axes; default: every axis)")
+          ->delimiter(',');
+      app.add_option("--metric", a->metrics,
+                     "Metrics: summary.json keys, steps_to_80, or <metric>@<backend>[/<grid>] "
+                     "from eval_summary.json")
+          ->capture_default_str();
+      app.add_option("--resamples", a->resamples, "Bootstrap resamples")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      app.add_option("--seed", a->seed, "Bootstrap seed")->capture_default_str();
+      return [a]() -> int { return report(*a); };
+    }};
+
+}  // namespace
+}  // namespace bcpo::cli

@@ -1,0 +1,145 @@
+#include "bcpo/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <numeric>
+
+#include "bcpo/config.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/rng.hpp"
+
+namespace bcpo {
+
+namespace fs = std::filesystem;
+
+double median_of(std::vector<double> v) {
+  if (v.empty())
+    return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double interquartile_mean(std::vector<double> v) {
+  if (v.empty())
+    return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t cut = v.size() / 4;
+  const auto first = v.begin() + static_cast<std::ptrdiff_t>(cut);
+  const auto last = v.end() - static_cast<std::ptrdiff_t>(cut);
+  return std::accumulate(first, last, 0.0) / static_cast<double>(last - first);
+}
+
+double mean_of(const std::vector<double>& v) {
+  if (v.empty())
+    return std::numeric_limits<double>::quiet_NaN();
+  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+double statistic(Statistic s, std::vector<double> values) {
+  switch (s) {
+    case Statistic::median:
+      return median_of(std::move(values));
+    case Statistic::iqm:
+      return interquartile_mean(std::move(values));
+    case Statistic::mean:
+      return mean_of(values);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata, Statistic s,
+                              int resamples, std::uint64_t seed, double confidence) {
+  std::size_t total = 0;
+  for (const auto& stratum : strata)
+    total += stratum.size();
+  if (total == 0 || resamples < 1) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    return {nan, nan};
+  }
+  Rng rng = Rng::derive(seed, "report-bootstrap");
+  std::vector<double> sample(total), stats(static_cast<std::size_t>(resamples));
+  for (double& out : stats) {
+    std::size_t k = 0;
+    for (const auto& stratum : strata) {
+      for (std::size_t i = 0; i < stratum.size(); ++i)
+        sample[k++] = stratum[rng.below(stratum.size())];
+    }
+    out = statistic(s, sample);
+  }
+  std::sort(stats.begin(), stats.end());
+  // Percentiles by the nearest rank below (no interpolation): a value some resample produced.
+  const auto at = [&](double q) {
+    const double pos = q * static_cast<double>(stats.size() - 1);
+    return stats[static_cast<std::size_t>(
+        std::clamp(std::floor(pos + 1e-9), 0.0, static_cast<double>(stats.size() - 1)))];
+  };
+  const double tail = (1.0 - confidence) / 2.0;
+  return {at(tail), at(1.0 - tail)};
+}
+
+namespace {
+
+std::optional<ConfigNode> read_json_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    return std::nullopt;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    return parse_yaml(text, file.string());
+  } catch (const std::exception& e) {
+    throw Error(file.string() + ": unreadable: " + e.what());
+  }
+}
+
+}  // namespace
+
+std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
+  std::map<std::string, double> out;
+  const auto summary = read_json_file(run_dir / "summary.json");
+  if (!summary)
+    return out;
+  for (const auto& e : summary->entries()) {
+    if (!e.value.is_scalar())
+      continue;
+    if (const auto v = parse_number(e.value); v && std::isfinite(*v))
+      out[e.key] = *v;
+  }
+  // Steps to 80% of the final evaluation return (over the periodic evaluations).
+  if (const ConfigNode* evals = summary->find("evaluations"); evals && evals->is_sequence()) {
+    const auto final_return = out.find("final_eval_return");
+    if (final_return != out.end()) {
+      for (const auto& e : evals->items()) {
+        const ConfigNode* step = e.find("step");
+        const ConfigNode* ret = e.find("mean_return");
+        if (step == nullptr || ret == nullptr)
+          continue;
+        const auto s = parse_number(*step), r = parse_number(*ret);
+        if (s && r && *r >= 0.8 * final_return->second) {
+          out["steps_to_80"] = *s;
+          break;
+        }
+      }
+    }
+  }
+  if (const auto evals = read_json_file(run_dir / "eval_summary.json"); evals && evals->is_map()) {
+    for (const auto& backend : evals->entries()) {
+      for (const auto& grid : backend.value.entries()) {
+        for (const auto& m : grid.value.entries()) {
+          const auto v = parse_number(m.value);
+          if (!v || !std::isfinite(*v))
+            continue;
+          out[m.key + "@" + backend.key + "/" + grid.key] = *v;
+          if (grid.key == "ood")
+            out[m.key + "@" + backend.key] = *v;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace bcpo
