@@ -52,7 +52,7 @@ class GridResolver {
       auto& registry = registries_[key];
       if (!registry)
         registry = std::make_unique<Registry>(search);
-      resolve_run(root, *registry);
+      resolve_run(root, *registry, &memos_[key]);
       TrainOptions::from_config(root);
       return root;
     } catch (const ConfigError& e) {
@@ -64,6 +64,7 @@ class GridResolver {
 
  private:
   std::map<std::string, std::unique_ptr<Registry>> registries_;
+  std::map<std::string, ResolveMemo> memos_;  // per registry
 };
 
 // Validates one run per cell and gives every run its config fingerprint.
@@ -74,11 +75,10 @@ void validate(Grid& grid) {
     const std::size_t end =
         c + 1 < grid.cell_first_run.size() ? grid.cell_first_run[c + 1] : grid.runs.size();
     ConfigNode resolved = resolver.resolve(grid.runs[first]);
-    for (std::size_t i = first; i < end; ++i) {
-      const Location where = resolved.find("seed")->location();
-      resolved.set("seed", ConfigNode::scalar(std::to_string(grid.runs[i].seed), where), where);
-      grid.runs[i].config_hash = config_fingerprint(resolved);
-    }
+    resolved.erase("seed");  // the runs of a cell differ by their seed only
+    const std::string cell = to_yaml(resolved);
+    for (std::size_t i = first; i < end; ++i)
+      grid.runs[i].config_hash = config_fingerprint(cell, grid.runs[i].seed);
   }
 }
 

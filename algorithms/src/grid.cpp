@@ -116,8 +116,8 @@ std::uint64_t fnv1a(const std::string& text) {
 
 }  // namespace
 
-std::string config_fingerprint(const ConfigNode& resolved) {
-  return fmt::format("{:016x}", fnv1a(to_yaml(resolved)));
+std::string config_fingerprint(const std::string& config_without_seed, std::int64_t seed) {
+  return fmt::format("{:016x}", fnv1a(config_without_seed + "\nseed: " + std::to_string(seed)));
 }
 
 std::vector<std::string> GridRun::train_overrides() const {

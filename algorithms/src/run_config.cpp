@@ -119,11 +119,49 @@ std::vector<fs::path> config_plugin_path(const ConfigNode& root) {
   return out;
 }
 
-RunComponents resolve_run(ConfigNode& root, const Registry& registry) {
+namespace {
+
+// The memoized object for `key`, made by `make` when it is new; without a memo, always made. The
+// memo holds a few objects only (networks are large; grids vary their last axis fastest).
+template <class T, class Make>
+std::shared_ptr<T> memoized(std::map<std::string, std::shared_ptr<T>>* memo, const std::string& key,
+                            Make&& make) {
+  if (memo == nullptr)
+    return make();
+  if (auto it = memo->find(key); it != memo->end())
+    return it->second;
+  if (memo->size() >= 8)
+    memo->clear();
+  return (*memo)[key] = make();
+}
+
+// A validated section's text without its real-valued keys (learning rates, coefficients): what
+// decides an object's shape. Their values were checked against the schema already.
+std::string shape_key(const Registry& registry, PluginKind kind, const ConfigNode& section) {
+  const ConfigNode* name = section.find(Registry::name_key(kind));
+  const PluginRecord* record = name ? registry.try_find(kind, name->text()) : nullptr;
+  if (record == nullptr)
+    return to_yaml(section);
+  ConfigNode copy = section;
+  for (const auto& spec : record->entry.schema.params()) {
+    if (spec.type == ParamType::number)
+      copy.erase(spec.key);
+  }
+  return to_yaml(copy);
+}
+
+}  // namespace
+
+RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMemo* memo) {
   RunComponents run;
   ConfigNode& env_section = *root.find("env");
-  run.env = registry.make_env(env_section, "env");
-  run.eval_env = registry.make_env(env_section, "env");
+  // Validation (and defaults) first: the memo's keys are the validated sections.
+  if (memo != nullptr)
+    registry.resolve(PluginKind::env_backend, env_section, "env");
+  const std::string env_key = memo ? to_yaml(env_section) : std::string();
+  run.env = memoized(memo ? &memo->envs : nullptr, env_key,
+                     [&] { return registry.make_env(env_section, "env"); });
+  run.eval_env = memo ? run.env : registry.make_env(env_section, "env");
   const EnvInfo& info = run.env->info();
 
   ConfigNode* context = root.find("context");
@@ -136,20 +174,37 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry) {
                  Location{"<default>", 0, 0});
   }
   run.context_space = configure_context_space(info.context_space, *context, "context");
-  run.sampler = registry.make_context_sampler(*context, SamplerArgs{run.context_space}, "context");
+  if (memo != nullptr)
+    registry.resolve(PluginKind::context_sampler, *context, "context");
+  const std::string context_key = memo ? env_key + "\n--\n" + to_yaml(*context) : std::string();
+  run.sampler = memoized(memo ? &memo->samplers : nullptr, context_key, [&] {
+    return registry.make_context_sampler(*context, SamplerArgs{run.context_space}, "context");
+  });
 
   const auto seed = static_cast<std::uint64_t>(*parse_integer(*root.find("seed")));
   int latent_dim = 0;
+  std::string encoder_key = context_key;
   if (ConfigNode* encoder = root.find("encoder")) {
     EncoderArgs args{static_cast<int>(info.observation_space.dim()),
                      static_cast<int>(info.action_space.dim()), run.context_space, seed};
-    run.encoder = registry.make_encoder(*encoder, args, "encoder");
+    if (memo != nullptr) {
+      registry.resolve(PluginKind::encoder, *encoder, "encoder");
+      encoder_key += "\n--\n" + shape_key(registry, PluginKind::encoder, *encoder);
+    }
+    run.encoder = memoized(memo ? &memo->encoders : nullptr, encoder_key,
+                           [&] { return registry.make_encoder(*encoder, args, "encoder"); });
     latent_dim = run.encoder->latent_dim();
   }
   if (ConfigNode* agent = root.find("agent")) {
     AgentArgs args{static_cast<int>(info.observation_space.dim()), latent_dim, info.action_space,
                    seed};
-    run.agent = registry.make_agent(*agent, args, "agent");
+    std::string agent_key;
+    if (memo != nullptr) {
+      registry.resolve(PluginKind::agent, *agent, "agent");
+      agent_key = encoder_key + "\n--\n" + shape_key(registry, PluginKind::agent, *agent);
+    }
+    run.agent = memoized(memo ? &memo->agents : nullptr, agent_key,
+                         [&] { return registry.make_agent(*agent, args, "agent"); });
   }
   return run;
 }

@@ -64,8 +64,9 @@ Grid load_grid(const std::filesystem::path& file);
 
 // grid.json: the expanded table. write_grid_json replaces it atomically.
 void write_grid_json(const Grid& grid);
-// A fingerprint of a resolved config's text (FNV-1a, hex).
-std::string config_fingerprint(const ConfigNode& resolved);
+// A fingerprint of a run's resolved config: its text without the seed, and the seed (FNV-1a,
+// hex).
+std::string config_fingerprint(const std::string& config_without_seed, std::int64_t seed);
 
 // Reads <dir>/grid.json back into runs (for run-task and status); a missing or malformed file is
 // an error naming it.

@@ -12,6 +12,7 @@
 //   agent:   {name: sac, ...}
 //   train:   {total_steps: 20000, ...}
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -46,8 +47,22 @@ struct RunComponents {
   std::shared_ptr<Agent> agent;      // null when the config has no agent section
 };
 
+// Objects already built, for validating many configs (bcpo grid): every section is validated
+// against its plugin's schema each time, but an object is built only for a section whose shape
+// is new: its validated text (for encoders and agents without their real-valued keys, whose
+// ranges the schema checked) and, for encoders and agents, its env and context. A few recent
+// objects are kept.
+struct ResolveMemo {
+  std::map<std::string, std::shared_ptr<Env>> envs;
+  std::map<std::string, std::shared_ptr<ContextSampler>> samplers;
+  std::map<std::string, std::shared_ptr<Encoder>> encoders;
+  std::map<std::string, std::shared_ptr<Agent>> agents;
+};
+
 // Validates every plugin section of `root` against its plugin's schema (filling defaults) and
-// builds the components, so that a config that resolves here is one a run accepts.
-RunComponents resolve_run(ConfigNode& root, const Registry& registry);
+// builds the components, so that a config that resolves here is one a run accepts. With a memo,
+// components may be shared with earlier calls (the env and eval_env are then one object): for
+// validation only, never for a run.
+RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMemo* memo = nullptr);
 
 }  // namespace bcpo
