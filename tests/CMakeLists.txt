@@ -95,5 +95,9 @@ add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin
 # Ablation grids: expansion, validation, the local launcher (kills and resumes real runs).
 bcpo_add_test(test_grid SOURCES test_grid.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_grid PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
-add_dependencies(test_grid bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
+add_dependencies(test_grid bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_kl bcpo_plugin_infonce bcpo_plugin_dr bcpo_plugin_oracle)
+if(TARGET bcpo_plugin_mujoco)  # the shipped grids run on it
+  add_dependencies(test_grid bcpo_plugin_mujoco)
+endif()
 bcpo_add_test(test_report SOURCES test_report.cpp LIBRARIES bcpo_algorithms)

@@ -128,6 +128,8 @@ TEST_CASE("every config shipped in configs/ passes bcpo config check") {
       continue;
     if (entry.path().parent_path().filename() == "base")
       continue;  // fragments, not runs
+    if (entry.path().parent_path().filename() == "grids")
+      continue;  // grid files (test_grid checks them)
     INFO(entry.path().string());
     const Result r = run("config check '" + entry.path().string() + "'");
     CHECK(r.exit_code == 0);

@@ -244,3 +244,18 @@ TEST_CASE("grid: a failing run is recorded with its exit code and log, the other
   const auto again = bcpo_cli("grid '" + file.string() + "'");
   CHECK_THAT(again.output, Contains("4 done, 0 to run, 4 failed for good"));
 }
+
+TEST_CASE("every grid shipped in configs/grids passes bcpo grid --dry-run") {
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(BCPO_SOURCE_DIR "/configs/grids")) {
+    if (entry.path().extension() != ".yaml")
+      continue;
+    INFO(entry.path().string());
+    const auto r = bcpo_cli("grid '" + entry.path().string() + "' --dry-run");
+    CHECK(r.exit_code == 0);
+    if (r.exit_code != 0)
+      UNSCOPED_INFO(r.output);
+    ++checked;
+  }
+  CHECK(checked >= 2);
+}
