@@ -69,7 +69,8 @@ void ArchiveWriter::add(const std::string& name, const Matrix<float>& value) {
            static_cast<std::uint64_t>(value.cols()),
            {}};
   r.bytes.resize(value.size() * sizeof(float));
-  std::memcpy(r.bytes.data(), value.data(), r.bytes.size());
+  if (!r.bytes.empty())  // an empty matrix's data() may be null: memcpy(null, ...) is UB
+    std::memcpy(r.bytes.data(), value.data(), r.bytes.size());
   put(name, std::move(r));
 }
 
@@ -79,7 +80,8 @@ void ArchiveWriter::add(const std::string& name, const Matrix<double>& value) {
            static_cast<std::uint64_t>(value.cols()),
            {}};
   r.bytes.resize(value.size() * sizeof(double));
-  std::memcpy(r.bytes.data(), value.data(), r.bytes.size());
+  if (!r.bytes.empty())  // an empty matrix's data() may be null: memcpy(null, ...) is UB
+    std::memcpy(r.bytes.data(), value.data(), r.bytes.size());
   put(name, std::move(r));
 }
 
@@ -226,7 +228,8 @@ void get_matrix(const ArchiveReader& reader, const std::string& name, Matrix<T>&
   (void)reader;
   (void)name;
   (void)type;
-  std::memcpy(out.data(), data + offset, static_cast<std::size_t>(out.size()) * sizeof(T));
+  if (out.size() > 0)  // an empty matrix's data() may be null
+    std::memcpy(out.data(), data + offset, static_cast<std::size_t>(out.size()) * sizeof(T));
 }
 }  // namespace
 
