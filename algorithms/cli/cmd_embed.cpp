@@ -67,7 +67,11 @@ int run_embed(const GridRunOptions& o) {
     for (std::size_t e = 0; e < episode_seeds.size(); ++e) {
       // A window encoder's z is final once its window is full (or the episode ended first);
       // a window-free one's is known at the start.
-      runner.run(point.context, episode_seeds[e], /*until_window_full=*/true);
+      try {
+        runner.run(point.context, episode_seeds[e], /*until_window_full=*/true);
+      } catch (...) {
+        rethrow_as_core_error();  // while the plugins that may have thrown are loaded
+      }
       for (double v : point.context.values)
         text += fmt::format("{:.6g},", v);
       text += fmt::format("{},{}", point.in_train ? 1 : 0, e);

@@ -123,8 +123,13 @@ int run_eval(const EvalOptions& o) {
         p.in_train = false;
     }
   }
-  const GridSummary summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space,
-                                            grid, o.episodes, o.seed);
+  GridSummary summary;
+  try {
+    summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space, grid,
+                            o.episodes, o.seed);
+  } catch (...) {
+    rethrow_as_core_error();  // while the plugins that may have thrown are loaded
+  }
   const std::filesystem::path csv =
       dir / (backend == trained.backend ? std::string("eval.csv") : "eval_" + backend + ".csv");
   write_eval_csv(csv, space, summary, backend);
