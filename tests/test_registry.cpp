@@ -4,6 +4,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
 
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
@@ -175,4 +180,28 @@ TEST_CASE("BCPO_PLUGIN_PATH comes first in the default search path") {
   CHECK(dirs[0].origin == "BCPO_PLUGIN_PATH");
   CHECK(dirs[2].path == "/tmp/from_config");
   CHECK(dirs[3].origin == "build tree");  // this test binary is not installed
+}
+
+TEST_CASE("a truncated or non-ELF plugin file is refused before dlopen, not a SIGBUS") {
+  // Half of a real plugin (an interrupted copy): mapping its segments would touch pages past
+  // the end of the file.
+  const fs::path dir = fs::temp_directory_path() / ("bcpo_truncated_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path whole = kBuilt / "bcpo_uniform.so";
+  const auto size = fs::file_size(whole);
+  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::uintmax_t>>{
+           {"bcpo_half.so", size / 2}, {"bcpo_header_only.so", 200}, {"bcpo_tiny.so", 10}}) {
+    std::ifstream in(whole, std::ios::binary);
+    std::string data(bytes, '\0');
+    in.read(data.data(), static_cast<std::streamsize>(bytes));
+    std::ofstream(dir / name, std::ios::binary) << data;
+  }
+  std::ofstream(dir / "bcpo_text.so") << std::string(100, '#') << " not a library at all\n";
+  const std::string msg = plugin_error({{dir, "test"}});
+  CHECK_THAT(msg, Contains("bcpo_half.so") && Contains("is truncated"));
+  CHECK_THAT(msg, Contains("bcpo_header_only.so") && Contains("truncated or damaged"));
+  CHECK_THAT(msg, Contains("bcpo_tiny.so") && Contains("too short for an ELF header"));
+  CHECK_THAT(msg, Contains("bcpo_text.so") && Contains("no ELF header"));
+  fs::remove_all(dir);
 }

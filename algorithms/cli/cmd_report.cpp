@@ -44,7 +44,9 @@ std::string key_value(const GridRun& run, const std::string& key) {
 }
 
 std::string number(double x) {
-  return std::isfinite(x) ? fmt::format("{:.4g}", x) : std::string("n/a");
+  if (!std::isfinite(x))
+    return "n/a";
+  return std::abs(x) >= 1000 ? fmt::format("{:.0f}", x) : fmt::format("{:.4g}", x);
 }
 
 int report(const ReportArgs& a) {
@@ -106,8 +108,9 @@ int report(const ReportArgs& a) {
       "`bcpo report {}{}`: {} runs in {} groups (by {}); each value with its 95% stratified "
       "bootstrap confidence interval ({} resamples, seed {}; runs resampled within each grid "
       "cell).\n",
-      dir.string(), a.by.empty() ? "" : " --by ...", grid.runs.size(), group_order.size(),
-      fmt::format("{}", fmt::join(by, ", ")), a.resamples, a.seed);
+      dir.string(), a.by.empty() ? "" : fmt::format(" --by {}", fmt::join(a.by, ",")),
+      grid.runs.size(), group_order.size(), fmt::format("{}", fmt::join(by, ", ")), a.resamples,
+      a.seed);
   for (const auto& m : a.metrics) {
     md += fmt::format(
         "\n## {}\n\n| group | runs | median [95% CI] | IQM [95% CI] | mean [95% CI] |\n"

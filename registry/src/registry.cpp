@@ -1,7 +1,11 @@
 #include "bcpo/registry.hpp"
 
+#include <elf.h>
+
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -50,8 +54,54 @@ bool factory_matches(const PluginEntry& e) {
   return false;
 }
 
+// dlopen maps a library's segments as they are declared: a file cut short (a copy that did
+// not finish, a full disk) maps pages past its end, and touching them kills the process with
+// SIGBUS. So the ELF header, the program headers and every loaded segment must lie inside the
+// file before it is loaded. A problem is thrown as a string, like load_library's.
+void check_elf_file(const fs::path& file) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec)
+    throw std::string("cannot be read: ") + ec.message();
+  std::ifstream in(file, std::ios::binary);
+  Elf64_Ehdr header{};
+  if (!in || size < sizeof(header) || !in.read(reinterpret_cast<char*>(&header), sizeof(header))) {
+    throw std::string("is not a shared library (") + std::to_string(size) +
+        " bytes: too short for an ELF header)";
+  }
+  if (std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0)
+    throw std::string("is not a shared library (no ELF header)");
+  if (header.e_ident[EI_CLASS] != ELFCLASS64)
+    throw std::string("is not a 64-bit ELF library");
+  const auto inside = [size](std::uint64_t offset, std::uint64_t bytes) {
+    return offset <= size && bytes <= size - offset;
+  };
+  const std::uint64_t ph_bytes = std::uint64_t{header.e_phnum} * header.e_phentsize;
+  const std::uint64_t sh_bytes = std::uint64_t{header.e_shnum} * header.e_shentsize;
+  if (!inside(header.e_phoff, ph_bytes) || !inside(header.e_shoff, sh_bytes) ||
+      (header.e_phnum > 0 && header.e_phentsize != sizeof(Elf64_Phdr))) {
+    throw "is truncated or damaged: its ELF tables end past the file's " + std::to_string(size) +
+        " bytes (an interrupted copy?)";
+  }
+  std::vector<Elf64_Phdr> segments(header.e_phnum);
+  in.seekg(static_cast<std::streamoff>(header.e_phoff));
+  if (header.e_phnum > 0 &&
+      !in.read(reinterpret_cast<char*>(segments.data()),
+               static_cast<std::streamsize>(segments.size() * sizeof(Elf64_Phdr)))) {
+    throw std::string("is truncated or damaged: its program headers cannot be read");
+  }
+  for (const Elf64_Phdr& segment : segments) {
+    if (segment.p_type == PT_LOAD && !inside(segment.p_offset, segment.p_filesz)) {
+      throw "is truncated: a loadable segment ends at byte " +
+          std::to_string(segment.p_offset + segment.p_filesz) + ", the file has " +
+          std::to_string(size) + " (an interrupted copy?)";
+    }
+  }
+}
+
 // Loads one library and returns its records; a problem is thrown as a string naming the file.
 std::vector<PluginRecord> load_library(const fs::path& file, const fs::path& dir) {
+  check_elf_file(file);
   boost::dll::shared_library library;
   try {
     // rtld_local keeps each plugin's symbols to itself; rtld_now reports missing symbols now
