@@ -126,7 +126,7 @@ TEST_CASE("a file that is not a shared object is refused by name") {
   const std::string msg = plugin_error({{dir, "test"}});
   fs::remove_all(dir);
   CHECK_THAT(msg, Contains("bcpo_garbage.so"));
-  CHECK_THAT(msg, Contains("cannot be loaded"));
+  CHECK_THAT(msg, Contains("is not a shared library"));
 }
 
 TEST_CASE("every problem is reported, not only the first") {
