@@ -2,6 +2,7 @@
 // `bcpo eval` / `bcpo embed` commands on a model folder written with save_run_model.
 #include <catch2/catch.hpp>
 
+#include "csv.hpp"
 #include "run_command.hpp"
 
 #include <sys/wait.h>
@@ -74,16 +75,7 @@ std::string read(const fs::path& p) {
 }
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(p);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream s(line);
-    for (std::string cell; std::getline(s, cell, ',');)
-      cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
+  return bcpo::test::read_csv_rows(p);
 }
 
 fs::path temp_dir(const std::string& name) {

@@ -1,6 +1,8 @@
 // `bcpo train` end to end on short runs: the run folder, determinism, and refusals.
 #include <catch2/catch.hpp>
 
+#include "csv.hpp"
+
 #include "run_command.hpp"
 
 #include <sys/wait.h>
@@ -159,22 +161,10 @@ struct Csv {
 
 Csv read_csv(const fs::path& path) {
   Csv csv;
-  std::ifstream in(path);
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ','))
-      cells.push_back(cell);
-    if (!line.empty() && line.back() == ',')
-      cells.emplace_back();
-    if (first)
-      csv.header = cells;
-    else
-      csv.rows.push_back(cells);
-    first = false;
+  auto rows = bcpo::test::read_csv_rows(path);
+  if (!rows.empty()) {
+    csv.header = rows.front();
+    csv.rows.assign(rows.begin() + 1, rows.end());
   }
   return csv;
 }

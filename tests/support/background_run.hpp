@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "csv.hpp"
 #include "run_command.hpp"
 
 extern char** environ;
@@ -55,23 +56,16 @@ inline bool wait_for_file(const std::filesystem::path& file, pid_t pid) {
 
 // metrics.csv without the wall-clock column (steps_per_second).
 inline std::string metrics_without_timing(const std::filesystem::path& path) {
-  std::stringstream in(read_file(path));
-  std::string line, out;
+  const auto rows = read_csv_rows(path);
   std::size_t timing = std::string::npos;
-  bool header = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ','))
-      cells.push_back(cell);
-    if (header) {
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        if (cells[i] == "steps_per_second")
-          timing = i;
-      }
-      header = false;
+  if (!rows.empty()) {
+    for (std::size_t i = 0; i < rows.front().size(); ++i) {
+      if (rows.front()[i] == "steps_per_second")
+        timing = i;
     }
+  }
+  std::string out;
+  for (const auto& cells : rows) {
     for (std::size_t i = 0; i < cells.size(); ++i) {
       if (i != timing)
         out += cells[i] + ",";

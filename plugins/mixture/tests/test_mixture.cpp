@@ -322,29 +322,15 @@ TEST_CASE("mixture: a train run draws its engines per episode and resumes exactl
                                                  whole.string() + "'");
   INFO(reference.output);
   REQUIRE(reference.exit_code == 0);
-  std::stringstream metrics(bcpo::test::read_file(whole / "metrics.csv"));
-  std::string line;
-  std::getline(metrics, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ','))
-      header.push_back(cell);
-  }
+  const auto rows = bcpo::test::read_csv_rows(whole / "metrics.csv");
+  REQUIRE_FALSE(rows.empty());
+  const auto& header = rows.front();
   const auto column = std::find(header.begin(), header.end(), "context_engine") - header.begin();
   REQUIRE(static_cast<std::size_t>(column) < header.size());
   std::map<std::string, int> counts;
-  int episodes = 0;
-  while (std::getline(metrics, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    for (long i = 0; std::getline(ss, cell, ','); ++i) {
-      if (i == column)
-        ++counts[cell];
-    }
-    ++episodes;
-  }
+  const int episodes = static_cast<int>(rows.size()) - 1;
+  for (std::size_t r = 1; r < rows.size(); ++r)
+    ++counts[rows[r].at(static_cast<std::size_t>(column))];
   CHECK(episodes == 300);
   const double p[] = {0.5, 0.25, 0.25};
   for (int e = 0; e < 3; ++e) {
