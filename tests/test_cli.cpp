@@ -173,4 +173,18 @@ TEST_CASE("an error thrown inside a plugin during training exits 1 with its mess
     const auto first = r.output.find("diverged");
     CHECK(r.output.find("diverged", first + 1) == std::string::npos);
   }
+  // The other paths seen crashing: a policy output made infinite, an env that blows up.
+  const std::string budget = " train.total_steps=1500 train.warmup_steps=1000 --quiet --overwrite";
+  const Result std_max =
+      run("train " BCPO_SOURCE_DIR "/configs/pendulum_sac.yaml agent.log_std_max=1e300" + budget +
+          " --out '" + (dir / "log_std").string() + "'");
+  CHECK(std_max.exit_code == 1);
+  CHECK_THAT(std_max.output, Contains("sac: ") && Contains("became"));
+  if (fs::exists(fs::path(BCPO_TEST_PLUGIN_DIR) / "bcpo_mujoco.so")) {
+    const Result unstable =
+        run("train " BCPO_SOURCE_DIR "/configs/hopper_sac.yaml env.reset_noise_scale=1e300" +
+            budget + " --out '" + (dir / "unstable").string() + "'");
+    CHECK(unstable.exit_code == 1);
+    CHECK_THAT(unstable.output, Contains("mujoco/hopper: the simulation became unstable"));
+  }
 }
