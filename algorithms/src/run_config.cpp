@@ -152,6 +152,17 @@ std::string shape_key(const Registry& registry, PluginKind kind, const ConfigNod
 
 }  // namespace
 
+ConfigNode with_absolute_plugin_path(const ConfigNode& root) {
+  ConfigNode config = root;
+  if (config.find("plugin_path") != nullptr) {
+    ConfigNode paths = ConfigNode::sequence(config.location());
+    for (const auto& p : config_plugin_path(root))
+      paths.push_back(ConfigNode::scalar(fs::absolute(p).string(), config.location()));
+    config.set("plugin_path", paths, config.location());
+  }
+  return config;
+}
+
 RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMemo* memo) {
   RunComponents run;
   ConfigNode& env_section = *root.find("env");

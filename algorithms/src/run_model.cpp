@@ -16,15 +16,9 @@ void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const A
   fs::create_directories(dir, ec);
   if (ec)
     throw Error(dir.string() + ": cannot create: " + ec.message());
-  // plugin_path entries are relative to the file that named them: make them absolute, so the
-  // saved config finds the same plugins from the run folder.
-  ConfigNode config = resolved;
-  if (config.find("plugin_path") != nullptr) {
-    ConfigNode paths = ConfigNode::sequence(config.location());
-    for (const auto& p : config_plugin_path(resolved))
-      paths.push_back(ConfigNode::scalar(fs::absolute(p).string(), config.location()));
-    config.set("plugin_path", paths, config.location());
-  }
+  // plugin_path entries are relative to the file that named them: made absolute, so the saved
+  // config finds the same plugins from the run folder.
+  const ConfigNode config = with_absolute_plugin_path(resolved);
   std::ostringstream agent_state, encoder_state;
   agent.save(agent_state);
   if (encoder != nullptr)

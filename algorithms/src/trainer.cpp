@@ -115,7 +115,9 @@ fs::path prepare_run_dir(const ConfigNode& resolved, const std::optional<fs::pat
 
 Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
                  std::function<void(const std::string&)> log, const Registry* registry)
-    : config_(std::move(resolved)),
+    // Plugin folders absolute: the run folder's config.yaml and checkpoint are read back from
+    // the run folder (resume), where relative entries would point elsewhere.
+    : config_(with_absolute_plugin_path(resolved)),
       run_(std::move(run)),
       dir_(std::move(run_dir)),
       log_(std::move(log)),

@@ -36,6 +36,10 @@ ConfigNode load_run_config(const std::optional<std::filesystem::path>& file,
 
 // The config's plugin_path entries, each relative to the file that named it.
 std::vector<std::filesystem::path> config_plugin_path(const ConfigNode& root);
+// The config with its plugin_path entries made absolute, for the copies a run folder keeps
+// (config.yaml, model/config.yaml): read back from there, relative entries would point into
+// the run folder.
+ConfigNode with_absolute_plugin_path(const ConfigNode& root);
 
 // Everything a run is made of, built and validated.
 struct RunComponents {

@@ -366,3 +366,33 @@ TEST_CASE("mixture: a train run draws its engines per episode and resumes exactl
         bcpo::test::metrics_without_timing(cut / "metrics.csv"));
   CHECK(bcpo::test::read_file(twin / "eval.csv") == bcpo::test::read_file(cut / "eval.csv"));
 }
+
+TEST_CASE("resume finds plugins of a relative plugin_path (the run folder keeps it absolute)") {
+  // The probes live only in a folder the config names relative to itself.
+  const fs::path root = bcpo::test::fresh_temp_dir("mixture", "relative");
+  fs::create_directories(root / "conf" / "myplugins");
+  fs::copy_file(fs::path(BCPO_PROBE_PLUGIN_DIR) / "bcpo_mixture_probe.so",
+                root / "conf" / "myplugins" / "bcpo_mixture_probe.so");
+  const fs::path config = root / "conf" / "run.yaml";
+  std::ofstream(config) << "name: relative\nplugin_path: [myplugins]\n"
+                        << "env: {backend: probe_a}\n"
+                        << "context: {train: {gain: [0.5, 2.0]}}\n"
+                        << "agent: {name: sac, actor_hidden: [16], critic_hidden: [16]}\n"
+                        << "train: {total_steps: 600, warmup_steps: 300, eval_every: 300,"
+                           " eval_episodes: 1, eval_grid_episodes: 1}\n";
+  const std::string exe = "'" BCPO_EXE "' ";
+  const fs::path run = root / "run";
+  // Started from elsewhere than the config's folder, so only the config's own folder can
+  // resolve the relative entry.
+  const auto first = bcpo::test::run_command("cd / && " + exe + "train '" + config.string() +
+                                             "' --quiet --out '" + run.string() + "'");
+  INFO(first.output);
+  REQUIRE(first.exit_code == 0);
+  CHECK_THAT(bcpo::test::read_file(run / "config.yaml"),
+             Contains((root / "conf" / "myplugins").string()));
+  const auto resumed = bcpo::test::run_command("cd / && " + exe + "train --resume '" +
+                                               run.string() + "' train.total_steps=900 --quiet");
+  INFO(resumed.output);
+  CHECK(resumed.exit_code == 0);
+  CHECK_THAT(bcpo::test::read_file(run / "summary.json"), Contains("\"total_steps\": 900"));
+}
