@@ -92,7 +92,7 @@ bench::Figures mixture_bench(const Registry& registry, const EnvBenchOptions& o)
   const std::shared_ptr<Env> mixture = make(registry, o, false);
   const EnvInfo& info = mixture->info();
   const ContextSpace& space = info.context_space;
-  const ContextFeature& engine_feature = space[space.index_of("engine")];
+  const ContextFeature& engine_feature = space[space.index_of(kEngineFeature)];
   std::vector<std::shared_ptr<Env>> parts;
   for (const auto& b : o.backends) {
     EnvBenchOptions single = o;

@@ -61,7 +61,7 @@ int run_eval(const EvalOptions& o) {
   ContextSpace grid_space = space;  // the space the grid is cut from (a pinned engine)
 
   if (!o.backend.empty() && o.backend != trained.backend) {
-    const std::optional<std::size_t> engine = space.find("engine");
+    const std::optional<std::size_t> engine = space.find(kEngineFeature);
     if (engine && space[*engine].categorical()) {
       // A mixture run: the same env, the engine pinned.
       const ContextFeature& feature = space[*engine];
@@ -112,17 +112,9 @@ int run_eval(const EvalOptions& o) {
   }
 
   std::vector<GridPoint> grid = make_context_grid(grid_space, o.grid);
-  // In or out of distribution by the run's own train ranges.
-  for (GridPoint& p : grid) {
-    p.in_train = true;
-    for (std::size_t f = 0; f < space.size(); ++f) {
-      const Range& r = space[f].train;
-      const double v = p.context.values[f];
-      const double tol = 1e-9 * std::max({1.0, std::abs(r.low), std::abs(r.high)});
-      if (v < r.low - tol || v > r.high + tol)
-        p.in_train = false;
-    }
-  }
+  // In or out of distribution by the run's own train ranges (a pinned engine may lie outside).
+  for (GridPoint& p : grid)
+    p.in_train = in_train_range(space, p.context);
   GridSummary summary;
   try {
     summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space, grid,

@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <string_view>
 
 #include <fmt/format.h>
@@ -91,6 +92,8 @@ std::vector<double> parse_scale_grid(const std::string& grid) {
   return scales;
 }
 
+}  // namespace
+
 bool in_train_range(const ContextSpace& space, const Context& context) {
   for (std::size_t f = 0; f < space.size(); ++f) {
     if (!contains_tolerant(space[f].train, context.values[f]))
@@ -98,8 +101,6 @@ bool in_train_range(const ContextSpace& space, const Context& context) {
   }
   return true;
 }
-
-}  // namespace
 
 std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::string& grid) {
   // Each feature's list of values.
@@ -270,7 +271,7 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
 
 std::string point_backend(const ContextSpace& space, const Context& context,
                           const std::string& backend) {
-  if (const auto engine = space.find("engine"); engine && space[*engine].categorical())
+  if (const auto engine = space.find(kEngineFeature); engine && space[*engine].categorical())
     return space[*engine].value_text(context.values[*engine]);
   return backend;
 }
@@ -307,17 +308,18 @@ EvalTable read_eval_table(const std::filesystem::path& file) {
   std::error_code ec;
   if (!std::filesystem::exists(file, ec))
     return table;
-  std::ifstream in(file, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::optional<std::string> text = read_text_file(file);
   const auto fail = [&](const std::string& why) -> EvalTable {
     throw Error(
         fmt::format("{}: {} (not an eval summary written by bcpo; move it away to start "
                     "a new one)",
                     file.string(), why));
   };
+  if (!text)
+    return fail("cannot be read");
   ConfigNode root;
   try {
-    root = parse_yaml(text, file.string());
+    root = parse_yaml(*text, file.string());
   } catch (const std::exception& e) {
     return fail(e.what());
   }

@@ -128,11 +128,10 @@ std::vector<std::string> GridRun::train_overrides() const {
 
 Grid load_grid(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec))
-    throw ConfigError(file.string() + ": grid file not found");
-  std::ifstream in(file, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ConfigNode root = parse_yaml(text, file.string());
+  const std::optional<std::string> text = read_text_file(file);
+  if (!text)
+    throw ConfigError(file.string() + ": grid file not found (or not a readable file)");
+  ConfigNode root = parse_yaml(*text, file.string());
   validate_section(root, "", grid_schema(), "grid file");
   const ConfigSection cfg(root, "");
   Grid grid;
@@ -143,7 +142,6 @@ Grid load_grid(const fs::path& file) {
                                          : fs::path("runs") / "grids" / grid.name);
 
   if (const ConfigNode* launcher = root.find("launcher")) {
-    grid.launcher.section = *launcher;
     const ConfigNode* name = launcher->find("name");
     grid.launcher.name = name != nullptr ? name->text() : "local";
     if (grid.launcher.name != "local" && grid.launcher.name != "slurm") {
@@ -322,18 +320,17 @@ void write_grid_json(const Grid& grid) {
 
 Grid read_grid_json(const fs::path& dir) {
   const fs::path file = dir / "grid.json";
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
+  const std::optional<std::string> text = read_text_file(file);
+  if (!text) {
     throw Error(file.string() + ": missing; is " + dir.string() +
                 " the output folder of a `bcpo grid` run?");
   }
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto fail = [&](const std::string& why) -> Grid {
     throw Error(file.string() + ": " + why + " (not a grid table written by bcpo grid)");
   };
   ConfigNode root;
   try {
-    root = parse_yaml(text, file.string());
+    root = parse_yaml(*text, file.string());
   } catch (const std::exception& e) {
     return fail(e.what());
   }
@@ -404,10 +401,7 @@ RunStatus run_status(const GridRun& run) {
   const fs::path record = run.folder / "grid_run.json";
   if (fs::exists(record, ec)) {
     try {
-      std::ifstream in(record, std::ios::binary);
-      const std::string text((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-      const ConfigNode root = parse_yaml(text, record.string());
+      const ConfigNode root = parse_yaml(read_text_file(record).value_or(""), record.string());
       if (const ConfigNode* n = root.find("attempts"))
         s.attempts = static_cast<int>(parse_integer(*n).value_or(0));
       if (const ConfigNode* n = root.find("exit_code"))

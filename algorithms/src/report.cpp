@@ -9,6 +9,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/rng.hpp"
 
 namespace bcpo {
@@ -84,12 +85,11 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata, St
 namespace {
 
 std::optional<ConfigNode> read_json_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in)
+  const std::optional<std::string> text = read_text_file(file);
+  if (!text)
     return std::nullopt;
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    return parse_yaml(text, file.string());
+    return parse_yaml(*text, file.string());
   } catch (const std::exception& e) {
     throw Error(file.string() + ": unreadable: " + e.what());
   }

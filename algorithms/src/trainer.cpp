@@ -369,10 +369,12 @@ int Trainer::context_bin(const Context& context) const {
     const std::size_t i = active_features_[k];
     const int bins = bins_of_feature_[k];
     const Range& r = run_.context_space[i].train;
-    // A categorical's categories in its train range are consecutive indices from r.low.
-    const double u = run_.context_space[i].categorical() ? (context.values[i] - r.low + 0.5) / bins
-                                                         : (context.values[i] - r.low) / r.width();
-    const int bin = std::clamp(static_cast<int>(std::floor(u * bins)), 0, bins - 1);
+    // A categorical's categories in its train range are the consecutive indices from r.low.
+    const double offset = context.values[i] - r.low;
+    const int raw = run_.context_space[i].categorical()
+                        ? static_cast<int>(offset)
+                        : static_cast<int>(std::floor(offset / r.width() * bins));
+    const int bin = std::clamp(raw, 0, bins - 1);
     cell = cell * bins + bin;
   }
   return cell;

@@ -1,7 +1,9 @@
 #include "bcpo/context.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "bcpo/context_sampler.hpp"
 #include "bcpo/error.hpp"
@@ -71,17 +73,35 @@ std::vector<int> ContextFeature::categories_in(const Range& range) const {
   return out;
 }
 
+namespace {
+
+// The first and last category index inside a categorical's train range (its bounds are indices:
+// the constructor checks it), and the weight of one category (1 without weights).
+std::pair<int, int> train_categories(const ContextFeature& f) {
+  const int last = static_cast<int>(f.categories.size()) - 1;
+  return {std::max(0, static_cast<int>(f.train.low)),
+          std::min(last, static_cast<int>(f.train.high))};
+}
+
+double weight_of(const ContextFeature& f, int i) {
+  return f.category_weights.empty() ? 1.0 : f.category_weights[static_cast<std::size_t>(i)];
+}
+
+double train_weight(const ContextFeature& f) {
+  const auto [first, last] = train_categories(f);
+  double total = 0;
+  for (int i = first; i <= last; ++i)
+    total += weight_of(f, i);
+  return total;
+}
+
+}  // namespace
+
 double ContextFeature::category_probability(double value) const {
   if (!categorical() || !is_index(value) || !train.contains(value) || value < 0 ||
       value >= static_cast<double>(categories.size()))
     return 0.0;
-  const std::vector<int> members = categories_in(train);
-  if (category_weights.empty())
-    return 1.0 / static_cast<double>(members.size());
-  double total = 0;
-  for (int i : members)
-    total += category_weights[static_cast<std::size_t>(i)];
-  return category_weights[static_cast<std::size_t>(value)] / total;
+  return weight_of(*this, static_cast<int>(value)) / train_weight(*this);
 }
 
 std::optional<int> ContextFeature::category_index(std::string_view name) const {
@@ -202,22 +222,22 @@ std::string ContextSpace::format(const Context& context) const {
 }
 
 double draw_category(const ContextFeature& feature, Rng& rng) {
-  const std::vector<int> members = feature.categories_in(feature.train);
-  if (members.empty())
+  const auto [first, last] = train_categories(feature);
+  if (!feature.categorical() || first > last)
     throw ContextError("context feature '" + feature.name + "' has no category to draw");
-  const double u = rng.uniform();
+  // Inverse CDF over the weights; rounding past the end falls on the last category with weight.
+  const double target = rng.uniform() * train_weight(feature);
   double acc = 0;
-  for (int i : members) {
-    acc += feature.category_probability(i);
-    if (u < acc)
-      return i;
+  int chosen = first;
+  for (int i = first; i <= last; ++i) {
+    if (weight_of(feature, i) <= 0)
+      continue;
+    chosen = i;
+    acc += weight_of(feature, i);
+    if (target < acc)
+      break;
   }
-  // Rounding past the end: the last category with weight.
-  for (auto it = members.rbegin(); it != members.rend(); ++it) {
-    if (feature.category_probability(*it) > 0)
-      return *it;
-  }
-  return members.back();
+  return chosen;
 }
 
 }  // namespace bcpo

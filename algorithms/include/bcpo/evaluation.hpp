@@ -52,6 +52,9 @@ struct GridPoint {
   bool in_train = false;
 };
 
+// Whether every feature of `context` lies inside `space`'s train ranges (to rounding).
+bool in_train_range(const ContextSpace& space, const Context& context);
+
 // Throws bcpo::Error naming the grid text when it is malformed or yields no point, or a point
 // outside a feature's valid range.
 std::vector<GridPoint> make_context_grid(const ContextSpace& space, const std::string& grid);

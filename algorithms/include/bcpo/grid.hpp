@@ -31,7 +31,6 @@ namespace bcpo {
 struct GridLauncher {
   std::string name = "local";  // local | slurm
   int jobs = 0;                // local: parallel runs (0: the number of cores)
-  ConfigNode section;          // the whole launcher section, for launchers with more keys
 };
 
 struct GridRun {

@@ -18,6 +18,10 @@
 
 namespace bcpo {
 
+// The name of the categorical feature that says which physics engine simulates an episode (the
+// mixture backend declares it; evaluation names each grid point's engine by it).
+inline constexpr const char* kEngineFeature = "engine";
+
 struct Range {
   double low = 0.0;
   double high = 0.0;

@@ -1,6 +1,7 @@
 #pragma once
-// Small output helpers shared by the archives, the trainer and the program.
+// Small file helpers shared by the archives, the trainer and the program.
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -12,6 +13,10 @@ namespace bcpo {
 // over `path`: a crash leaves the old file or the new one, never half of one. Throws bcpo::Error
 // naming the file and the reason; the temporary file is removed on failure.
 BCPO_API void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+// The whole of a regular file; nullopt when it is missing or cannot be read (a folder, no
+// permission).
+BCPO_API std::optional<std::string> read_text_file(const std::filesystem::path& path);
 
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);

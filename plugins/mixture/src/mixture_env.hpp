@@ -14,8 +14,6 @@
 
 namespace bcpo::plugins {
 
-inline constexpr const char* kEngineFeature = "engine";
-
 class MixtureEnv final : public Env {
  public:
   // `parts` simulate the same task with identical spaces and context features (checked by
