@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 
 #include "bcpo/env.hpp"
+#include "message_of.hpp"
 
 namespace bcpo::test {
 
@@ -80,6 +81,41 @@ inline void check_seeding(Env& a, Env& b, int steps = 80) {
   CHECK(rollout(a, steps) == ta);
   b.seed(12);
   CHECK_FALSE(rollout(b, steps).observations.front() == ta.observations.front());
+}
+
+// The step contract every engine backend keeps (env.hpp), checked on `env` (fresh, not reset)
+// and `wild` (made with a reset noise that blows the simulation up): a step before the first
+// reset, an action of the wrong size and one with a NaN at `nan_index` are errors naming
+// "<backend>/<task>"; the unstable simulation ends with an error naming it and the context, and
+// a step after that is refused. Returns the instability message for engine-specific checks.
+inline std::string check_step_contract(Env& env, Env& wild, std::size_t nan_index) {
+  using Catch::Matchers::Contains;
+  const std::string name = env.info().backend + "/" + env.info().task;
+  const std::size_t dim = env.info().action_space.dim();
+  StepResult r;
+  std::vector<float> a(dim, 0.0f);
+  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
+             Contains("before the first reset"));
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  CHECK_THAT(message_of<std::exception>([&] { env.step(std::vector<float>(dim - 1, 0.0f), r); }),
+             Contains("action has " + std::to_string(dim - 1) + " values"));
+  a[nan_index] = std::nanf("");
+  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
+             Contains(name + ": action[" + std::to_string(nan_index) + "] is NaN"));
+
+  const std::string wild_name = wild.info().backend + "/" + wild.info().task;
+  const std::vector<float> zeros(wild.info().action_space.dim(), 0.0f);
+  wild.reset(obs);
+  const std::string message = message_of<std::exception>([&] {
+    for (int i = 0; i < 20; ++i)
+      wild.step(zeros, r);
+  });
+  CHECK_THAT(message, Contains(wild_name + ": the simulation became unstable"));
+  CHECK_THAT(message, Contains("kappa"));
+  CHECK_THAT(message_of<std::exception>([&] { wild.step(zeros, r); }),
+             Contains("after the episode ended"));
+  return message;
 }
 
 }  // namespace bcpo::test

@@ -230,27 +230,13 @@ TEST_CASE("box2d: rewards and termination follow the task rules on Box2D's state
 
 TEST_CASE("box2d: the step contract and bad input", "[box2d]") {
   Box2dEnv env = make("walker2d");
-  bcpo::StepResult r;
-  std::vector<float> a(6, 0.0f);
-  CHECK_THAT(message_of<bcpo::Error>([&] { env.step(a, r); }), Contains("before the first reset"));
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  a[1] = std::nanf("");
-  CHECK_THAT(message_of<bcpo::Error>([&] { env.step(a, r); }),
-             Contains("box2d/walker2d: action[1] is NaN"));
+  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e30\n");
+  bcpo::test::check_step_contract(env, *wild, 1);
   CHECK_THAT(message_of<bcpo::ConfigError>([] { make_with("hopper", "velocity_iterations: 0\n"); }),
              Contains("test.yaml:2"));
   CHECK_THAT(
       message_of<bcpo::ConfigError>([] { make_with("hopper", "position_iterations: -3\n"); }),
       Contains("position_iterations"));
-  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e30\n");
-  wild->reset(obs);
-  const std::string message = message_of<bcpo::Error>([&] {
-    for (int i = 0; i < 20; ++i)
-      wild->step(std::vector<float>(6, 0.0f), r);
-  });
-  CHECK_THAT(message, Contains("box2d/halfcheetah: the simulation became unstable"));
-  CHECK_THAT(message, Contains("kappa"));
 }
 
 TEST_CASE("box2d: the plugin loads through the registry", "[box2d]") {

@@ -252,34 +252,13 @@ TEST_CASE("bullet: rewards and termination follow the task rules on Bullet's sta
 
 TEST_CASE("bullet: the step contract and bad input", "[bullet]") {
   BulletEnv env = make("walker2d");
-  bcpo::StepResult r;
-  std::vector<float> a(6, 0.0f);
-  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
-             Contains("before the first reset"));
-  Eigen::VectorXf obs;
-  env.reset(obs);
-  CHECK_THAT(message_of<std::exception>([&] { env.step(std::vector<float>(5, 0.0f), r); }),
-             Contains("action has 5 values"));
-  a[2] = std::nanf("");
-  CHECK_THAT(message_of<std::exception>([&] { env.step(a, r); }),
-             Contains("bullet/walker2d: action[2] is NaN"));
-
+  // A blown-up simulation ends with the task, the step and the context.
+  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e300\n");
+  CHECK_THAT(bcpo::test::check_step_contract(env, *wild, 2), Contains("at step 1"));
   CHECK_THAT(message_of<std::exception>([] { make_with("hopper", "solver_iterations: 0\n"); }),
              Contains("test.yaml:2"));
   CHECK_THAT(message_of<std::exception>([] { make_with("cartpole", "healthy_reward: 1\n"); }),
              Contains("cartpole has no healthy reward"));
-
-  // A blown-up simulation ends with the task, the step and the context.
-  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e300\n");
-  wild->reset(obs);
-  const std::string message = message_of<std::exception>([&] {
-    for (int i = 0; i < 10; ++i)
-      wild->step(a = std::vector<float>(6, 0.0f), r);
-  });
-  CHECK_THAT(message, Contains("bullet/halfcheetah: the simulation became unstable at step 1"));
-  CHECK_THAT(message, Contains("kappa"));
-  CHECK_THAT(message_of<std::exception>([&] { wild->step(a, r); }),
-             Contains("after the episode ended"));
 }
 
 TEST_CASE("bullet: the plugin loads through the registry", "[bullet]") {

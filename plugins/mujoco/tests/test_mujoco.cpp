@@ -529,14 +529,11 @@ TEST_CASE("mujoco: the same seed gives the same trajectories, another seed anoth
 
 TEST_CASE("mujoco: the step contract", "[mujoco]") {
   MujocoEnv env = make("walker2d");
+  auto wild = make_with("halfcheetah", "reset_noise_scale: 1e300\n");
+  bcpo::test::check_step_contract(env, *wild, 2);
   bcpo::StepResult r;
-  CHECK_THROWS_WITH(env.step(std::vector<float>(6, 0.0f), r), Contains("before the first reset"));
   Eigen::VectorXf obs;
-  env.reset(obs);
-  CHECK_THROWS_WITH(env.step(std::vector<float>(5, 0.0f), r), Contains("5 values"));
   std::vector<float> a(6, 0.0f);
-  a[2] = std::nanf("");
-  CHECK_THROWS_WITH(env.step(a, r), Contains("action[2] is NaN"));
   a[2] = std::numeric_limits<float>::infinity();  // clipped, like any out-of-range value
   CHECK_NOTHROW(env.step(a, r));
   CHECK(env.data()->ctrl[2] == 1.0);
