@@ -9,9 +9,11 @@ add_library(bcpo_algorithms STATIC
   src/contextual_policy.cpp
   src/evaluation.cpp
   src/grid.cpp
+  src/process.cpp
   src/report.cpp
   src/run_config.cpp
   src/run_model.cpp
+  src/slurm.cpp
   src/trainer.cpp
   src/trainer_checkpoint.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
@@ -22,7 +24,7 @@ set_target_properties(bcpo_algorithms PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # One file per subcommand: a new subcommand is a new cli/cmd_<name>.cpp.
 file(GLOB BCPO_CLI_COMMANDS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_*.cpp")
-add_executable(bcpo cli/main.cpp cli/output.cpp ${BCPO_CLI_COMMANDS})
+add_executable(bcpo cli/main.cpp cli/output.cpp cli/grid_slurm.cpp ${BCPO_CLI_COMMANDS})
 target_link_libraries(bcpo PRIVATE bcpo_algorithms bcpo_bench CLI11::CLI11 fmt::fmt bcpo_warnings)
 target_include_directories(bcpo PRIVATE cli)
 set_target_properties(bcpo PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")

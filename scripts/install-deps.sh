@@ -1,7 +1,16 @@
 #!/usr/bin/env bash
 # Installs the Debian packages the project needs. Idempotent: when every package is already
 # installed it does nothing (no apt-get update, no root needed). Works as root or through sudo.
+#   --slurm   also Slurm and munge, for the slurm launcher's test (scripts/test.sh passes it;
+#             scripts/slurm-local.sh runs a private single-node cluster with them)
 set -euo pipefail
+with_slurm=false
+for arg in "$@"; do
+  case $arg in
+    --slurm) with_slurm=true ;;
+    *) echo "install-deps: unknown option '$arg' (known: --slurm)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake pkg-config
@@ -16,6 +25,9 @@ packages=(
   libspdlog-dev libfmt-dev
   python3 python3-matplotlib python3-numpy python3-yaml
 )
+if $with_slurm; then
+  packages+=(slurm-wlm munge)
+fi
 
 missing=()
 for pkg in "${packages[@]}"; do

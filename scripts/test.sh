@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Builds and runs the test suite (README command 2; CI runs this). Long learning checks carry the
-# ctest label `slow` and are left out here: run them with `ctest --test-dir build -L slow`.
+# ctest label `slow` and are left out here: run them with `ctest --test-dir build -L slow`. The
+# slurm launcher's test (label `slurm`) runs here, on a private single-node Slurm it starts.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${BUILD_DIR:-"$root/build"}
+# Slurm and munge for the slurm launcher's test (label `slurm`: it starts its own cluster).
+bash "$root/scripts/install-deps.sh" --slurm
 bash "$root/scripts/build.sh"
 ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" -LE slow "$@"

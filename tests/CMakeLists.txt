@@ -101,3 +101,16 @@ if(TARGET bcpo_plugin_mujoco)  # the shipped grids run on it
   add_dependencies(test_grid bcpo_plugin_mujoco)
 endif()
 bcpo_add_test(test_report SOURCES test_report.cpp LIBRARIES bcpo_algorithms)
+
+# The slurm launcher on a real single-node Slurm (label `slurm`; CI runs it). The test starts and
+# stops the cluster itself; the cleanup fixture stops it again should the test binary crash.
+set(BCPO_SLURM_TEST_DIR "${PROJECT_BINARY_DIR}/slurm-test")
+bcpo_add_test(test_slurm SOURCES test_slurm.cpp LIBRARIES bcpo_algorithms LABELS slurm
+  PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 FIXTURES_REQUIRED slurm_cluster
+  SKIP_REGULAR_EXPRESSION "SKIPPED: ")
+target_compile_definitions(test_slurm PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>"
+  BCPO_SLURM_TEST_DIR="${BCPO_SLURM_TEST_DIR}")
+add_dependencies(test_slurm bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform)
+add_test(NAME slurm_cluster_stop
+  COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh" stop "${BCPO_SLURM_TEST_DIR}")
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS slurm)

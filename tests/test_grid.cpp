@@ -16,8 +16,10 @@
 #include "background_run.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/grid.hpp"
+#include "bcpo/slurm.hpp"
 #include "message_of.hpp"
 #include "run_command.hpp"
+#include "tiny_grid.hpp"
 
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
@@ -39,25 +41,7 @@ bcpo::test::CommandResult bcpo_cli(const std::string& args) {
   return bcpo::test::run_command("'" BCPO_EXE "' " + args);
 }
 
-// Tiny SAC runs on the native CartPole and Pendulum: 2 configs x 2 learning rates x 2 seeds.
-std::string tiny_grid(const fs::path& out, int steps) {
-  return "name: tiny\n"
-         "out: " +
-         out.string() +
-         "\n"
-         "configs: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml, " BCPO_SOURCE_DIR
-         "/configs/pendulum_sac.yaml]\n"
-         "axes:\n  agent.lr: [1e-3, 3e-4]\n"
-         "seeds: [0, 1]\n"
-         "overrides:\n"
-         "  train.total_steps: " +
-         std::to_string(steps) +
-         "\n"
-         "  train.warmup_steps: 200\n  train.eval_every: 500\n  train.eval_episodes: 1\n"
-         "  train.eval_grid_episodes: 1\n  train.checkpoint_every: 200\n"
-         "  agent.actor_hidden: [32, 32]\n  agent.critic_hidden: [32, 32]\n"
-         "launcher: {name: local, jobs: 2}\n";
-}
+using bcpo::test::tiny_grid;
 
 }  // namespace
 
@@ -147,6 +131,110 @@ TEST_CASE("grid --dry-run lists every run and refuses a bad cell before anything
   CHECK(refused.exit_code == 1);
   CHECK_THAT(refused.output, Contains("agent.lr") && Contains("grid cell cartpole_sac__lr=-1"));
   CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("grid: the slurm launcher section is checked key by key, with file and line") {
+  const fs::path dir = temp_dir("slurm_keys");
+  const std::string head = "name: g\nconfigs: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n";
+  const auto message = [&](const std::string& launcher) {
+    const fs::path file = write(dir / "g.yaml", head + "launcher:\n  name: slurm\n" + launcher);
+    return bcpo::test::message_of<std::exception>([&] { bcpo::load_grid(file); });
+  };
+  CHECK_THAT(message("  jobs: 2\n"),
+             Contains("g.yaml:5") && Contains("unknown key 'launcher.jobs'"));
+  CHECK_THAT(message("  time: 4 hours\n"), Contains("g.yaml:5") && Contains("launcher.time"));
+  CHECK_THAT(message("  time: '4:00:00:00'\n"), Contains("expected a Slurm time"));
+  CHECK_THAT(message("  time: '2:00'\n"),
+             Contains("launcher.signal_grace") && Contains("120 s is not shorter"));
+  CHECK_THAT(message("  mem: 4 GB\n"), Contains("launcher.mem"));
+  CHECK_THAT(message("  mem: 4GB\n"), Contains("expected a size such as 4096 or 4G"));
+  CHECK_THAT(message("  partition: \"gpu\\nrm -rf /\"\n"), Contains("launcher.partition"));
+  CHECK_THAT(message("  sbatch: [exclusive]\n"), Contains("one sbatch option starting with '-'"));
+  CHECK_THAT(message("  cpus_per_task: 0\n"), Contains("launcher.cpus_per_task"));
+  CHECK_THAT(message("  program: bin/bcpo\n"), Contains("expected an absolute path"));
+  // The local launcher has keys of its own.
+  const fs::path local = write(dir / "l.yaml", head + "launcher: {name: local, max_parallel: 2}\n");
+  CHECK_THAT(bcpo::test::message_of<std::exception>([&] { bcpo::load_grid(local); }),
+             Contains("unknown key 'launcher.max_parallel'"));
+
+  const fs::path good = write(dir / "ok.yaml", head +
+                                                   "launcher: {name: slurm, time: '1-12:00:00', "
+                                                   "mem: 4G, partition: cpu, max_parallel: 3, "
+                                                   "signal_grace: 300, sbatch: [--exclusive]}\n");
+  const bcpo::Grid grid = bcpo::load_grid(good);
+  CHECK(grid.launcher.slurm.time == "1-12:00:00");
+  CHECK(grid.launcher.slurm.max_parallel == 3);
+  const std::string script = bcpo::slurm::batch_script(grid, "/opt/it's/bcpo");
+  CHECK_THAT(script,
+             Contains("#SBATCH --time=1-12:00:00\n") && Contains("#SBATCH --mem=4G\n") &&
+                 Contains("#SBATCH --partition=cpu\n") &&
+                 Contains("#SBATCH --signal=B:TERM@300\n") && Contains("#SBATCH --requeue\n") &&
+                 Contains("#SBATCH --open-mode=append\n") && Contains("#SBATCH --exclusive\n") &&
+                 Contains("exec '/opt/it'\\''s/bcpo' grid run-task") &&
+                 Contains("--scheduler slurm"));
+  CHECK_THAT(script, !Contains("--account") && !Contains("--qos"));
+}
+
+TEST_CASE("grid: slurm arrays list the runs to submit and split at MaxArraySize") {
+  using bcpo::slurm::split_arrays;
+  CHECK(bcpo::slurm::array_ranges({0, 1, 2, 3, 5, 7, 8, 9}) == "0-3,5,7-9");
+  CHECK(bcpo::slurm::array_ranges({4}) == "4");
+  const auto one = split_arrays({0, 1, 2, 3, 4, 5, 6, 7}, 1001, 2);
+  REQUIRE(one.size() == 1);
+  CHECK(one[0].spec == "0-7%2");
+  // 2500 runs, some done, at MaxArraySize 1000: task ids stay below 1000, offsets add back.
+  std::vector<std::size_t> runs;
+  for (std::size_t i = 0; i < 2500; ++i) {
+    if (i != 3 && i != 1500)
+      runs.push_back(i);
+  }
+  const auto three = split_arrays(runs, 1000, 0);
+  REQUIRE(three.size() == 3);
+  CHECK(three[0].offset == 0);
+  CHECK(three[0].spec == "0-2,4-999");
+  CHECK(three[1].offset == 1000);
+  CHECK(three[1].spec == "0-499,501-999");
+  CHECK(three[2].offset == 2000);
+  CHECK(three[2].spec == "0-499");
+  CHECK(three[0].runs + three[1].runs + three[2].runs == runs.size());
+  // Only the tail left: one array, at its own offset.
+  const auto tail = split_arrays({2498, 2499}, 1000, 4);
+  REQUIRE(tail.size() == 1);
+  CHECK(tail[0].offset == 2000);
+  CHECK(tail[0].spec == "498-499%4");
+
+  // squeue lines map back to runs through the submissions' offsets; other jobs are ignored.
+  const auto queue = bcpo::slurm::parse_squeue(
+      "41|0|RUNNING|None\n41|7|PENDING|JobArrayTaskLimit\n42|3|PENDING|BeginTime\n"
+      "99|1|RUNNING|None\n43|N/A|RUNNING|None\n");
+  REQUIRE(queue.size() == 4);
+  const auto tasks = bcpo::slurm::grid_tasks({{"41", 0, "0-999"}, {"42", 1000, "0-5"}}, queue);
+  REQUIRE(tasks.size() == 3);
+  CHECK(tasks.at(0).state == "RUNNING");
+  CHECK(tasks.at(7).reason == "JobArrayTaskLimit");
+  CHECK(tasks.at(1003).state == "PENDING");
+  CHECK(bcpo::slurm::parse_max_array_size("MaxArraySize            = 1001\nMaxJobCount = 5\n") ==
+        1001);
+}
+
+TEST_CASE("grid: without a reachable scheduler the slurm launcher says so and submits nothing") {
+  const fs::path dir = temp_dir("no_slurm");
+  const fs::path out = dir / "out";
+  const fs::path file = write(
+      dir / "g.yaml", tiny_grid(out, 600, "{name: slurm, max_array_size: 3, max_parallel: 2}"));
+  // The dry run needs no scheduler: it shows the script and the arrays it would submit.
+  const auto dry = bcpo_cli("grid '" + file.string() + "' --dry-run");
+  INFO(dry.output);
+  CHECK(dry.exit_code == 0);
+  CHECK_THAT(dry.output, Contains("#SBATCH --requeue") &&
+                             Contains("would submit: sbatch --array=0-2%2") &&
+                             Contains("grid.sbatch 6   (2 runs)"));
+  const auto r =
+      bcpo::test::run_command("PATH=/nonexistent '" BCPO_EXE "' grid '" + file.string() + "'");
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("cannot reach the scheduler") && Contains("squeue"));
+  CHECK_FALSE(fs::exists(out / "slurm" / "jobs.json"));
 }
 
 TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes exactly") {

@@ -3,8 +3,10 @@
 // run-task` processes at a time). Re-running skips finished runs, resumes interrupted ones from
 // their checkpoints and retries failed ones up to max_retries. Ctrl-C (or SIGTERM) stops the
 // workers at their next episode with a checkpoint.
-// bcpo grid status DIR: each run's state. bcpo grid run-task DIR --index I: one run (what a
-// launcher's worker or a scheduler's array task executes).
+// With launcher slurm, `bcpo grid` submits job arrays instead (grid_slurm.hpp) and returns.
+// bcpo grid status DIR: each run's state (and the scheduler's). bcpo grid cancel DIR: cancels a
+// slurm grid's arrays. bcpo grid run-task DIR --index I: one run (what a launcher's worker or a
+// scheduler's array task executes).
 #include <signal.h>
 #include <spawn.h>
 #include <sys/file.h>
@@ -17,6 +19,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <map>
 #include <memory>
@@ -30,6 +33,7 @@
 #include "bcpo/run_config.hpp"
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
+#include "grid_slurm.hpp"
 #include "train_command.hpp"
 
 extern char** environ;
@@ -274,6 +278,7 @@ struct GridArgs {
   std::string dir;
   std::size_t index = 0;
   long stop_with_parent = 0;  // run-task: the launcher's pid (its death stops this run)
+  std::string scheduler;      // run-task: "slurm" in an array task
 };
 
 int run_grid(const GridArgs& a) {
@@ -299,14 +304,18 @@ int run_grid(const GridArgs& a) {
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
     fmt::print("every run's config is valid (checked in {:.2f} s)\n", seconds);
+    if (grid.launcher.name == "slurm")
+      return submit_slurm(grid, true);
     return 0;
-  }
-  if (grid.launcher.name != "local") {
-    throw Error(fmt::format("{}: launcher '{}' is not available yet; use launcher: {{name: local}}",
-                            grid.file.string(), grid.launcher.name));
   }
   check_unchanged(grid);
   write_grid_json(grid);
+  if (grid.launcher.name == "slurm") {
+    if (a.jobs > 0)
+      throw Error(
+          "--jobs is for the local launcher; the slurm launcher takes launcher.max_parallel");
+    return submit_slurm(grid, false);
+  }
   int jobs = a.jobs > 0 ? a.jobs : grid.launcher.jobs;
   if (jobs <= 0)
     jobs = std::max(1u, std::thread::hardware_concurrency());
@@ -353,10 +362,17 @@ int run_task(const GridArgs& a) {
   ::dup2(fd, STDERR_FILENO);
   ::close(fd);
   const bool resume = fs::exists(run.folder / "checkpoint.bcpo");
-  fmt::print("=== grid {} run {} ({}), {} ===\n", grid.name, run.index, run.cell,
+  const bool slurm = a.scheduler == "slurm";
+  const std::string task = slurm ? current_array_task() : "";
+  std::string where;
+  if (!task.empty()) {
+    const char* restarts = std::getenv("SLURM_RESTART_COUNT");
+    where = fmt::format(", slurm task {} (restart {})", task, restarts ? restarts : "0");
+  }
+  fmt::print("=== grid {} run {} ({}){}, {} ===\n", grid.name, run.index, run.cell, where,
              resume ? "resuming from its checkpoint" : "starting");
   std::fflush(stdout);
-  record_attempt(run, RunState::running, before.attempts, 0, "");
+  record_attempt(run, RunState::running, before.attempts, 0, "", task);
   TrainArgs t;
   if (resume) {
     t.resume = run.folder.string();
@@ -376,38 +392,81 @@ int run_task(const GridArgs& a) {
   std::fflush(stdout);
   std::fflush(stderr);
   if (code == 0) {
-    record_attempt(run, RunState::done, before.attempts, 0, "");
+    record_attempt(run, RunState::done, before.attempts, 0, "", task);
   } else if (code == 128 + SIGTERM || code == 128 + SIGINT) {
-    record_attempt(run, RunState::interrupted, before.attempts, code, "");
+    record_attempt(run, RunState::interrupted, before.attempts, code, "", task);
+    if (slurm)
+      requeue_current_task("stopped by a signal, checkpoint written");
   } else {
-    record_attempt(run, RunState::failed, before.attempts + 1, code, tail_of_file(log, 20));
+    record_attempt(run, RunState::failed, before.attempts + 1, code, tail_of_file(log, 20), task);
+    if (slurm && before.attempts + 1 <= grid.max_retries) {
+      requeue_current_task(fmt::format("failed (exit {}), retry {} of {}", code,
+                                       before.attempts + 1, grid.max_retries));
+    }
   }
+  std::fflush(stdout);
   return code;
 }
 
 int grid_status(const GridArgs& a) {
   const Grid grid = read_grid_json(a.dir);
-  std::map<RunState, int> counts;
+  SchedulerView view;
+  const bool slurm = grid.launcher.name == "slurm";
+  if (slurm)
+    view = query_scheduler(grid.out);
+  // done, running, queued (slurm), interrupted, failed, pending: the folder's word, corrected by
+  // what the scheduler still has of the run.
+  std::map<std::string, int> counts;
   std::string details;
   for (const GridRun& r : grid.runs) {
     const RunStatus s = run_status(r);
-    ++counts[s.state];
-    if (s.state == RunState::failed || s.state == RunState::interrupted) {
-      details += fmt::format("  {} {} (exit {}, failures {})\n", to_string(s.state),
-                             r.folder.string(), s.exit_code, s.attempts);
+    std::string state = to_string(s.state);
+    std::string note;
+    const auto task = view.tasks.find(r.index);
+    if (s.state != RunState::done && task != view.tasks.end()) {
+      state = task->second.state == "PENDING" || task->second.state == "REQUEUED" ? "queued"
+                                                                                  : "running";
+      if (s.state == RunState::failed || s.state == RunState::interrupted)
+        note = fmt::format(" (after an attempt that {})", to_string(s.state));
+    } else if (slurm && view.reachable && s.state == RunState::running) {
+      state = "interrupted";  // its task left the queue without recording an outcome
+      note = " (its Slurm task ended without a checkpoint)";
+    }
+    ++counts[state];
+    if (state == "failed" || state == "interrupted" || !note.empty()) {
+      details += fmt::format("  {} {} (exit {}, failures {}){}\n", state, r.folder.string(),
+                             s.exit_code, s.attempts, note);
     }
   }
-  fmt::print("grid {}: {} runs: {} done, {} running, {} interrupted, {} failed, {} pending\n",
-             grid.name, grid.runs.size(), counts[RunState::done], counts[RunState::running],
-             counts[RunState::interrupted], counts[RunState::failed], counts[RunState::pending]);
+  std::string line = fmt::format("grid {}: {} runs: {} done, {} running", grid.name,
+                                 grid.runs.size(), counts["done"], counts["running"]);
+  if (slurm)
+    line += fmt::format(", {} queued", counts["queued"]);
+  line += fmt::format(", {} interrupted, {} failed, {} pending", counts["interrupted"],
+                      counts["failed"], counts["pending"]);
+  fmt::print("{}\n", line);
+  if (slurm && !view.reachable) {
+    fmt::print("  (the scheduler was not reachable: {}; states from the run folders only)\n",
+               view.problem);
+  }
   std::fwrite(details.data(), 1, details.size(), stdout);
   return 0;
+}
+
+int grid_cancel(const GridArgs& a) {
+  const Grid grid = read_grid_json(a.dir);
+  if (grid.launcher.name != "slurm") {
+    throw Error(a.dir + ": a " + grid.launcher.name +
+                " grid; cancel is for slurm grids (stop a local grid with Ctrl-C)");
+  }
+  return cancel_slurm(grid.out);
 }
 
 const RegisterCommand command{
     "grid",
     "Run an ablation grid (configs x axes x seeds): validate, write grid.json, launch what is "
-    "not done; `grid status DIR` shows each run's state",
+    "not done (local workers, or Slurm job arrays); `grid status DIR` shows each run's state, "
+    "`grid cancel DIR` stops a slurm grid",
     [](CLI::App& app) -> Action {
       auto a = std::make_shared<GridArgs>();
       app.add_option("grid_file", a->file, "Grid file (configs/grids/*.yaml)");
@@ -417,14 +476,22 @@ const RegisterCommand command{
           ->check(CLI::PositiveNumber);
       CLI::App* status = app.add_subcommand("status", "Each run's state in a grid folder");
       status->add_option("dir", a->dir, "The grid's output folder")->required();
+      CLI::App* cancel =
+          app.add_subcommand("cancel", "Cancel a slurm grid's queued and running tasks");
+      cancel->add_option("dir", a->dir, "The grid's output folder")->required();
       CLI::App* task = app.add_subcommand("run-task", "Run one run of a grid folder (for workers)");
       task->add_option("dir", a->dir, "The grid's output folder")->required();
       task->add_option("--index", a->index, "The run's index in grid.json")->required();
       task->add_option("--stop-with-parent", a->stop_with_parent,
                        "Stop (with a checkpoint) when the process with this pid ends");
-      return [a, status, task]() -> int {
+      task->add_option("--scheduler", a->scheduler,
+                       "slurm: an array task (requeues itself when stopped or retried)")
+          ->check(CLI::IsMember({"slurm"}));
+      return [a, status, cancel, task]() -> int {
         if (status->parsed())
           return grid_status(*a);
+        if (cancel->parsed())
+          return grid_cancel(*a);
         if (task->parsed())
           return run_task(*a);
         return run_grid(*a);

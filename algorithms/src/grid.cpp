@@ -114,6 +114,169 @@ std::uint64_t fnv1a(const std::string& text) {
   return h;
 }
 
+ConfigSchema local_launcher_schema() {
+  ConfigSchema s;
+  s.integer("jobs", 0, "parallel runs (0: the number of cores)").at_least(0).at_most(4096);
+  return s;
+}
+
+ConfigSchema slurm_launcher_schema() {
+  ConfigSchema s;
+  s.integer("max_parallel", 0, "tasks of an array running at once (%N; 0: no limit)")
+      .at_least(0)
+      .at_most(1000000);
+  s.string("partition", "", "sbatch --partition (\"\": the cluster's default)");
+  s.string("time", "", "sbatch --time per run, e.g. 04:00:00 or 1-12:00:00");
+  s.integer("cpus_per_task", 1, "sbatch --cpus-per-task").at_least(1).at_most(4096);
+  s.string("mem", "", "sbatch --mem per run, e.g. 4G");
+  s.string("account", "", "sbatch --account");
+  s.string("qos", "", "sbatch --qos");
+  s.integer("signal_grace", 120,
+            "seconds before the time limit at which a run is told to checkpoint (SIGTERM)")
+      .at_least(1)
+      .at_most(86400);
+  s.integer("max_array_size", 0, "task ids per array (0: the cluster's MaxArraySize)")
+      .at_least(0)
+      .at_most(100000000);
+  s.strings("sbatch", {}, "extra #SBATCH options, e.g. [--constraint=avx512]");
+  s.string("program", "", "the bcpo the tasks run (default: this one)");
+  return s;
+}
+
+// Slurm's --time formats: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S.
+// Seconds of a Slurm time that slurm_time_ok accepted (not UNLIMITED).
+long long slurm_time_seconds(const std::string& t) {
+  long long days = 0;
+  std::string rest = t;
+  const auto dash = t.find('-');
+  if (dash != std::string::npos) {
+    days = std::stoll(t.substr(0, dash));
+    rest = t.substr(dash + 1);
+  }
+  std::vector<long long> parts;
+  std::stringstream ss(rest);
+  for (std::string p; std::getline(ss, p, ':');)
+    parts.push_back(std::stoll(p));
+  long long s = 0;
+  if (dash != std::string::npos) {  // D-H, D-H:M, D-H:M:S
+    const long long h = parts.size() > 0 ? parts[0] : 0, m = parts.size() > 1 ? parts[1] : 0,
+                    sec = parts.size() > 2 ? parts[2] : 0;
+    s = ((days * 24 + h) * 60 + m) * 60 + sec;
+  } else if (parts.size() == 1) {  // M
+    s = parts[0] * 60;
+  } else if (parts.size() == 2) {  // M:S
+    s = parts[0] * 60 + parts[1];
+  } else if (parts.size() == 3) {  // H:M:S
+    s = (parts[0] * 60 + parts[1]) * 60 + parts[2];
+  }
+  return s;
+}
+
+bool slurm_time_ok(const std::string& t) {
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t start = i;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9')
+      ++i;
+    return i > start && i - start <= 9;  // and within range of stoll
+  };
+  if (t == "UNLIMITED" || t == "INFINITE")
+    return true;
+  if (!digits())
+    return false;
+  int fields = 1;
+  const bool days = i < t.size() && t[i] == '-';
+  if (days) {
+    ++i;
+    if (!digits())
+      return false;
+  }
+  while (i < t.size() && t[i] == ':') {
+    ++i;
+    if (!digits())
+      return false;
+    ++fields;
+  }
+  return i == t.size() && fields <= 3;
+}
+
+bool slurm_mem_ok(const std::string& m) {
+  std::size_t i = 0;
+  while (i < m.size() && m[i] >= '0' && m[i] <= '9')
+    ++i;
+  if (i == 0)
+    return false;
+  return i == m.size() ||
+         (i + 1 == m.size() && std::string("KMGTkmgt").find(m[i]) != std::string::npos);
+}
+
+bool has_space_or_control(const std::string& s) {
+  return std::any_of(s.begin(), s.end(), [](unsigned char c) {
+    return c <= ' ' || c == 0x7f || c == '\'' || c == '"' || c == '\\';
+  });
+}
+
+GridLauncher read_launcher(ConfigNode& section) {
+  if (!section.is_map()) {
+    throw ConfigError(section.location().str() + ": key 'launcher': expected a map, got " +
+                      section.describe());
+  }
+  GridLauncher launcher;
+  const ConfigNode* name = section.find("name");
+  launcher.name = name != nullptr ? name->text() : "local";
+  if (launcher.name != "local" && launcher.name != "slurm") {
+    throw ConfigError((name ? name->location() : section.location()).str() +
+                      ": key 'launcher.name': unknown launcher '" + launcher.name +
+                      "'; expected local or slurm");
+  }
+  if (launcher.name == "local") {
+    validate_section(section, "launcher", local_launcher_schema(), "the local launcher", {"name"});
+    launcher.jobs = static_cast<int>(ConfigSection(section, "launcher").integer("jobs"));
+    return launcher;
+  }
+  validate_section(section, "launcher", slurm_launcher_schema(), "the slurm launcher", {"name"});
+  const ConfigSection c(section, "launcher");
+  SlurmOptions& o = launcher.slurm;
+  o.max_parallel = static_cast<int>(c.integer("max_parallel"));
+  o.partition = c.string("partition");
+  o.time = c.string("time");
+  o.cpus_per_task = static_cast<int>(c.integer("cpus_per_task"));
+  o.mem = c.string("mem");
+  o.account = c.string("account");
+  o.qos = c.string("qos");
+  o.signal_grace = static_cast<int>(c.integer("signal_grace"));
+  o.max_array_size = static_cast<int>(c.integer("max_array_size"));
+  o.sbatch = c.strings("sbatch");
+  o.program = c.string("program");
+  // The values go into a batch script: nothing that could end a line or a word there.
+  for (const char* key : {"partition", "time", "mem", "account", "qos"}) {
+    if (has_space_or_control(c.string(key)))
+      c.fail(key, "expected one word without spaces or quotes, got '" + c.string(key) + "'");
+  }
+  if (!o.time.empty() && !slurm_time_ok(o.time)) {
+    c.fail("time", "expected a Slurm time (minutes, H:M:S, D-H:M:S), got '" + o.time + "'");
+  }
+  if (!o.time.empty() && o.time != "UNLIMITED" && o.time != "INFINITE" &&
+      o.signal_grace >= slurm_time_seconds(o.time)) {
+    c.fail("signal_grace", fmt::format("{} s is not shorter than the time limit '{}': a run "
+                                       "would be told to stop as it starts",
+                                       o.signal_grace, o.time));
+  }
+  if (!o.mem.empty() && !slurm_mem_ok(o.mem))
+    c.fail("mem", "expected a size such as 4096 or 4G, got '" + o.mem + "'");
+  for (const std::string& line : o.sbatch) {
+    if (line.empty() || line[0] != '-' || line.find_first_of("\n\r") != std::string::npos) {
+      c.fail("sbatch",
+             "each item is one sbatch option starting with '-' (e.g. --exclusive), got '" + line +
+                 "'");
+    }
+  }
+  if (!o.program.empty() && (o.program.find_first_of("\n\r'") != std::string::npos ||
+                             !fs::path(o.program).is_absolute())) {
+    c.fail("program", "expected an absolute path to bcpo, got '" + o.program + "'");
+  }
+  return launcher;
+}
 }  // namespace
 
 std::string config_fingerprint(const std::string& config_without_seed, std::int64_t seed) {
@@ -141,32 +304,8 @@ Grid load_grid(const fs::path& file) {
   grid.out = fs::absolute(cfg.has("out") ? fs::path(cfg.string("out"))
                                          : fs::path("runs") / "grids" / grid.name);
 
-  if (const ConfigNode* launcher = root.find("launcher")) {
-    const ConfigNode* name = launcher->find("name");
-    grid.launcher.name = name != nullptr ? name->text() : "local";
-    if (grid.launcher.name != "local" && grid.launcher.name != "slurm") {
-      throw ConfigError((name ? name->location() : launcher->location()).str() +
-                        ": key 'launcher.name': unknown launcher '" + grid.launcher.name +
-                        "'; expected local or slurm");
-    }
-    if (grid.launcher.name == "local") {
-      for (const auto& e : launcher->entries()) {
-        if (e.key != "name" && e.key != "jobs") {
-          throw ConfigError(e.key_location.str() + ": unknown key 'launcher." + e.key +
-                            "' for the local launcher; valid keys: jobs, name");
-        }
-      }
-      if (const ConfigNode* jobs = launcher->find("jobs")) {
-        const auto n = parse_integer(*jobs);
-        if (!n || *n < 1 || *n > 4096) {
-          throw ConfigError(jobs->location().str() +
-                            ": key 'launcher.jobs': expected an integer in [1, 4096], got " +
-                            jobs->describe());
-        }
-        grid.launcher.jobs = static_cast<int>(*n);
-      }
-    }
-  }
+  if (ConfigNode* launcher = root.find("launcher"))
+    grid.launcher = read_launcher(*launcher);
 
   std::vector<Axis> axes;
   std::set<std::string> varied;
@@ -408,6 +547,8 @@ RunStatus run_status(const GridRun& run) {
         s.exit_code = static_cast<int>(parse_integer(*n).value_or(0));
       if (const ConfigNode* n = root.find("last_lines"))
         s.last_lines = n->text();
+      if (const ConfigNode* n = root.find("job"))
+        s.job = n->text();
       if (const ConfigNode* n = root.find("state")) {
         for (RunState st : {RunState::running, RunState::failed, RunState::interrupted}) {
           if (n->text() == to_string(st))
@@ -430,13 +571,15 @@ RunStatus run_status(const GridRun& run) {
 }
 
 void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
-                    const std::string& last_lines) {
+                    const std::string& last_lines, const std::string& job) {
   std::error_code ec;
   fs::create_directories(run.folder, ec);
   write_file_atomically(
       run.folder / "grid_run.json",
-      fmt::format("{{\"state\": {}, \"attempts\": {}, \"exit_code\": {}, \"last_lines\": {}}}\n",
-                  json_string(to_string(state)), attempts, exit_code, json_string(last_lines)));
+      fmt::format("{{\"state\": {}, \"attempts\": {}, \"exit_code\": {}, \"job\": {}, "
+                  "\"last_lines\": {}}}\n",
+                  json_string(to_string(state)), attempts, exit_code, json_string(job),
+                  json_string(last_lines)));
 }
 
 std::string tail_of_file(const fs::path& file, int lines) {

@@ -13,7 +13,7 @@
 //   seeds: [0, 1, 2]
 //   overrides: {train.eval_grid_episodes: 3}   # every run
 //   max_retries: 1
-//   launcher: {name: local, jobs: 2}
+//   launcher: {name: local, jobs: 2}      # or {name: slurm, time: "04:00:00", ...}
 //
 // Folders: <out>/<config name>[__<axis>=<value>...]/seed<seed>, the axis named by the last part
 // of its key (the whole key where two axes would share it). <out>/grid.json is the expanded
@@ -28,9 +28,21 @@
 
 namespace bcpo {
 
+// The slurm launcher's section: per-task resources and the array's limits (docs/grids.md).
+struct SlurmOptions {
+  int max_parallel = 0;  // tasks of an array running at once (%N); 0: no limit
+  std::string partition, time, mem, account, qos;  // "" leaves Slurm's default
+  int cpus_per_task = 1;
+  int signal_grace = 120;           // --signal=B:TERM@<seconds> before the time limit
+  int max_array_size = 0;           // 0: the cluster's MaxArraySize
+  std::vector<std::string> sbatch;  // extra #SBATCH options, e.g. --constraint=avx512
+  std::string program;              // the bcpo the tasks run; "" : this one
+};
+
 struct GridLauncher {
   std::string name = "local";  // local | slurm
   int jobs = 0;                // local: parallel runs (0: the number of cores)
+  SlurmOptions slurm;
 };
 
 struct GridRun {
@@ -79,13 +91,14 @@ struct RunStatus {
   int attempts = 0;
   int exit_code = 0;
   std::string last_lines;  // the end of the run's log, for a failed one
+  std::string job;         // the scheduler's task that ran the last attempt ("" when local)
 };
 
 // From the run folder (summary.json, checkpoint.bcpo, grid_run.json).
 RunStatus run_status(const GridRun& run);
 // Records an attempt's outcome in <folder>/grid_run.json (atomically).
 void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
-                    const std::string& last_lines);
+                    const std::string& last_lines, const std::string& job = "");
 
 // The last `lines` lines of a text file ("" when it does not exist).
 std::string tail_of_file(const std::filesystem::path& file, int lines);
