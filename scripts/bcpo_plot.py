@@ -13,6 +13,10 @@ Writes into --out (default ./plots), at 120 dpi:
   mi_vs_fano.png        the I(C;Z) estimate against the Fano bound over training
   sim2sim.png           train engine x eval engine, median OOD return per method, from the
                         runs' eval_summary.json (bcpo eval --backend) when they hold 2+ engines
+  performance_profile.png  for the final and the OOD return: the fraction of a group's runs
+                        scoring above each threshold, with a 95% bootstrap band (with 2+ runs)
+--groups FILE (what `bcpo report` passes) gives the groups instead: a JSON file
+{"groups": [{"label": "...", "runs": ["RUN_DIR", ...]}, ...]}, labels kept as they are.
 A figure no run has the data for is skipped with a note. Exit codes: 0 written, 2 bad
 arguments (a folder that is not a run folder), 3 matplotlib missing.
 """
@@ -316,6 +320,22 @@ def subplot_grid(plt, n, width=5.0, height=3.8, max_cols=3):
     return fig, flat[:n]
 
 
+MAX_LEGEND = 12  # more groups than this (a large grid's cells): a note instead of a legend
+
+
+def legend(ax, fontsize="small"):
+    """A legend, unless it would list more than MAX_LEGEND lines (unreadable, and slow to lay
+    out): then a note that report.md/report.csv name the groups."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    if len(handles) <= MAX_LEGEND:
+        ax.legend(fontsize=fontsize)
+    else:
+        ax.text(0.01, 0.99, f"{len(handles)} groups: legend left out (see report.md)",
+                transform=ax.transAxes, va="top", fontsize="x-small", color="0.3")
+
+
 def save(fig, out_dir, name):
     path = os.path.join(out_dir, name)
     fig.tight_layout()
@@ -373,7 +393,7 @@ def plot_learning_curves(np, plt, groups, out_dir, colors):
     ax.set_ylabel("evaluation return" if sources == {"evaluation"} else "return")
     ax.set_title("Learning curves (mean and 95% CI across seeds)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
+    legend(ax)
     return save(fig, out_dir, "learning_curves.png")
 
 
@@ -468,8 +488,7 @@ def plot_ood(np, plt, groups, out_dir, colors):
             title += "\n(" + ", ".join(f"{k}={v:g}" for k, v in fixed_note.items()) + ")"
         ax.set_title(title, fontsize="medium")
         ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize="small")
+        legend(ax)
     if not drawn:
         plt.close(fig)
         print("plot: no run has evaluation returns in eval.csv; skipping ood_vs_context.png")
@@ -552,7 +571,7 @@ def plot_embedding(np, plt, groups, out_dir):
         ax.set_ylabel(ylabel or "")
         ax.set_title(f"{run.label}, {run.seed_label()}", fontsize="medium")
         if np.any(in_train > 0.5) and np.any(~(in_train > 0.5)):
-            ax.legend(fontsize="small")
+            legend(ax)
         ax.grid(True, alpha=0.3)
     return save(fig, out_dir, "embedding.png")
 
@@ -647,19 +666,95 @@ def plot_sim2sim(np, plt, runs, out_dir):
     return save(fig, out_dir, "sim2sim.png")
 
 
+PROFILE_METRICS = [("final_eval_return", "final evaluation return"), ("ood_return", "OOD return")]
+
+
+def plot_profiles(np, plt, groups, out_dir, colors, resamples=500):
+    """Performance profiles (Agarwal et al. 2021): per group, the fraction of runs whose score
+    exceeds tau, for every tau; the band is the 2.5-97.5 percentile over bootstrap resamples of
+    the group's runs (fixed seed)."""
+    panels = []
+    for key, title in PROFILE_METRICS:
+        per_group = []
+        for label, members in groups:
+            scores = [_number(r.summary.get(key)) for r in members]
+            scores = np.array([v for v in scores if v is not None and math.isfinite(v)])
+            if len(scores) > 0:
+                per_group.append((label, scores))
+        if per_group:
+            panels.append((key, title, per_group))
+    if not panels:
+        print("plot: no run has final or OOD returns in summary.json; skipping "
+              "performance_profile.png")
+        return None
+    rng = np.random.default_rng(0)
+    fig, axes = subplot_grid(plt, len(panels), width=6.0)
+    for ax, (key, title, per_group) in zip(axes, panels):
+        everything = np.concatenate([s for _, s in per_group])
+        lo, hi = float(np.min(everything)), float(np.max(everything))
+        pad = 0.02 * (hi - lo) if hi > lo else 1.0
+        taus = np.linspace(lo - pad, hi + pad, 300)
+        for label, scores in per_group:
+            profile = np.mean(scores[None, :] > taus[:, None], axis=1)
+            color = colors[label]
+            ax.step(taus, profile, where="post", color=color, label=f"{label} (n={len(scores)})")
+            if len(scores) > 1:
+                picks = rng.integers(0, len(scores), size=(resamples, len(scores)))
+                boot = np.mean(scores[picks][:, None, :] > taus[None, :, None], axis=2)
+                low, high = np.percentile(boot, [2.5, 97.5], axis=0)
+                ax.fill_between(taus, low, high, step="post", color=color, alpha=0.15,
+                                linewidth=0)
+        ax.set_xlabel(f"{title} threshold tau")
+        ax.set_ylabel("fraction of runs with score > tau")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(f"Performance profile: {title}", fontsize="medium")
+        ax.grid(True, alpha=0.3)
+        legend(ax)
+    return save(fig, out_dir, "performance_profile.png")
+
+
+def read_groups(path):
+    """[(label, [run paths])] from a --groups file."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError) as e:
+        raise UsageError(f"{path}: cannot read the groups file ({e})")
+    groups = data.get("groups") if isinstance(data, dict) else None
+    if not isinstance(groups, list):
+        raise UsageError(f"{path}: expected {{\"groups\": [{{\"label\": ..., \"runs\": [...]}}]}}")
+    out = []
+    for g in groups:
+        if not isinstance(g, dict) or not isinstance(g.get("runs"), list):
+            raise UsageError(f"{path}: a group without a 'runs' list")
+        label = str(g.get("label", ""))
+        runs = [str(r) for r in g["runs"]]
+        for r in runs:
+            if not os.path.isfile(os.path.join(r, "metrics.csv")):
+                raise UsageError(f"{path}: group '{label}': {r} is not a run folder")
+        if runs:
+            out.append((label, runs))
+    return out
+
+
 def main(argv):
     parser = argparse.ArgumentParser(
         prog="bcpo plot",
         description="Write PNG figures (learning curves, OOD return vs context, embedding, "
         "I(C;Z) vs Fano bound) from run folders.",
     )
-    parser.add_argument("runs", nargs="+", metavar="RUN_DIR",
+    parser.add_argument("runs", nargs="*", metavar="RUN_DIR",
                         help="run folders, or folders whose subfolders are run folders")
     parser.add_argument("--out", default="plots", help="output folder (default: ./plots)")
+    parser.add_argument("--groups", help="a JSON file of labelled groups of run folders "
+                        "(written by bcpo report) instead of grouping by config name")
     args = parser.parse_args(argv)
 
     try:
-        paths = find_runs(args.runs)
+        given_groups = read_groups(args.groups) if args.groups else None
+        if (given_groups is None) == (not args.runs):
+            raise UsageError("give run folders, or --groups FILE (not both)")
+        paths = find_runs(args.runs) if args.runs else []
     except UsageError as e:
         print(f"bcpo plot: {e}", file=sys.stderr)
         return 2
@@ -680,11 +775,18 @@ def main(argv):
         return 3
 
     try:
-        runs = [Run(p) for p in paths]
+        if given_groups is not None:
+            groups = [(label, [Run(p) for p in members]) for label, members in given_groups]
+            for label, members in groups:
+                for run in members:
+                    run.label = label
+            runs = [r for _, members in groups for r in members]
+        else:
+            runs = [Run(p) for p in paths]
+            groups = group_runs(runs)
     except OSError as e:
         print(f"bcpo plot: {e}", file=sys.stderr)
         return 2
-    groups = group_runs(runs)
     cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
     colors = {label: cycle[i % len(cycle)] for i, (label, _) in enumerate(groups)}
 
@@ -694,6 +796,7 @@ def main(argv):
     plot_embedding(np, plt, groups, args.out)
     plot_mi(np, plt, groups, args.out)
     plot_sim2sim(np, plt, runs, args.out)
+    plot_profiles(np, plt, groups, args.out, colors)
     return 0
 
 

@@ -31,9 +31,9 @@ die() {
 live_pid() {
   local file=$1 pid state
   [[ -f $file ]] || return 0
-  pid=$(tr -dc 0-9 <"$file")
+  pid=$(tr -dc 0-9 <"$file" 2>/dev/null || true) # the daemon may remove it meanwhile
   [[ -n $pid && -r /proc/$pid/stat ]] || return 0
-  state=$(sed -E 's/^[0-9]+ \(.*\) (.).*/\1/' "/proc/$pid/stat")
+  state=$(sed -E 's/^[0-9]+ \(.*\) (.).*/\1/' "/proc/$pid/stat" 2>/dev/null) || return 0
   [[ $state == Z ]] || echo "$pid"
 }
 

@@ -294,8 +294,18 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
                                 Contains("| cartpole_sac, agent.lr=1e-3 | 2 |") &&
                                 Contains("| pendulum_sac, agent.lr=3e-4 | 2 |"));
   CHECK(fs::exists(out / "report.csv"));
-  CHECK_THAT(bcpo_cli("report '" + out.string() + "' --by config").output,
-             Contains("| pendulum_sac | 4 |"));
+  // Its figures: learning curves and OOD return per cell, performance profiles over runs.
+  for (const char* png : {"learning_curves.png", "ood_vs_context.png", "performance_profile.png"}) {
+    INFO(png);
+    CHECK(fs::file_size(out / "figures" / png) > 1000);
+    CHECK_THAT(report.output, Contains(std::string("](figures/") + png + ")"));
+  }
+  CHECK_THAT(bcpo::test::read_file(out / "figures" / "groups.json"),
+             Contains("\"label\": \"cartpole_sac, agent.lr=1e-3\"") && Contains("seed1"));
+  fs::remove_all(out / "figures");
+  const auto by_config = bcpo_cli("report '" + out.string() + "' --by config --no-figures");
+  CHECK_THAT(by_config.output, Contains("| pendulum_sac | 4 |") && !Contains("## Figures"));
+  CHECK_FALSE(fs::exists(out / "figures"));
 
   // A grid file that would change a started run is refused, naming it.
   std::string changed = tiny_grid(out, 3000);

@@ -114,9 +114,24 @@ check_png() {
   [ "$size" -gt 10000 ] || fail "$file is only $size bytes"
   echo "$log" | grep -qF "$file" || fail "the written path $file was not printed"
 }
-for figure in learning_curves ood_vs_context embedding mi_vs_fano sim2sim; do
+for figure in learning_curves ood_vs_context embedding mi_vs_fano sim2sim performance_profile; do
   check_png "$out/$figure.png"
 done
+
+# --groups (what bcpo report passes): the groups and labels of the file, not the config names.
+printf '{"groups": [{"label": "cell A", "runs": ["%s", "%s"]}, {"label": "cell B", "runs": ["%s"]}]}\n' \
+  "$root/dr/seed1" "$root/dr/seed2" "$root/bcpo_kl/seed1" >"$tmp/groups.json"
+log=$("$exe" plot --groups "$tmp/groups.json" --out "$tmp/grouped" 2>&1) ||
+  fail "bcpo plot --groups: $log"
+check_png "$tmp/grouped/performance_profile.png"
+check_png "$tmp/grouped/learning_curves.png"
+printf '{"groups": [{"label": "x", "runs": ["%s"]}]}\n' "$tmp" >"$tmp/bad_groups.json"
+set +e
+log=$("$exe" plot --groups "$tmp/bad_groups.json" --out "$tmp/none" 2>&1)
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "a group naming a non-run folder exited $rc, not 2"
+echo "$log" | grep -qF "group 'x'" || fail "the error does not name the group: $log"
 
 # CartPole-like: three context features; the grid varies one at a time around the defaults.
 cart="$root/cartpole/seed0"

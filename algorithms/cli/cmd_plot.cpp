@@ -1,7 +1,7 @@
-// bcpo plot RUN_DIR... [--out DIR]: PNG figures from run folders (learning curves, OOD return
-// vs context, the embedding of z, the I(C;Z) estimate against the Fano bound), drawn by
-// scripts/bcpo_plot.py with Debian's python3-matplotlib. This command finds the script and a
-// python3 that imports matplotlib, runs it with the arguments and returns its exit status.
+// bcpo plot RUN_DIR... [--out DIR] (or --groups FILE): PNG figures from run folders (learning
+// curves, OOD return vs context, the embedding of z, the I(C;Z) estimate against the Fano bound),
+// drawn by scripts/bcpo_plot.py with Debian's python3-matplotlib. This command finds the script and
+// a python3 that imports matplotlib, runs it with the arguments and returns its exit status.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -143,10 +143,14 @@ const RegisterCommand command{
     [](CLI::App& app) -> Action {
       auto runs = std::make_shared<std::vector<std::string>>();
       auto out = std::make_shared<std::string>();
-      app.add_option("runs", *runs,
-                     "Run folders (or folders whose subfolders are run folders, one per seed)")
-          ->required();
+      auto groups = std::make_shared<std::string>();
+      auto* runs_option = app.add_option(
+          "runs", *runs, "Run folders (or folders whose subfolders are run folders, one per seed)");
       app.add_option("--out", *out, "Output folder (default ./plots)");
+      app.add_option("--groups", *groups,
+                     "JSON file of labelled groups of run folders (what bcpo report writes), "
+                     "instead of run folders grouped by config name")
+          ->excludes(runs_option);
       return [=]() -> int {
         const fs::path script = find_script();
         const std::optional<std::string> python = find_python();
@@ -158,6 +162,12 @@ const RegisterCommand command{
         if (!out->empty()) {
           args.emplace_back("--out");
           args.push_back(*out);
+        }
+        if (!groups->empty()) {
+          args.emplace_back("--groups");
+          args.push_back(*groups);
+        } else if (runs->empty()) {
+          throw Error("bcpo plot: give run folders, or --groups FILE");
         }
         args.emplace_back("--");  // run folders that start with '-' stay folders
         args.insert(args.end(), runs->begin(), runs->end());

@@ -1,12 +1,14 @@
 // bcpo report GRID_DIR [--by KEYS] [--metric M ...]: per group of runs (default: per grid cell),
 // the median, interquartile mean and mean of each metric with 95% stratified bootstrap
 // confidence intervals (2000 resamples, fixed seed), written to GRID_DIR/report.md and
-// report.csv. Runs that failed or have not finished are listed, never averaged in.
+// report.csv, and its figures (bcpo plot --groups) to GRID_DIR/figures. Runs that failed or have
+// not finished are listed, never averaged in.
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,6 +17,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/grid.hpp"
 #include "bcpo/io.hpp"
+#include "bcpo/process.hpp"
 #include "bcpo/report.hpp"
 #include "command.hpp"
 
@@ -30,7 +33,56 @@ struct ReportArgs {
                                    "steps_to_80", "wall_seconds"};
   int resamples = 2000;
   std::uint64_t seed = 0;
+  bool figures = true;
 };
+
+// Draws the figures of the groups with `bcpo plot --groups` (this program, another process: the
+// plotting script is python). Returns the report's section about them.
+std::string draw_figures(const fs::path& dir, const std::vector<std::string>& group_order,
+                         const std::map<std::string, std::vector<fs::path>>& done_runs) {
+  const fs::path figures = dir / "figures";
+  std::string json = "{\"groups\": [";
+  bool first = true;
+  for (const auto& group : group_order) {
+    const auto it = done_runs.find(group);
+    if (it == done_runs.end() || it->second.empty())
+      continue;
+    json += fmt::format("{}\n  {{\"label\": {}, \"runs\": [", first ? "" : ",", json_string(group));
+    for (std::size_t i = 0; i < it->second.size(); ++i)
+      json += (i ? ", " : "") + json_string(it->second[i].string());
+    json += "]}";
+    first = false;
+  }
+  json += "\n]}\n";
+  if (first)
+    return "\n## Figures\n\nNone: no run has finished.\n";
+  std::error_code ec;
+  fs::create_directories(figures, ec);
+  const fs::path groups_file = figures / "groups.json";
+  write_file_atomically(groups_file, json);
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  const ProcessResult r = run_process(
+      {self.string(), "plot", "--groups", groups_file.string(), "--out", figures.string()});
+  std::string section = "\n## Figures\n\n";
+  if (r.exit_code != 0) {
+    std::string why = r.errors.empty() ? r.output : r.errors;
+    while (!why.empty() && why.back() == '\n')
+      why.pop_back();
+    fmt::print(stderr, "report: figures not drawn (bcpo plot exit {}): {}\n", r.exit_code, why);
+    return section + fmt::format("Not drawn (`bcpo plot` exit {}: {}).\n", r.exit_code, why);
+  }
+  std::stringstream lines(r.output);
+  for (std::string line; std::getline(lines, line);) {
+    const fs::path png(line);
+    if (png.extension() == ".png" && fs::exists(png, ec)) {
+      section +=
+          fmt::format("- [{}](figures/{})\n", png.filename().string(), png.filename().string());
+    } else if (line.rfind("plot: ", 0) == 0) {
+      section += "- " + line.substr(6) + "\n";  // a figure the runs have no data for
+    }
+  }
+  return section;
+}
 
 // The value a run has for a grouping key: the config's file stem, or an axis's value.
 std::string key_value(const GridRun& run, const std::string& key) {
@@ -73,6 +125,7 @@ int report(const ReportArgs& a) {
   std::vector<std::string> group_order;
   std::vector<std::string> excluded;
   std::set<std::string> missing_metric;
+  std::map<std::string, std::vector<fs::path>> done_runs;
   for (const GridRun& run : grid.runs) {
     std::string group;
     for (const auto& k : by)
@@ -89,6 +142,7 @@ int report(const ReportArgs& a) {
       continue;
     }
     ++runs_in_group[group];
+    done_runs[group].push_back(run.folder);
     const auto metrics = read_run_metrics(run.folder);
     for (const auto& m : a.metrics) {
       const auto it = metrics.find(m);
@@ -149,6 +203,8 @@ int report(const ReportArgs& a) {
     md += fmt::format("\nMetrics some finished runs lack (left out for those runs): {}\n",
                       fmt::format("{}", fmt::join(missing_metric, ", ")));
   }
+  if (a.figures)
+    md += draw_figures(dir, group_order, done_runs);
   write_file_atomically(dir / "report.md", md);
   write_file_atomically(dir / "report.csv", csv);
   fmt::print("{}\nreport: {}\nreport_csv: {}\n", md, (dir / "report.md").string(),
@@ -174,6 +230,9 @@ const RegisterCommand command{
           ->check(CLI::PositiveNumber)
           ->capture_default_str();
       app.add_option("--seed", a->seed, "Bootstrap seed")->capture_default_str();
+      app.add_flag("!--no-figures", a->figures,
+                   "Skip the figures (learning curves, OOD vs context, performance profiles in "
+                   "GRID_DIR/figures, drawn by bcpo plot)");
       return [a]() -> int { return report(*a); };
     }};
 
