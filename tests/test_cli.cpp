@@ -188,3 +188,106 @@ TEST_CASE("an error thrown inside a plugin during training exits 1 with its mess
     CHECK_THAT(unstable.output, Contains("mujoco/hopper: the simulation became unstable"));
   }
 }
+
+TEST_CASE("inputs that would take unbounded memory are refused before they are read or built") {
+  // Not a regular file, a file over the 16 MiB cap, and nested YAML aliases (a 400-byte file
+  // expanding to 10^9 values): each an error naming the file, exit 1.
+  const Result device = run("config check /dev/zero");
+  CHECK(device.exit_code == 1);
+  CHECK_THAT(device.output, Contains("/dev/zero: config file is not a regular file"));
+  const fs::path big = write_temp("big.yaml", "");
+  {
+    std::ofstream out(big);
+    const std::string line = "# " + std::string(1022, 'x') + "\n";
+    for (int i = 0; i < 17 * 1024; ++i)
+      out << line;
+  }
+  const Result huge = run("config check '" + big.string() + "'");
+  CHECK(huge.exit_code == 1);
+  CHECK_THAT(huge.output, Contains("is 17.0 MiB; config files are limited to 16 MiB"));
+  std::string laughs = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 8; ++i) {
+    const std::string name = std::string("a").append(std::to_string(i));
+    const std::string prev = std::string("*a").append(std::to_string(i - 1));
+    laughs.append(name).append(": &").append(name).append(" [").append(prev);
+    for (int j = 1; j < 10; ++j)
+      laughs.append(", ").append(prev);
+    laughs.append("]\n");
+  }
+  const Result aliases = run("config check '" + write_temp("laughs.yaml", laughs).string() + "'");
+  CHECK(aliases.exit_code == 1);
+  CHECK_THAT(aliases.output, Contains("laughs.yaml: expands to more than 1000000 values"));
+  // A window longer than an episode, a network over the parameter limit: refused with the key.
+  const Result window = run("config check encoder.window=100000");
+  CHECK(window.exit_code == 1);
+  CHECK_THAT(window.output, Contains("key 'encoder.window': 100000 steps is longer than an "
+                                     "episode of cartpole (env time limit 500 steps)"));
+  const Result wide = run("config check 'agent.actor_hidden=[65536, 65536]'");
+  CHECK(wide.exit_code == 1);
+  CHECK_THAT(wide.output, Contains("agent plugin 'sac'") && Contains("over the limit of 64M"));
+}
+
+TEST_CASE("inputs once accepted silently are refused with what and where") {
+  // A defaults entry that is a folder, or a file without keys.
+  const fs::path empty = write_temp("empty_defaults.yaml", "# nothing\n");
+  const Result folder =
+      run("config check '" + write_temp("with_folder.yaml", "defaults: [/tmp]\n").string() + "'");
+  CHECK(folder.exit_code == 1);
+  CHECK_THAT(folder.output,
+             Contains("with_folder.yaml:1:12: defaults entry '/tmp'") && Contains("is a folder"));
+  const Result no_keys =
+      run("config check '" +
+          write_temp("with_empty.yaml", "defaults: [empty_defaults.yaml]\n").string() + "'");
+  CHECK(no_keys.exit_code == 1);
+  CHECK_THAT(no_keys.output, Contains("defaults file 'empty_defaults.yaml'") &&
+                                 Contains("has no keys") && Contains(empty.string()));
+  // The same key twice on the command line; a run name that is a path.
+  const Result twice = run("config check kappa=1 agent.lr=1e-3 agent.lr=2e-3");
+  CHECK(twice.exit_code == 1);
+  CHECK_THAT(twice.output, Contains("'agent.lr=1e-3' and 'agent.lr=2e-3' both set 'agent.lr'"));
+  const Result escape = run("config check name=../../escape");
+  CHECK(escape.exit_code == 1);
+  CHECK_THAT(escape.output, Contains("key 'name': '../../escape' is not a plain run name"));
+  // config check makes train's cross-key checks.
+  const Result batch = run("config check train.batch_size=5000 train.warmup_steps=100");
+  CHECK(batch.exit_code == 1);
+  CHECK_THAT(batch.output, Contains("raise train.warmup_steps or lower train.batch_size"));
+  // An empty --out is not "no --out".
+  const Result out = run("train train.total_steps=10 --out ''");
+  CHECK(out.exit_code != 0);
+  CHECK_THAT(out.output, Contains("--out: an empty folder name"));
+}
+
+TEST_CASE("a run folder has one writer, and an interrupted run is not trained over") {
+  const fs::path dir =
+      fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid())) / "one_writer";
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  const std::string run_args = "train " BCPO_SOURCE_DIR
+                               "/configs/pendulum_sac.yaml train.total_steps=200000 "
+                               "train.warmup_steps=200 train.checkpoint_every=200 "
+                               "agent.actor_hidden=[32,32] agent.critic_hidden=[32,32] --quiet "
+                               "--out '" +
+                               dir.string() + "'";
+  // A second training into the folder while the first runs: refused, naming the first's pid;
+  // then the first is stopped (SIGTERM: checkpoint, exit 143).
+  const std::string both =
+      "'" BCPO_EXE "' " + run_args + " >'" + dir.string() +
+      ".first' 2>&1 & first=$!; for i in $(seq 500); do [ -s '" + dir.string() +
+      "/checkpoint.bcpo' ] && break; sleep 0.02; done; '" BCPO_EXE "' " + run_args +
+      " --overwrite; echo \"second=$? first_pid=$first\"; kill -TERM $first; wait $first; "
+      "echo \"first=$?\"";
+  const Result r = bcpo::test::run_command("(" + both + ")");
+  INFO(r.output);
+  CHECK_THAT(r.output, Contains("another bcpo (pid ") && Contains("is writing this run folder"));
+  CHECK_THAT(r.output, Contains("second=1") && Contains("first=143"));
+
+  // A folder with only a checkpoint (stopped early) is not trained over without a word.
+  REQUIRE(fs::exists(dir / "checkpoint.bcpo"));
+  fs::remove(dir / "metrics.csv");
+  fs::remove(dir / "config.yaml");
+  const Result again = run(run_args);
+  CHECK(again.exit_code == 1);
+  CHECK_THAT(again.output,
+             Contains("already holds a run (checkpoint.bcpo)") && Contains("bcpo train --resume"));
+}

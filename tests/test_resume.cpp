@@ -57,6 +57,16 @@ const std::string kRun = "train " BCPO_SOURCE_DIR
                          " train.eval_every=1000 train.eval_episodes=2 train.eval_grid_episodes=1"
                          " train.checkpoint_every=400 --quiet";
 
+// kRun with one of its overrides changed (a key is given once on a command line).
+std::string run_with(const std::string& key, const std::string& value) {
+  std::string args = kRun;
+  const auto at = args.find(" " + key + "=");
+  REQUIRE(at != std::string::npos);
+  const auto end = args.find(' ', at + 1);
+  args.replace(at, end - at, " " + key + "=" + value);
+  return args;
+}
+
 void check_same_run(const fs::path& a, const fs::path& b) {
   CHECK(read(a / "model" / "agent.state") == read(b / "model" / "agent.state"));
   CHECK(read(a / "model" / "encoder.state") == read(b / "model" / "encoder.state"));
@@ -93,7 +103,7 @@ TEST_CASE(
 TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exactly") {
   // A long warm-up: the first checkpoints come before the first update, while metrics rows
   // still wait for their header.
-  const std::string long_warmup = kRun + " train.warmup_steps=1500";
+  const std::string long_warmup = run_with("train.warmup_steps", "1500");
   const fs::path whole = temp_dir("whole2"), cut = temp_dir("sigkill");
   REQUIRE(run(long_warmup + " --out '" + whole.string() + "'").exit_code == 0);
   fs::create_directories(cut);
@@ -112,7 +122,7 @@ TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exa
 
 TEST_CASE("resume: damaged checkpoints and checkpoints of another config are refused") {
   const fs::path dir = temp_dir("damaged");
-  const std::string short_run = kRun + " train.total_steps=1200";
+  const std::string short_run = run_with("train.total_steps", "1200");
   REQUIRE(run(short_run + " --out '" + dir.string() + "'").exit_code == 0);
   const fs::path checkpoint = dir / "checkpoint.bcpo";
   const std::string good = read(checkpoint);
@@ -139,9 +149,10 @@ TEST_CASE("resume: damaged checkpoints and checkpoints of another config are ref
   SECTION("another config") {
     // The checkpoint of a run with other network shapes, put into this run's folder.
     const fs::path other = temp_dir("other");
-    REQUIRE(
-        run(short_run + " agent.critic_hidden=[32,32] --out '" + other.string() + "'").exit_code ==
-        0);
+    std::string other_shape = short_run;
+    other_shape.replace(other_shape.find("agent.critic_hidden=[64,64]"), 27,
+                        "agent.critic_hidden=[32,32]");
+    REQUIRE(run(other_shape + " --out '" + other.string() + "'").exit_code == 0);
     fs::copy_file(other / "checkpoint.bcpo", checkpoint, fs::copy_options::overwrite_existing);
     const Result r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
     CHECK(r.exit_code == 1);
@@ -159,7 +170,8 @@ TEST_CASE("resume: damaged checkpoints and checkpoints of another config are ref
 
 TEST_CASE("resume: a finished run is extended with a larger budget") {
   const fs::path dir = temp_dir("extend");
-  REQUIRE(run(kRun + " train.total_steps=1200 --out '" + dir.string() + "'").exit_code == 0);
+  REQUIRE(run(run_with("train.total_steps", "1200") + " --out '" + dir.string() + "'").exit_code ==
+          0);
   const Result r = run("train --resume '" + dir.string() + "' train.total_steps=1600 --quiet");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);

@@ -224,11 +224,13 @@ TEST_CASE(
 
 TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl and beta") {
   const fs::path dir = temp_dir("schedule");
-  const Result r = run("train" + kCartpole +
+  std::string base = kCartpole;  // with 900 steps (an override is given once)
+  base.replace(base.find("train.total_steps=600"), 21, "train.total_steps=900");
+  const Result r = run("train" + base +
                        " encoder.name=kl encoder.hidden=[32,32]"
                        " train.encoder_batch_size=32 train.warmup_episodes=12"
                        " train.encoder_pretrain_steps=7 train.encoder_updates=3"
-                       " train.updates_per_step=2 train.total_steps=900"
+                       " train.updates_per_step=2"
                        " train.beta_start=0.01 train.beta_end=0.5 --out '" +
                        dir.string() + "'");
   INFO(r.output);

@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "bcpo/run_config.hpp"
+#include "bcpo/trainer.hpp"
 #include "command.hpp"
 
 namespace bcpo::cli {
@@ -30,6 +31,7 @@ const RegisterCommand command{
         ConfigNode root = load_run_config(path, all);
         const Registry registry(Registry::default_search_path(config_plugin_path(root)));
         resolve_run(root, registry);
+        TrainOptions::from_config(root);  // the cross-key checks `bcpo train` makes
         fmt::print("{}", to_yaml(root));
         return 0;
       };

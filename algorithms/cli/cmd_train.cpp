@@ -63,6 +63,7 @@ int train(const TrainArgs& a) {
           ? fs::path(a.resume)
           : prepare_run_dir(root, a.out.empty() ? std::nullopt : std::optional<fs::path>(a.out),
                             a.overwrite);
+  const RunDirLock lock(dir);  // one writer per run folder
   // On a terminal, one progress line rewritten in place (events print above it); in a log file
   // (CI, clusters), a plain line every train.log_every_seconds.
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
@@ -133,10 +134,16 @@ const RegisterCommand command{
       auto a = std::make_shared<TrainArgs>();
       app.add_option("config", a->file, "Config file (YAML)");
       app.add_option("overrides", a->overrides, "Dotted overrides such as agent.lr=1e-3");
-      app.add_option("--out", a->out, "Run folder (default runs/<name>/seed<seed>)");
+      const CLI::Validator folder(
+          [](const std::string& value) {
+            return value.empty() ? std::string("an empty folder name; give a folder") : "";
+          },
+          "FOLDER");
+      app.add_option("--out", a->out, "Run folder (default runs/<name>/seed<seed>)")->check(folder);
       app.add_option("--resume", a->resume,
                      "Continue the run in this folder from its checkpoint (only "
-                     "train.total_steps=N may be overridden)");
+                     "train.total_steps=N may be overridden)")
+          ->check(folder);
       app.add_flag("--overwrite", a->overwrite, "Replace a run already in the folder");
       app.add_flag("--quiet", a->quiet, "No progress lines");
       return [a]() -> int { return train(*a); };

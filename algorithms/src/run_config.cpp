@@ -1,5 +1,9 @@
 #include "bcpo/run_config.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <map>
+
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
 
@@ -84,9 +88,29 @@ ConfigNode load_run_config(const std::optional<fs::path>& file,
   ConfigNode root = file ? load_config_file(*file)
                          : load_config_text(embedded_default_config(), "<embedded default config>",
                                             fs::current_path());
-  for (const auto& o : overrides)
+  std::map<std::string, std::string> given;  // dotted key -> the override that set it
+  for (const auto& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    if (const auto [it, inserted] = given.emplace(key, o); !inserted) {
+      throw ConfigError("command-line overrides '" + it->second + "' and '" + o + "' both set '" +
+                        key + "'; give it once");
+    }
     apply_override(root, o);
+  }
   validate_section(root, "", top_level_schema(), "the run config");
+  // The name is a folder under runs/: one plain name, never a path out of it.
+  const ConfigNode& name = *root.find("name");
+  const std::string& text = name.text();
+  const bool plain =
+      !text.empty() && text[0] != '.' && std::all_of(text.begin(), text.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+               c == '+';
+      });
+  if (!plain) {
+    throw ConfigError(name.location().str() + ": key 'name': '" + text +
+                      "' is not a plain run name (letters, digits, '_', '-', '.', '+'; not "
+                      "starting with '.'): runs go to runs/<name>/seed<seed>/");
+  }
   ConfigNode* train = root.find("train");
   if (train == nullptr) {
     train = &root.set("train", ConfigNode::map(Location{"<default>", 0, 0}),
@@ -196,6 +220,18 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
   int latent_dim = 0;
   std::string encoder_key = context_key;
   if (ConfigNode* encoder = root.find("encoder")) {
+    // The encoder reads the first k steps of an episode: a window longer than the env's episodes
+    // reads nothing more, only sizes a network for steps that never come.
+    for (const char* key : {"window", "max_window"}) {
+      const ConfigNode* k = encoder->find(key);
+      const std::optional<std::int64_t> steps = k ? parse_integer(*k) : std::nullopt;
+      if (steps && info.max_steps > 0 && *steps > info.max_steps) {
+        throw ConfigError(k->location().str() + ": key 'encoder." + key +
+                          "': " + std::to_string(*steps) + " steps is longer than an episode of " +
+                          info.task + " (env time limit " + std::to_string(info.max_steps) +
+                          " steps); the encoder reads the first k steps of an episode");
+      }
+    }
     EncoderArgs args{static_cast<int>(info.observation_space.dim()),
                      static_cast<int>(info.action_space.dim()), run.context_space, seed};
     if (memo != nullptr) {

@@ -1,5 +1,12 @@
 #include "bcpo/trainer.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <cmath>
 #include <fstream>
 #include <numeric>
@@ -101,16 +108,52 @@ fs::path prepare_run_dir(const ConfigNode& resolved, const std::optional<fs::pat
     dir =
         fs::path("runs") / resolved.find("name")->text() / ("seed" + resolved.find("seed")->text());
   }
-  if (fs::exists(dir / "metrics.csv") && !overwrite) {
-    throw Error(dir.string() +
-                ": already holds a run (metrics.csv); choose another --out or pass "
-                "--overwrite");
-  }
   std::error_code ec;
+  if (!overwrite) {
+    for (const char* file : {"metrics.csv", "config.yaml", "summary.json", "checkpoint.bcpo"}) {
+      if (fs::exists(dir / file, ec)) {
+        throw Error(fmt::format(
+            "{}: already holds a run ({}); {}choose another --out or pass --overwrite",
+            dir.string(), file,
+            std::string(file) == "checkpoint.bcpo" && !fs::exists(dir / "summary.json", ec)
+                ? fmt::format("continue it with `bcpo train --resume {}`, ", dir.string())
+                : ""));
+      }
+    }
+  }
   fs::create_directories(dir, ec);
   if (ec)
     throw Error(dir.string() + ": cannot create the run folder: " + ec.message());
   return dir;
+}
+
+RunDirLock::RunDirLock(const fs::path& dir) {
+  const fs::path file = dir / ".bcpo.lock";
+  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw Error(file.string() + ": cannot open the run folder's lock: " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char holder[32] = {0};
+    const ssize_t n = ::pread(fd_, holder, sizeof holder - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    std::string pid = n > 0 ? std::string(holder, static_cast<std::size_t>(n)) : "";
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' '))
+      pid.pop_back();
+    throw Error(
+        fmt::format("{}: another bcpo{} is writing this run folder; wait for it to end, "
+                    "or use another --out",
+                    dir.string(), pid.empty() ? "" : " (pid " + pid + ")"));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0 && ::pwrite(fd_, pid.data(), pid.size(), 0) < 0) {
+    // The pid is only for the message above: a lock without it still excludes.
+  }
+}
+
+RunDirLock::~RunDirLock() {
+  if (fd_ >= 0)
+    ::close(fd_);  // releases the lock
 }
 
 Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,

@@ -1,8 +1,11 @@
 #include "bcpo/config.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -142,7 +145,17 @@ Location at(const std::string& source, const YAML::Mark& mark) {
   return Location{source, mark.line + 1, mark.column + 1};
 }
 
-ConfigNode convert(const YAML::Node& node, const std::string& source) {
+// A config expands to at most this many values: YAML aliases repeat a node wherever they
+// point, so a few hundred bytes of nested aliases could expand to billions.
+constexpr std::size_t kMaxConfigValues = 1'000'000;
+
+ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_t& budget) {
+  if (budget == 0) {
+    throw ConfigError(source + ": expands to more than " + std::to_string(kMaxConfigValues) +
+                      " values (YAML aliases '*name' repeating large nodes?); a config is "
+                      "limited to that many");
+  }
+  --budget;
   const Location where = at(source, node.Mark());
   switch (node.Type()) {
     case YAML::NodeType::Undefined:
@@ -154,7 +167,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source) {
     case YAML::NodeType::Sequence: {
       ConfigNode seq = ConfigNode::sequence(where);
       for (const auto& item : node)
-        seq.push_back(convert(item, source));
+        seq.push_back(convert(item, source, budget));
       return seq;
     }
     case YAML::NodeType::Map: {
@@ -169,7 +182,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source) {
           throw ConfigError(key_where.str() + ": key '" + key + "' appears twice (first at " +
                             previous->key_location.str() + ")");
         }
-        map.set(key, convert(kv.second, source), key_where);
+        map.set(key, convert(kv.second, source, budget), key_where);
       }
       return map;
     }
@@ -232,10 +245,33 @@ void emit(YAML::Emitter& out, const ConfigNode& node) {
   }
 }
 
-std::string read_file(const fs::path& path) {
+// Config files are small: a larger one is a mistake (or /dev/zero), refused before reading.
+constexpr std::uintmax_t kMaxConfigBytes = 16u << 20;
+
+// `what` names the file in messages ("config file", "defaults file 'base.yaml'").
+std::string read_file(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (ec || !fs::exists(status))
+    throw ConfigError(path.string() + ": " + what + " not found");
+  if (fs::is_directory(status))
+    throw ConfigError(path.string() + ": " + what + " is a folder, not a config file");
+  if (!fs::is_regular_file(status)) {
+    throw ConfigError(path.string() + ": " + what +
+                      " is not a regular file (a device, pipe or socket); give a YAML file");
+  }
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxConfigBytes) {
+    char mib[32];
+    std::snprintf(mib, sizeof mib, "%.1f", static_cast<double>(size) / (1 << 20));
+    throw ConfigError(path.string() + ": " + what + " is " + mib +
+                      " MiB; config files are limited to " + std::to_string(kMaxConfigBytes >> 20) +
+                      " MiB");
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw ConfigError(path.string() + ": cannot open config file");
+  if (!in) {
+    throw ConfigError(path.string() + ": cannot read the " + what + ": " + std::strerror(errno));
+  }
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
@@ -272,9 +308,16 @@ ConfigNode load_composed(const std::string& text, const std::string& source,
                         name->describe());
     }
     fs::path path = base_dir / name->text();
-    if (!fs::exists(path)) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) {
       throw ConfigError(name->location().str() + ": defaults file '" + name->text() +
                         "' not found (looked for " + path.string() + ")");
+    }
+    if (!fs::is_regular_file(path, ec)) {
+      throw ConfigError(name->location().str() + ": defaults entry '" + name->text() + "' (" +
+                        path.string() + ") is " +
+                        (fs::is_directory(path, ec) ? "a folder" : "not a regular file") +
+                        ", not a config file");
     }
     path = fs::canonical(path);
     if (std::find(stack.begin(), stack.end(), path) != stack.end()) {
@@ -282,8 +325,13 @@ ConfigNode load_composed(const std::string& text, const std::string& source,
                         "' includes itself");
     }
     stack.push_back(path);
-    merge_config(composed,
-                 load_composed(read_file(path), path.string(), path.parent_path(), stack));
+    const std::string text = read_file(path, "defaults file '" + name->text() + "'");
+    ConfigNode included = load_composed(text, path.string(), path.parent_path(), stack);
+    if (included.entries().empty()) {
+      throw ConfigError(name->location().str() + ": defaults file '" + name->text() + "' (" +
+                        path.string() + ") has no keys; remove the entry or fill the file");
+    }
+    merge_config(composed, included);
     stack.pop_back();
   }
   root.erase("defaults");
@@ -304,7 +352,8 @@ bool valid_key_segment(std::string_view s) {
 ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
   try {
     YAML::Node node = YAML::Load(std::string(text));
-    return convert(node, source_name);
+    std::size_t budget = kMaxConfigValues;
+    return convert(node, source_name, budget);
   } catch (const YAML::ParserException& e) {
     throw ConfigError(at(source_name, e.mark).str() + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
@@ -313,12 +362,9 @@ ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
 }
 
 ConfigNode load_config_file(const fs::path& file) {
-  if (!fs::exists(file))
-    throw ConfigError(file.string() + ": config file not found");
-  if (fs::is_directory(file))
-    throw ConfigError(file.string() + ": is a folder, not a config file");
+  const std::string text = read_file(file, "config file");
   std::vector<fs::path> stack{fs::canonical(file)};
-  return load_composed(read_file(file), file.string(), fs::absolute(file).parent_path(), stack);
+  return load_composed(text, file.string(), fs::absolute(file).parent_path(), stack);
 }
 
 ConfigNode load_config_text(std::string_view text, const std::string& source_name,

@@ -264,10 +264,24 @@ inline std::filesystem::path checkpoint_path(const std::filesystem::path& run_di
   return run_dir / "checkpoint.bcpo";
 }
 
-// runs/<name>/seed<seed> (or `out` when given); refuses a folder that already holds a run
-// unless `overwrite`.
+// runs/<name>/seed<seed> (or `out` when given); refuses a folder that already holds a run (its
+// metrics, config, summary or checkpoint, an interrupted one included) unless `overwrite`.
 std::filesystem::path prepare_run_dir(const ConfigNode& resolved,
                                       const std::optional<std::filesystem::path>& out,
                                       bool overwrite);
+
+// The one writer of a run folder: an exclusive lock on <dir>/.bcpo.lock (which holds the
+// writer's pid) for as long as this object lives. A second writer (a training, a resume) gets
+// an Error naming the holder's pid instead of interleaving its files with the first's.
+class RunDirLock {
+ public:
+  explicit RunDirLock(const std::filesystem::path& dir);
+  ~RunDirLock();
+  RunDirLock(const RunDirLock&) = delete;
+  RunDirLock& operator=(const RunDirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace bcpo

@@ -1,5 +1,7 @@
 #include "bcpo/nn/mlp.hpp"
 
+#include <cstdio>
+
 #include <optional>
 
 #include "bcpo/error.hpp"
@@ -56,6 +58,24 @@ template <typename T>
 Mlp<T>::Mlp(const MlpSpec& spec, Rng& rng, const std::string& name) : spec_(spec) {
   if (spec.input_dim < 1 || spec.output_dim < 1) {
     throw Error(name + ": an MLP needs positive input and output sizes (" + spec.describe() + ")");
+  }
+  // Counted before anything is allocated: a typo in a width (or a huge window) is a clear
+  // error, not an out-of-memory kill.
+  double parameters = 0;
+  Eigen::Index in = spec.input_dim;
+  for (const Eigen::Index h : spec.hidden) {
+    parameters += (static_cast<double>(in) + 1) * static_cast<double>(h);
+    in = h;
+  }
+  parameters += (static_cast<double>(in) + 1) * static_cast<double>(spec.output_dim);
+  if (parameters > kMaxMlpParameters) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  ": %.3g parameters (%.1f GiB with gradients and Adam moments) is over the "
+                  "limit of %.0fM; lower the hidden sizes",
+                  parameters, parameters * sizeof(T) * 4 / (1024.0 * 1024 * 1024),
+                  kMaxMlpParameters / 1e6);
+    throw Error(name + ": " + spec.describe() + text);
   }
   Eigen::Index width = spec.input_dim;
   for (std::size_t i = 0; i < spec.hidden.size(); ++i) {

@@ -36,6 +36,10 @@ void declare_mlp_keys(ConfigSchema& schema, const std::string& prefix,
                       const std::vector<std::int64_t>& hidden, Norm norm, Activation activation,
                       const std::string& what);
 
+// The most parameters one network may have (64M: 1 GiB in float32 with its gradients and Adam
+// moments); more is refused by the constructor before any allocation.
+inline constexpr double kMaxMlpParameters = 64e6;
+
 template <typename T>
 class BCPO_API Mlp {
  public:
