@@ -291,3 +291,37 @@ TEST_CASE("a run folder has one writer, and an interrupted run is not trained ov
   CHECK_THAT(again.output,
              Contains("already holds a run (checkpoint.bcpo)") && Contains("bcpo train --resume"));
 }
+
+TEST_CASE("usage and input mistakes get messages that say what is wrong") {
+  const Result unknown = run("trian");
+  CHECK(unknown.exit_code == 2);
+  CHECK_THAT(unknown.output, Contains("unknown command 'trian'; did you mean 'train'?") &&
+                                 Contains("commands: bench, config"));
+  const Result option = run("--frob");
+  CHECK(option.exit_code == 2);
+  CHECK_THAT(option.output, Contains("unknown option '--frob'"));
+  const Result batch = run("bench sac --batch 0");
+  CHECK(batch.exit_code == 2);
+  CHECK_THAT(batch.output, Contains("--batch: must be > 0, got 0"));
+  const Result seed = run("env cartpole --backend native --seed -1");
+  CHECK(seed.exit_code == 2);
+  CHECK_THAT(seed.output, Contains("--seed: must be >= 0, got -1"));
+  const Result twice = run("env cartpole --backend native pole_mass=0.1 pole_mass=0.2");
+  CHECK(twice.exit_code == 1);
+  CHECK_THAT(twice.output, Contains("context feature 'pole_mass' is given twice"));
+  const Result tab =
+      run("config check '" + write_temp("tab.yaml", "name: x\nagent:\n\tlr: 1\n").string() + "'");
+  CHECK(tab.exit_code == 1);
+  CHECK_THAT(tab.output, Contains("tab.yaml:3") && Contains("line 3 is indented with a tab"));
+  // A plugin folder the config names that is not there: a warning naming it.
+  const Result missing =
+      run("config check '" +
+          write_temp("missing_plugins.yaml",
+                     "defaults: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n"
+                     "plugin_path: [/nonexistent/bcpo_plugins]\n")
+              .string() +
+          "'");
+  CHECK(missing.exit_code == 0);
+  CHECK_THAT(missing.output, Contains("warning: plugin folder /nonexistent/bcpo_plugins "
+                                      "(plugin_path of the config) does not exist"));
+}

@@ -139,7 +139,8 @@ TEST_CASE("bad use of the buffer is an error, not a crash") {
   const std::vector<float> s{0, 0}, a{0}, wrong{0};
   CHECK_THROWS_WITH(buffer.add(s, a, 0, s, false), Contains("outside an episode"));
   buffer.begin_episode(bcpo::Context{}, 1.0);
-  CHECK_THROWS_WITH(buffer.add(wrong, a, 0, s, false), Contains("wrong size"));
+  CHECK_THROWS_WITH(buffer.add(wrong, a, 0, s, false),
+                    Contains("observation size 1 (next 2)") && Contains("holds observations of 2"));
   CHECK_THROWS_WITH(buffer.begin_episode(bcpo::Context{}, 1.0), Contains("still being collected"));
   bcpo::Rng rng(1);
   bcpo::ReplaySample sample;

@@ -11,13 +11,12 @@ Setup agent_bench_setup(const std::string& agent) {
     auto o = std::make_shared<bench::AgentBenchOptions>();
     o->agent = agent;
     auto json = std::make_shared<bool>(false);
-    app.add_option("--obs-dim", o->observation_dim, "Observation size")->check(CLI::PositiveNumber);
-    app.add_option("--act-dim", o->action_dim, "Action size")->check(CLI::PositiveNumber);
-    app.add_option("--latent-dim", o->latent_dim, "Latent size (z)")->check(CLI::NonNegativeNumber);
-    app.add_option("--batch", o->batch, "Batch size")->check(CLI::PositiveNumber);
-    app.add_option("--updates", o->updates, "Updates measured in all")->check(CLI::PositiveNumber);
-    app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
-        ->check(CLI::PositiveNumber);
+    app.add_option("--obs-dim", o->observation_dim, "Observation size")->check(positive());
+    app.add_option("--act-dim", o->action_dim, "Action size")->check(positive());
+    app.add_option("--latent-dim", o->latent_dim, "Latent size (z)")->check(non_negative());
+    app.add_option("--batch", o->batch, "Batch size")->check(positive());
+    app.add_option("--updates", o->updates, "Updates measured in all")->check(positive());
+    app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")->check(positive());
     app.add_flag("--json", *json, "Print JSON");
     return [=] {
       const Registry registry(Registry::default_search_path());

@@ -249,10 +249,10 @@ const RegisterBench env_bench_registration{
       app.add_option("--weights", o->weights, "The mixture's engine weights (default: equal)")
           ->delimiter(',');
       app.add_option("--steps", o->steps, "Env steps per repeat")
-          ->check(CLI::PositiveNumber)
+          ->check(positive())
           ->capture_default_str();
       app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
-          ->check(CLI::PositiveNumber)
+          ->check(positive())
           ->capture_default_str();
       app.add_flag("--json", *json, "Print JSON");
       return [=] {

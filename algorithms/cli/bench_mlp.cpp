@@ -30,14 +30,13 @@ const RegisterBench mlp_bench{
       auto o = std::make_shared<bench::MlpBenchOptions>();
       auto hidden = std::make_shared<std::string>("256,256");
       auto json = std::make_shared<bool>(false);
-      app.add_option("--in", o->input_dim, "Input size")->check(CLI::PositiveNumber);
+      app.add_option("--in", o->input_dim, "Input size")->check(positive());
       app.add_option("--hidden", *hidden, "Hidden widths, comma-separated");
-      app.add_option("--out", o->output_dim, "Output size")->check(CLI::PositiveNumber);
-      app.add_option("--batch", o->batch, "Batch size")->check(CLI::PositiveNumber);
-      app.add_option("--iterations", o->iterations, "Iterations per repeat")
-          ->check(CLI::PositiveNumber);
+      app.add_option("--out", o->output_dim, "Output size")->check(positive());
+      app.add_option("--batch", o->batch, "Batch size")->check(positive());
+      app.add_option("--iterations", o->iterations, "Iterations per repeat")->check(positive());
       app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
-          ->check(CLI::PositiveNumber);
+          ->check(positive());
       app.add_flag("--json", *json, "Print JSON");
       return [=] {
         o->hidden = parse_widths(*hidden);
@@ -52,16 +51,13 @@ const RegisterBench gemm_bench{
       auto o = std::make_shared<bench::GemmBenchOptions>();
       auto n = std::make_shared<int>(0);
       auto json = std::make_shared<bool>(false);
-      app.add_option("--rows", o->rows, "Layer outputs (rows of W)")->check(CLI::PositiveNumber);
-      app.add_option("--depth", o->depth, "Layer inputs (columns of W)")
-          ->check(CLI::PositiveNumber);
-      app.add_option("--cols", o->cols, "Batch (columns of x)")->check(CLI::PositiveNumber);
-      app.add_option("--n", *n, "All three sizes at once (square products)")
-          ->check(CLI::PositiveNumber);
-      app.add_option("--iterations", o->iterations, "Iterations per repeat")
-          ->check(CLI::PositiveNumber);
+      app.add_option("--rows", o->rows, "Layer outputs (rows of W)")->check(positive());
+      app.add_option("--depth", o->depth, "Layer inputs (columns of W)")->check(positive());
+      app.add_option("--cols", o->cols, "Batch (columns of x)")->check(positive());
+      app.add_option("--n", *n, "All three sizes at once (square products)")->check(positive());
+      app.add_option("--iterations", o->iterations, "Iterations per repeat")->check(positive());
       app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
-          ->check(CLI::PositiveNumber);
+          ->check(positive());
       app.add_flag("--json", *json, "Print JSON");
       return [=] {
         if (*n > 0)

@@ -46,6 +46,12 @@ std::vector<std::pair<std::string, double>> parse_features(const std::vector<std
     }
     if (used != text.size())
       throw Error("context feature '" + name + "': '" + text + "' is not a number");
+    for (const auto& [given, first] : out) {
+      if (given == name) {
+        throw Error("context feature '" + name + "' is given twice (" + name + "=" +
+                    fmt::format("{}", first) + " and " + item + "); give it once");
+      }
+    }
     out.emplace_back(name, value);
   }
   return out;
@@ -136,9 +142,10 @@ const RegisterCommand command{
                      "Context values as feature=value (e.g. kappa=1.5, pole_mass=0.2)");
       app.add_option("--backend", o->backend, "Env backend plugin")->capture_default_str();
       app.add_option("--seed", o->seed, "Seed of the env and of the random policy")
+          ->check(non_negative())
           ->capture_default_str();
       app.add_option("--steps", o->steps, "Env steps in total (episodes restart when done)")
-          ->check(CLI::PositiveNumber)
+          ->check(positive())
           ->capture_default_str();
       return [o] { return run_env_command(*o); };
     }};

@@ -473,7 +473,7 @@ const RegisterCommand command{
       app.add_flag("--dry-run", a->dry_run,
                    "Validate every run and list them (folder, overrides); run nothing");
       app.add_option("--jobs", a->jobs, "Parallel runs (default: launcher.jobs, else the cores)")
-          ->check(CLI::PositiveNumber);
+          ->check(positive());
       CLI::App* status = app.add_subcommand("status", "Each run's state in a grid folder");
       status->add_option("dir", a->dir, "The grid's output folder")->required();
       CLI::App* cancel =

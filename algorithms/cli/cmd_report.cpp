@@ -227,9 +227,11 @@ const RegisterCommand command{
                      "from eval_summary.json")
           ->capture_default_str();
       app.add_option("--resamples", a->resamples, "Bootstrap resamples")
-          ->check(CLI::PositiveNumber)
+          ->check(positive())
           ->capture_default_str();
-      app.add_option("--seed", a->seed, "Bootstrap seed")->capture_default_str();
+      app.add_option("--seed", a->seed, "Bootstrap seed")
+          ->check(non_negative())
+          ->capture_default_str();
       app.add_flag("!--no-figures", a->figures,
                    "Skip the figures (learning curves, OOD vs context, performance profiles in "
                    "GRID_DIR/figures, drawn by bcpo plot)");

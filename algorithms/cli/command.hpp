@@ -14,6 +14,29 @@ using Action = std::function<int()>;
 // Declares the command's options on its CLI11 app and returns what to run once parsed.
 using Setup = std::function<Action(CLI::App& command)>;
 
+// Numeric checks whose messages state the bound ("--batch: must be > 0, got 0"); CLI11's own
+// PositiveNumber prints its range up to the largest double.
+inline CLI::Validator positive() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        double x = 0;
+        if (!CLI::detail::lexical_cast(value, x))
+          return "expected a number, got '" + value + "'";
+        return x > 0 ? "" : "must be > 0, got " + value;
+      },
+      "POSITIVE");
+}
+inline CLI::Validator non_negative() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        double x = 0;
+        if (!CLI::detail::lexical_cast(value, x))
+          return "expected a number, got '" + value + "'";
+        return x >= 0 ? "" : "must be >= 0, got " + value;
+      },
+      "NON-NEGATIVE");
+}
+
 struct CommandSpec {
   std::string name;
   std::string description;

@@ -1,10 +1,14 @@
 // The `bcpo` program: subcommands register themselves (see command.hpp).
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <string>
+#include <vector>
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
+#include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/version.hpp"
 #include "command.hpp"
@@ -29,6 +33,24 @@ int main(int argc, char** argv) {
   for (const auto& spec : bcpo::cli::registered_commands()) {
     CLI::App* command = app.add_subcommand(spec.name, spec.description);
     actions[command] = spec.setup(*command);
+  }
+  // An unknown first word: name it and list the commands (CLI11 would only say that a subcommand
+  // is required).
+  if (argc > 1) {
+    const std::string first = argv[1];
+    std::vector<std::string> names;
+    for (const auto& spec : bcpo::cli::registered_commands())
+      names.push_back(spec.name);
+    const bool known = std::find(names.begin(), names.end(), first) != names.end() ||
+                       first == "-h" || first == "--help" || first == "--version";
+    if (!known) {
+      const std::string guess = bcpo::closest_match(first, names);
+      fmt::print(stderr, "bcpo: unknown {} '{}'{}; commands: {} (bcpo --help)\n",
+                 first.rfind('-', 0) == 0 ? "option" : "command", first,
+                 guess.empty() ? "" : "; did you mean '" + guess + "'?",
+                 fmt::format("{}", fmt::join(names, ", ")));
+      return 2;
+    }
   }
   try {
     app.parse(argc, argv);

@@ -1,5 +1,7 @@
 #include "output.hpp"
 
+#include "command.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -52,7 +54,9 @@ void add_grid_run_options(CLI::App& app, GridRunOptions& o) {
                  "factors of each feature's default)")
       ->capture_default_str();
   app.add_option("--episodes", o.episodes, "Episodes per grid point")->capture_default_str();
-  app.add_option("--seed", o.seed, "Seed of the episodes' resets")->capture_default_str();
+  app.add_option("--seed", o.seed, "Seed of the episodes' resets")
+      ->check(non_negative())
+      ->capture_default_str();
 }
 
 }  // namespace bcpo::cli

@@ -355,7 +355,25 @@ ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
     std::size_t budget = kMaxConfigValues;
     return convert(node, source_name, budget);
   } catch (const YAML::ParserException& e) {
-    throw ConfigError(at(source_name, e.mark).str() + ": YAML syntax error: " + e.msg);
+    // yaml-cpp reports a tab in the indentation as some other error: say it.
+    std::string hint;
+    std::size_t line_start = 0;
+    for (int line = 0; line_start <= text.size(); ++line) {
+      const std::size_t end = std::min(text.find('\n', line_start), text.size());
+      if (line >= e.mark.line - 1 && line <= e.mark.line) {
+        const std::string_view content = text.substr(line_start, end - line_start);
+        const std::size_t indent = content.find_first_not_of(" \t");
+        if (content.substr(0, indent).find('\t') != std::string_view::npos) {
+          hint = " (line " + std::to_string(line + 1) +
+                 " is indented with a tab; YAML indents with spaces only)";
+          break;
+        }
+      }
+      if (line > e.mark.line || end == text.size())
+        break;
+      line_start = end + 1;
+    }
+    throw ConfigError(at(source_name, e.mark).str() + ": YAML syntax error: " + e.msg + hint);
   } catch (const YAML::Exception& e) {
     throw ConfigError(at(source_name, e.mark).str() + ": YAML error: " + e.msg);
   }

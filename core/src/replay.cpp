@@ -52,7 +52,12 @@ void ReplayBuffer::add(std::span<const float> observation, std::span<const float
   if (observation.size() != static_cast<std::size_t>(observation_dim_) ||
       next_observation.size() != static_cast<std::size_t>(observation_dim_) ||
       action.size() != static_cast<std::size_t>(action_dim_)) {
-    throw Error("replay buffer: transition of the wrong size");
+    throw Error("replay buffer: a transition of observation size " +
+                std::to_string(observation.size()) + " (next " +
+                std::to_string(next_observation.size()) + ") and action size " +
+                std::to_string(action.size()) + "; the buffer holds observations of " +
+                std::to_string(observation_dim_) + " and actions of " +
+                std::to_string(action_dim_) + " (the env's spaces changed within a run?)");
   }
   evict_for_one();
   Episode& e = episodes_.back();

@@ -3,6 +3,7 @@
 #include <elf.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -213,10 +214,24 @@ Registry::Registry(std::vector<SearchDir> search_path) : search_path_(std::move(
   std::vector<std::string> problems;
   for (const SearchDir& dir : search_path_) {
     std::error_code ec;
-    if (!fs::is_directory(dir.path, ec))
+    if (!fs::is_directory(dir.path, ec)) {
+      // A folder the user named (the default ones may legitimately be absent) that is not
+      // there: said, since a plugin expected from it will be reported unknown.
+      if (dir.origin != "build tree" && dir.origin != "installed") {
+        std::fprintf(stderr, "warning: plugin folder %s (%s) %s; no plugins loaded from it\n",
+                     dir.path.string().c_str(), dir.origin.c_str(),
+                     fs::exists(dir.path, ec) ? "is not a folder" : "does not exist");
+      }
       continue;
+    }
     std::vector<fs::path> files;
-    for (const auto& item : fs::directory_iterator(dir.path, ec)) {
+    fs::directory_iterator items(dir.path, ec);
+    if (ec) {
+      problems.push_back(dir.path.string() + " (" + dir.origin +
+                         "): cannot read the plugin folder: " + ec.message());
+      continue;
+    }
+    for (const auto& item : items) {
       const std::string name = item.path().filename().string();
       if (name.rfind("bcpo_", 0) == 0 && item.path().extension() == ".so")
         files.push_back(item.path());
