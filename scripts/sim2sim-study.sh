@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The sim-to-sim study (docs/results.md): each method trained on each engine and on the mixture
 # of all three, then every run evaluated on every engine over the OOD grid (which holds the
-# in-distribution points too). Resumable: a run with summary.json is not trained again, an
-# engine it was already evaluated on (a .evaluated_<engine> marker) is not evaluated again. Usage:
+# in-distribution points too). Resumable: a run with summary.json is not trained again, one
+# stopped on its way resumes from its checkpoint, an engine it was already evaluated on (a
+# .evaluated_<engine> marker) is not evaluated again. Usage:
 #   scripts/sim2sim-study.sh OUT_DIR TASK "SEEDS" [METHOD...] [-- override ...]
 # e.g. scripts/sim2sim-study.sh runs/sim2sim cartpole "0 1 2" bcpo dr oracle
 # Methods name configs/<task>_<method>.yaml. Run folders: OUT_DIR/<method>_<engine>/seed<seed>/.
@@ -30,7 +31,13 @@ one_run() {
   local backend=(env.backend="$train_on")
   [[ $train_on == mixture ]] && backend=(env.backend=mixture "env.backends=[$engine_list]")
   mkdir -p "$dir"
-  if [[ ! -f $dir/summary.json ]]; then
+  if [[ ! -f $dir/summary.json && -f $dir/checkpoint.bcpo && -f $dir/config.yaml ]]; then
+    # Stopped on its way (a session ended): continue from its checkpoint.
+    if ! "$bcpo" train --resume "$dir" --quiet >>"$dir/train.log" 2>&1; then
+      echo "FAILED: resume of $dir (see $dir/train.log)" >&2
+      return 0
+    fi
+  elif [[ ! -f $dir/summary.json ]]; then
     if ! "$bcpo" train "$config" seed="$seed" "${backend[@]}" "${overrides[@]}" --quiet \
         --overwrite --out "$dir" >"$dir/train.log" 2>&1; then
       echo "FAILED: $dir (see $dir/train.log)" >&2
