@@ -69,7 +69,7 @@ TEST_CASE("an unknown key names file, line, column, key and the closest valid ke
   CHECK_THAT(msg, Contains("unknown key 'agent.lrr'"));
   CHECK_THAT(msg, Contains("did you mean 'lr'?"));
   CHECK_THAT(msg, Contains("agent plugin 'sac'"));
-  CHECK_THAT(msg, Contains("Valid keys: activation, batch"));
+  CHECK_THAT(msg, Contains("valid keys: activation, batch"));
 }
 
 TEST_CASE("an unknown key with no close match lists the valid keys without a guess") {
@@ -172,6 +172,43 @@ TEST_CASE("defaults compose files: later ones and the including file win, maps m
   CHECK_THAT(agent.find("batch")->location().file, Contains("method.yaml"));
   CHECK_THAT(agent.find("name")->location().file, Contains("base.yaml"));
   CHECK(agent.find("lr")->location().line == 4);
+}
+
+TEST_CASE("a section that names another plugin, or says _replace_, replaces the one below") {
+  TempDir dir;
+  dir.write("base.yaml",
+            "name: run\nencoder: {name: kl, latent_dim: 4, auto_window: true}\n"
+            "agent: {name: sac, lr: 0.001, tune_alpha: false}\n");
+  // Another plugin's name: its section replaces kl's (whose keys dr would refuse).
+  const fs::path other =
+      dir.write("dr.yaml", "defaults: [base.yaml]\nencoder: {name: dr}\nagent: {lr: 0.01}\n");
+  const bcpo::ConfigNode a = bcpo::load_config_file(other);
+  CHECK(a.find("encoder")->entries().size() == 1);
+  CHECK(a.find("encoder")->find("name")->text() == "dr");
+  // The same name merges key by key, as before.
+  CHECK(a.find("agent")->find("tune_alpha")->text() == "false");
+  CHECK(a.find("agent")->find("lr")->text() == "0.01");
+  // _replace_: true replaces a section of the same plugin; the key itself is not kept.
+  const fs::path fresh = dir.write(
+      "fresh.yaml", "defaults: [base.yaml]\nencoder: {_replace_: true, name: kl, window: 5}\n");
+  const bcpo::ConfigNode b = bcpo::load_config_file(fresh);
+  CHECK(b.find("encoder")->find("auto_window") == nullptr);
+  CHECK(b.find("encoder")->find("window")->text() == "5");
+  CHECK(b.find("encoder")->find("_replace_") == nullptr);
+  const fs::path bad =
+      dir.write("bad.yaml", "defaults: [base.yaml]\nencoder: {_replace_: maybe, name: kl}\n");
+  CHECK_THAT(error_of([&] { bcpo::load_config_file(bad); }),
+             Contains("bad.yaml:2") && Contains("'_replace_': expected true or false"));
+  // By override: a new name drops the section's other keys; a map replaces the section.
+  bcpo::ConfigNode c = bcpo::load_config_file(dir.path / "base.yaml");
+  bcpo::apply_override(c, "agent.name=td3");
+  CHECK(c.find("agent")->entries().size() == 1);
+  bcpo::apply_override(c, "agent.name=td3");  // the same name keeps what is there
+  bcpo::apply_override(c, "agent.lr=0.002");
+  bcpo::apply_override(c, "agent.name=td3");
+  CHECK(c.find("agent")->find("lr")->text() == "0.002");
+  bcpo::apply_override(c, "encoder={name: oracle}");
+  CHECK(c.find("encoder")->entries().size() == 1);
 }
 
 TEST_CASE("defaults errors: a missing file and a cycle name the including line") {

@@ -89,7 +89,14 @@ ConfigNode load_run_config(const std::optional<fs::path>& file,
                          : load_config_text(embedded_default_config(), "<embedded default config>",
                                             fs::current_path());
   std::map<std::string, std::string> given;  // dotted key -> the override that set it
-  for (const auto& o : overrides) {
+  // A section's plugin first (`agent.name=td3` drops sac's keys), then the keys set on it, in
+  // whichever order they were given.
+  std::vector<std::string> ordered_overrides = overrides;
+  std::stable_partition(ordered_overrides.begin(), ordered_overrides.end(), [](const auto& o) {
+    const std::string key = o.substr(0, o.find('='));
+    return key.size() > 5 && key.compare(key.size() - 5, 5, ".name") == 0;
+  });
+  for (const auto& o : ordered_overrides) {
     const std::string key = o.substr(0, o.find('='));
     if (const auto [it, inserted] = given.emplace(key, o); !inserted) {
       throw ConfigError("command-line overrides '" + it->second + "' and '" + o + "' both set '" +

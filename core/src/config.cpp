@@ -391,19 +391,56 @@ ConfigNode load_config_text(std::string_view text, const std::string& source_nam
   return load_composed(std::string(text), source_name, base_dir, stack);
 }
 
-void merge_config(ConfigNode& base, const ConfigNode& overlay) {
+namespace {
+
+// Whether a section of `overlay` replaces the section of `base` instead of merging into it: it
+// says `_replace_: true`, or it names another plugin (a different `name`) than base does, whose
+// keys would not fit it.
+bool replaces(const ConfigNode& base, const ConfigNode& overlay) {
+  if (const ConfigNode* flag = overlay.find(kReplaceKey)) {
+    const std::optional<bool> on = parse_bool(*flag);
+    if (!on) {
+      throw ConfigError(flag->location().str() + ": key '" + std::string(kReplaceKey) +
+                        "': expected true or false, got " + flag->describe());
+    }
+    return *on;
+  }
+  const ConfigNode* old_name = base.find("name");
+  const ConfigNode* new_name = overlay.find("name");
+  return old_name != nullptr && new_name != nullptr && old_name->is_scalar() &&
+         new_name->is_scalar() && old_name->text() != new_name->text();
+}
+
+ConfigNode without_replace_key(ConfigNode map) {
+  map.erase(std::string(kReplaceKey));
+  return map;
+}
+
+void merge_into(ConfigNode& base, const ConfigNode& overlay, int depth) {
   if (base.is_map() && overlay.is_map()) {
+    if (depth > 0 && replaces(base, overlay)) {
+      base = without_replace_key(overlay);
+      return;
+    }
     for (const auto& e : overlay.entries()) {
       ConfigNode* existing = base.find(e.key);
       if (existing != nullptr && existing->is_map() && e.value.is_map()) {
-        merge_config(*existing, e.value);
+        merge_into(*existing, e.value, depth + 1);
+      } else if (e.value.is_map() && e.value.find(kReplaceKey) != nullptr) {
+        base.set(e.key, without_replace_key(e.value), e.key_location);
       } else {
         base.set(e.key, e.value, e.key_location);
       }
     }
     return;
   }
-  base = overlay;
+  base = overlay.is_map() ? without_replace_key(overlay) : overlay;
+}
+
+}  // namespace
+
+void merge_config(ConfigNode& base, const ConfigNode& overlay) {
+  merge_into(base, overlay, 0);
 }
 
 void apply_override(ConfigNode& root, std::string_view assignment) {
@@ -465,6 +502,15 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
     }
     node = child;
   }
+  // `encoder.name=dr` over a kl encoder: the section now names another plugin, whose keys the
+  // old ones would not fit (as when a file's section names another plugin).
+  if (segments.size() >= 2 && segments.back() == "name" && value.is_scalar()) {
+    const ConfigNode* old_name = node->find("name");
+    if (old_name != nullptr && old_name->is_scalar() && old_name->text() != value.text())
+      *node = ConfigNode::map(node->location());
+  }
+  if (value.is_map())
+    value = without_replace_key(std::move(value));
   node->set(segments.back(), std::move(value), where);
 }
 
@@ -899,7 +945,7 @@ void validate_section(ConfigNode& section, const std::string& path, const Config
       std::sort(sorted.begin(), sorted.end());
       throw ConfigError(e.key_location.str() + ": unknown key '" + prefixed(e.key) + "' for " +
                         owner + (close.empty() ? "" : "; did you mean '" + close + "'?") +
-                        " Valid keys: " + join(sorted));
+                        "; valid keys: " + join(sorted));
     }
     if (e.value.is_null()) {
       throw ConfigError(e.key_location.str() + ": key '" + prefixed(e.key) +

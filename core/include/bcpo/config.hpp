@@ -80,14 +80,20 @@ struct ConfigNode::Entry {
 ConfigNode parse_yaml(std::string_view text, const std::string& source_name);
 // Reads a config file and resolves its `defaults: [a.yaml, ...]` (paths relative to the file):
 // the defaults are merged in order, then the file itself on top. Maps merge key by key; scalars
-// and lists replace. Cycles and missing files are errors naming the including file and line.
+// and lists replace; a section replaces instead of merging when it says `_replace_: true` or
+// names another plugin (a different `name`) than the section below it. Cycles and missing files
+// are errors naming the including file and line.
 ConfigNode load_config_file(const std::filesystem::path& file);
 // The same for text that is not in a file (an embedded default); `base_dir` resolves defaults.
 ConfigNode load_config_text(std::string_view text, const std::string& source_name,
                             const std::filesystem::path& base_dir);
+// The key that makes a section replace the one below it: `encoder: {_replace_: true, ...}`.
+inline constexpr const char* kReplaceKey = "_replace_";
 void merge_config(ConfigNode& base, const ConfigNode& overlay);
 // Applies "a.b.c=value" (value parsed as YAML). Creates missing intermediate maps; a path through
-// a non-map, or a malformed assignment, is a ConfigError naming the override.
+// a non-map, or a malformed assignment, is a ConfigError naming the override. Setting a section's
+// `name` to another plugin (`encoder.name=dr` over kl) drops the section's other keys; a map
+// value replaces the section (`'encoder={name: dr}'`).
 void apply_override(ConfigNode& root, std::string_view assignment);
 std::string to_yaml(const ConfigNode& node);
 
