@@ -21,7 +21,13 @@ struct TransitionBatch {
 };
 
 // The first k steps of episodes, each step flattened as (s, a, s'), zero-padded past the end of
-// a partial window, with a mask of the steps present.
+// a partial window, with a mask of the steps present. Step-major: column b is one window, and
+// its rows are step 0's (s, a, s'), then step 1's, ... (D = 2 * obs_dim + act_dim rows a step):
+//
+//   rows [0, D)      s_0 a_0 s'_0       mask row 0: 1
+//   rows [D, 2D)     s_1 a_1 s'_1       mask row 1: 1
+//   ...
+//   rows [tD, kD)    0 ... 0            mask rows t..k-1: 0 (a window of t < k steps)
 struct WindowBatch {
   Eigen::MatrixXf steps;  // k * (2 * obs_dim + act_dim) x B
   Eigen::MatrixXf mask;   // k x B, 1 for a step present, 0 for padding

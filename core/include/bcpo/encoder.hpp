@@ -10,8 +10,12 @@
 //    contexts of the samples to the mean and log standard deviation of q(z | O_k), each
 //    latent_dim x B. Only an encoder with uses_true_context() may read `contexts`: the
 //    trainer passes the true context so that the oracle baseline fits the same interface.
+//  - encode() is a function of the encoder's parameters only: between two update() (or load())
+//    calls it returns the same output for the same input. The trainer caches z of the replay
+//    buffer's episodes and recomputes it only after an update.
 //  - trainable() encoders are updated by update(), one gradient step on L_IB with the current
-//    beta; the others return no metrics and are never scheduled.
+//    beta (the trainer's encoder schedule applies to every trainable encoder, a plugin's
+//    included); the others return no metrics and are never scheduled.
 //  - needs_positives(): the encoder's update() reads EncoderBatch::positives (a second window of
 //    each sample's context); the trainer fills them only for such encoders.
 //  - save()/load() as for Agent.
