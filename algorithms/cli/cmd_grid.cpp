@@ -157,7 +157,7 @@ int launch_local(const Grid& grid, int jobs) {
     const RunStatus s = run_status(r);
     if (s.state == RunState::done)
       ++done;
-    else if (s.state == RunState::failed && s.attempts > grid.max_retries)
+    else if (failed_for_good(s, grid.max_retries))
       ++failed;
     else
       queue.push_back(r.index);

@@ -16,25 +16,22 @@ using Setup = std::function<Action(CLI::App& command)>;
 
 // Numeric checks whose messages state the bound ("--batch: must be > 0, got 0"); CLI11's own
 // PositiveNumber prints its range up to the largest double.
-inline CLI::Validator positive() {
+inline CLI::Validator lower_bound_check(bool strict) {
   return CLI::Validator(
-      [](std::string& value) -> std::string {
+      [strict](std::string& value) -> std::string {
         double x = 0;
         if (!CLI::detail::lexical_cast(value, x))
           return "expected a number, got '" + value + "'";
-        return x > 0 ? "" : "must be > 0, got " + value;
+        const bool ok = strict ? x > 0 : x >= 0;
+        return ok ? "" : std::string(strict ? "must be > 0" : "must be >= 0") + ", got " + value;
       },
-      "POSITIVE");
+      strict ? "POSITIVE" : "NON-NEGATIVE");
+}
+inline CLI::Validator positive() {
+  return lower_bound_check(true);
 }
 inline CLI::Validator non_negative() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        double x = 0;
-        if (!CLI::detail::lexical_cast(value, x))
-          return "expected a number, got '" + value + "'";
-        return x >= 0 ? "" : "must be >= 0, got " + value;
-      },
-      "NON-NEGATIVE");
+  return lower_bound_check(false);
 }
 
 struct CommandSpec {

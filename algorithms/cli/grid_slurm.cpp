@@ -86,7 +86,7 @@ int submit_slurm(const Grid& grid, bool dry_run) {
     const RunStatus s = run_status(r);
     if (s.state == RunState::done)
       ++done;
-    else if (s.state == RunState::failed && s.attempts > grid.max_retries)
+    else if (failed_for_good(s, grid.max_retries))
       ++failed;
     else if (view.tasks.count(r.index) != 0)
       ++queued;

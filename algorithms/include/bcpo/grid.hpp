@@ -96,6 +96,10 @@ struct RunStatus {
 
 // From the run folder (summary.json, checkpoint.bcpo, grid_run.json).
 RunStatus run_status(const GridRun& run);
+// A failed run whose failures exceed the grid's max_retries: no launcher runs it again.
+inline bool failed_for_good(const RunStatus& s, int max_retries) {
+  return s.state == RunState::failed && s.attempts > max_retries;
+}
 // Records an attempt's outcome in <folder>/grid_run.json (atomically).
 void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
                     const std::string& last_lines, const std::string& job = "");
