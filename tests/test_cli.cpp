@@ -242,7 +242,7 @@ TEST_CASE("inputs once accepted silently are refused with what and where") {
   CHECK_THAT(no_keys.output, Contains("defaults file 'empty_defaults.yaml'") &&
                                  Contains("has no keys") && Contains(empty.string()));
   // The same key twice on the command line; a run name that is a path.
-  const Result twice = run("config check kappa=1 agent.lr=1e-3 agent.lr=2e-3");
+  const Result twice = run("config check agent.lr=1e-3 agent.lr=2e-3");
   CHECK(twice.exit_code == 1);
   CHECK_THAT(twice.output, Contains("'agent.lr=1e-3' and 'agent.lr=2e-3' both set 'agent.lr'"));
   const Result escape = run("config check name=../../escape");

@@ -151,17 +151,9 @@ pid_t spawn_task(const Grid& grid, const GridRun& run) {
 }
 
 int launch_local(const Grid& grid, int jobs) {
-  std::deque<std::size_t> queue;
-  int done = 0, failed = 0;
-  for (const GridRun& r : grid.runs) {
-    const RunStatus s = run_status(r);
-    if (s.state == RunState::done)
-      ++done;
-    else if (failed_for_good(s, grid.max_retries))
-      ++failed;
-    else
-      queue.push_back(r.index);
-  }
+  const GridProgress progress = grid_progress(grid);
+  std::deque<std::size_t> queue(progress.to_run.begin(), progress.to_run.end());
+  int done = progress.done, failed = progress.failed_for_good;
   const std::size_t total = grid.runs.size();
   fmt::print(stderr, "grid {}: {} runs, {} done, {} to run, {} failed for good; {} at a time\n",
              grid.name, total, done, queue.size(), failed, jobs);

@@ -60,9 +60,8 @@ std::string draw_figures(const fs::path& dir, const std::vector<std::string>& gr
   fs::create_directories(figures, ec);
   const fs::path groups_file = figures / "groups.json";
   write_file_atomically(groups_file, json);
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  const ProcessResult r = run_process(
-      {self.string(), "plot", "--groups", groups_file.string(), "--out", figures.string()});
+  const ProcessResult r = run_process({this_program().string(), "plot", "--groups",
+                                       groups_file.string(), "--out", figures.string()});
   std::string section = "\n## Figures\n\n";
   if (r.exit_code != 0) {
     std::string why = r.errors.empty() ? r.output : r.errors;

@@ -27,14 +27,6 @@ std::string failure_text(const ProcessResult& r) {
                       : fmt::format("exit {}: {}", r.exit_code, said);
 }
 
-fs::path this_program() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec)
-    throw Error("grid: cannot find this program's path (/proc/self/exe): " + ec.message());
-  return self;
-}
-
 std::size_t cluster_max_array_size(std::string* problem) {
   const ProcessResult r = run_process({"scontrol", "show", "config"});
   if (r.exit_code != 0) {
@@ -80,18 +72,15 @@ int submit_slurm(const Grid& grid, bool dry_run) {
           grid.file.string(), view.problem));
     }
   }
+  const GridProgress progress = grid_progress(grid);
+  const int done = progress.done, failed = progress.failed_for_good;
   std::vector<std::size_t> to_submit;
-  int done = 0, failed = 0, queued = 0;
-  for (const GridRun& r : grid.runs) {
-    const RunStatus s = run_status(r);
-    if (s.state == RunState::done)
-      ++done;
-    else if (failed_for_good(s, grid.max_retries))
-      ++failed;
-    else if (view.tasks.count(r.index) != 0)
-      ++queued;
+  int queued = 0;
+  for (const std::size_t index : progress.to_run) {
+    if (view.tasks.count(index) != 0)
+      ++queued;  // already in the scheduler's queue
     else
-      to_submit.push_back(r.index);
+      to_submit.push_back(index);
   }
 
   std::string problem;

@@ -570,6 +570,20 @@ RunStatus run_status(const GridRun& run) {
   return s;
 }
 
+GridProgress grid_progress(const Grid& grid) {
+  GridProgress p;
+  for (const GridRun& r : grid.runs) {
+    const RunStatus s = run_status(r);
+    if (s.state == RunState::done)
+      ++p.done;
+    else if (s.state == RunState::failed && s.attempts > grid.max_retries)
+      ++p.failed_for_good;
+    else
+      p.to_run.push_back(r.index);
+  }
+  return p;
+}
+
 void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
                     const std::string& last_lines, const std::string& job) {
   std::error_code ec;

@@ -8,6 +8,8 @@
 
 #include <cerrno>
 
+#include "bcpo/error.hpp"
+
 extern char** environ;
 
 namespace bcpo {
@@ -82,6 +84,14 @@ ProcessResult run_process(const std::vector<std::string>& argv) {
   }
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;
+}
+
+std::filesystem::path this_program() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw Error("cannot find this program's path (/proc/self/exe): " + ec.message());
+  return self;
 }
 
 }  // namespace bcpo

@@ -96,10 +96,14 @@ struct RunStatus {
 
 // From the run folder (summary.json, checkpoint.bcpo, grid_run.json).
 RunStatus run_status(const GridRun& run);
-// A failed run whose failures exceed the grid's max_retries: no launcher runs it again.
-inline bool failed_for_good(const RunStatus& s, int max_retries) {
-  return s.state == RunState::failed && s.attempts > max_retries;
-}
+// What a launcher finds in the run folders: done runs, failed runs with no retries left, and
+// the indices of the others (pending, interrupted, failed with retries left), in order.
+struct GridProgress {
+  int done = 0;
+  int failed_for_good = 0;
+  std::vector<std::size_t> to_run;
+};
+GridProgress grid_progress(const Grid& grid);
 // Records an attempt's outcome in <folder>/grid_run.json (atomically).
 void record_attempt(const GridRun& run, RunState state, int attempts, int exit_code,
                     const std::string& last_lines, const std::string& job = "");

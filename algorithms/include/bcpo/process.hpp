@@ -1,6 +1,7 @@
 #pragma once
 // Runs another program and collects what it prints (the slurm launcher's sbatch, squeue,
 // scontrol and scancel calls).
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -15,5 +16,8 @@ struct ProcessResult {
 
 // Looks `argv[0]` up in PATH; stdin is /dev/null.
 ProcessResult run_process(const std::vector<std::string>& argv);
+
+// The running program's own path (/proc/self/exe), to start `bcpo` subcommands as processes.
+std::filesystem::path this_program();
 
 }  // namespace bcpo
