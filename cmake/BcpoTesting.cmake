@@ -31,10 +31,12 @@ function(bcpo_add_test name)
   if(arg_LABELS)
     set(labels ${arg_LABELS})
   endif()
+  # --warn NoTests: a test whose name does not reach Catch intact (a ';' splits it) fails
+  # instead of passing with no test run.
   catch_discover_tests(${name} TEST_SPEC "~[slow]" TEST_PREFIX "${name}: "
-    PROPERTIES LABELS "${labels}" ${arg_PROPERTIES})
+    EXTRA_ARGS --warn NoTests PROPERTIES LABELS "${labels}" ${arg_PROPERTIES})
   if(arg_HAS_SLOW)
     catch_discover_tests(${name} TEST_SPEC "[slow]" TEST_PREFIX "${name}: "
-      PROPERTIES LABELS "slow")
+      EXTRA_ARGS --warn NoTests PROPERTIES LABELS "slow")
   endif()
 endfunction()

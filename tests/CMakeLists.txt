@@ -18,6 +18,8 @@ bcpo_broken_plugin(duplicate_in_one duplicate_in_one duplicate_in_one.cpp)
 bcpo_broken_plugin(explodes throwing_factory throwing_factory.cpp)
 bcpo_broken_plugin(bad_manifest throwing_manifest throwing_manifest.cpp)
 bcpo_broken_plugin(shadow_uniform shadow shadow_uniform.cpp)
+# Not broken: an encoder that omits the optional I(C;Z) estimate (the trainer warns).
+bcpo_broken_plugin(silent_encoder silent_encoder silent_encoder.cpp)
 
 bcpo_add_test(test_core SOURCES test_config.cpp test_rng.cpp test_context.cpp test_replay.cpp)
 target_link_libraries(test_core PRIVATE yaml-cpp)
@@ -46,7 +48,8 @@ endif()
 bcpo_add_test(test_train SOURCES test_train.cpp)
 target_compile_definitions(test_train PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
-  bcpo_plugin_kl bcpo_plugin_infonce bcpo_plugin_dr bcpo_plugin_oracle)
+  bcpo_plugin_kl bcpo_plugin_infonce bcpo_plugin_dr bcpo_plugin_oracle bcpo_plugin_silent_encoder)
+target_compile_definitions(test_train PRIVATE BCPO_BROKEN_PLUGIN_DIR="${BCPO_BROKEN_PLUGIN_DIR}")
 if(BCPO_WITH_MUJOCO)
   add_dependencies(test_train bcpo_plugin_mujoco)
   target_compile_definitions(test_train PRIVATE BCPO_HAS_MUJOCO=1)

@@ -185,9 +185,9 @@ const std::string kCartpole = " " BCPO_SOURCE_DIR
                               "train.total_steps=600 train.warmup_steps=200"
                               " train.batch_size=64 train.eval_every=0 train.eval_episodes=2"
                               " train.eval_grid_episodes=1 --quiet";
-const std::string kSmallEncoder =
-    " encoder.hidden=[32,32] train.encoder_batch_size=32 train.encoder_pretrain_steps=20"
-    " train.encoder_updates=5";
+const std::string kSmallEncoderSchedule =
+    " train.encoder_batch_size=32 train.encoder_pretrain_steps=20 train.encoder_updates=5";
+const std::string kSmallEncoder = " encoder.hidden=[32,32]" + kSmallEncoderSchedule;
 
 }  // namespace
 
@@ -220,6 +220,35 @@ TEST_CASE(
     CHECK(eval.exit_code == 0);
     CHECK_THAT(eval.output, Contains("in_dist_return:"));
   }
+}
+
+TEST_CASE(
+    "a trainable encoder that reports no mutual-information estimate gets a warning, and "
+    "auto_window an error") {
+  const std::string plugins =
+      "BCPO_PLUGIN_PATH='" BCPO_BROKEN_PLUGIN_DIR "/silent_encoder' '" BCPO_EXE "' train";
+  const fs::path dir = temp_dir("silent");
+  const Result r = bcpo::test::run_command(plugins + kCartpole + " encoder.name=silent" +
+                                           kSmallEncoderSchedule + " --out '" + dir.string() + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string summary = read(dir / "summary.json");
+  CHECK_THAT(summary, Contains("\"mi_estimate\": null") &&
+                          Contains("encoder 'silent' reports no I(C;Z) estimate"));
+  // Its typed loss is logged; the columns the trainer fills exist.
+  const Csv metrics = read_csv(dir / "metrics.csv");
+  const std::size_t loss = metrics.column("ib_loss"), mi = metrics.column("mi_estimate");
+  REQUIRE(!metrics.rows.empty());
+  CHECK(metrics.rows.back()[loss] == "0");
+  CHECK(metrics.rows.back()[mi] == "nan");
+
+  const Result grow = bcpo::test::run_command(
+      plugins + kCartpole + " encoder.name=silent encoder.auto_window=true" +
+      kSmallEncoderSchedule + " --out '" + temp_dir("silent_grow").string() + "'");
+  INFO(grow.output);
+  CHECK(grow.exit_code != 0);
+  CHECK_THAT(grow.output, Contains("encoder 'silent'") && Contains("auto_window") &&
+                              Contains("EncoderUpdate::mi_estimate"));
 }
 
 TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl and beta") {

@@ -515,41 +515,60 @@ void Trainer::update_encoder(int updates, double beta) {
   if (updates <= 0)
     return;
   std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
+  double loss_sum = 0, rate_sum = 0, mi_sum = 0;
   collect_recent_episodes();
   for (int u = 0; u < updates; ++u) {
     build_encoder_batch();
-    const MetricsView metrics = run_.encoder->update(encoder_batch_, beta, encoder_rng_);
+    const EncoderUpdate result = run_.encoder->update(encoder_batch_, beta, encoder_rng_);
+    if (!encoder_update_checked_)
+      check_encoder_update(result);
     if (encoder_metric_names_.empty()) {
-      for (const auto& m : metrics)
+      for (const auto& m : result.metrics)
         encoder_metric_names_.emplace_back(m.name);
-      index_encoder_metrics();
-      encoder_metric_sums_.assign(metrics.size(), 0.0);
+      encoder_metric_sums_.assign(result.metrics.size(), 0.0);
     }
-    for (std::size_t i = 0; i < metrics.size() && i < encoder_metric_sums_.size(); ++i)
-      encoder_metric_sums_[i] += metrics[i].value;
+    for (std::size_t i = 0; i < result.metrics.size() && i < encoder_metric_sums_.size(); ++i)
+      encoder_metric_sums_[i] += result.metrics[i].value;
+    loss_sum += result.loss;
+    rate_sum += result.rate;
+    mi_sum += result.mi_estimate;
   }
   encoder_metrics_.resize(encoder_metric_sums_.size());
   for (std::size_t i = 0; i < encoder_metric_sums_.size(); ++i)
     encoder_metrics_[i] = encoder_metric_sums_[i] / updates;
+  // NaN (not reported) stays NaN.
+  encoder_loss_ = loss_sum / updates;
+  encoder_rate_ = rate_sum / updates;
+  mi_estimate_ = mi_sum / updates;
   summary_.encoder_updates += updates;
   ++encoder_version_;  // every cached encoding is stale now
   beta_ = beta;
-  if (mi_index_ >= 0)
-    mi_estimate_ = encoder_metrics_[static_cast<std::size_t>(mi_index_)];
 }
 
-void Trainer::index_encoder_metrics() {
-  mi_index_ = loss_index_ = kl_index_ = -1;
-  for (std::size_t i = 0; i < encoder_metric_names_.size(); ++i) {
-    const std::string& name = encoder_metric_names_[i];
-    if (name == "loss")
-      loss_index_ = static_cast<int>(i);
-    if (name == "kl")
-      kl_index_ = static_cast<int>(i);
-    // Comparable across encoders: the centroid estimate over the context bins.
-    if (name == "centroid_mi" || (name == "mi_estimate" && mi_index_ < 0))
-      mi_index_ = static_cast<int>(i);
+void Trainer::check_encoder_update(const EncoderUpdate& result) {
+  encoder_update_checked_ = true;
+  if (!std::isnan(result.mi_estimate))
+    return;
+  const std::string name = config_.find("encoder")->find("name")->text();
+  if (auto_window_) {
+    throw Error(fmt::format(
+        "encoder '{}': encoder.auto_window grows the window while the I(C;Z) estimate stays "
+        "under the Fano bound, but this encoder's update() reports no estimate "
+        "(EncoderUpdate::mi_estimate is NaN): set auto_window: false, or report one "
+        "(bcpo/encoder.hpp)",
+        name));
   }
+  const std::string message = fmt::format(
+      "warning: encoder '{}' reports no I(C;Z) estimate (EncoderUpdate::mi_estimate is NaN): "
+      "the window-sufficiency check against the Fano bound is off for this run, and "
+      "mi_estimate is null in summary.json",
+      name);
+  // A resumed run checks again; the warning is recorded once.
+  if (std::find(warnings_.begin(), warnings_.end(), message) != warnings_.end())
+    return;
+  warnings_.push_back(message);
+  if (log_)
+    log_(message);
 }
 
 void Trainer::pretrain_encoder(std::int64_t updates) {
@@ -561,7 +580,7 @@ void Trainer::pretrain_encoder(std::int64_t updates) {
 }
 
 void Trainer::check_sufficiency() {
-  if (mi_index_ < 0)
+  if (std::isnan(mi_estimate_))
     return;
   below_bound_ = mi_estimate_ < fano_bound_ ? below_bound_ + 1 : 0;
   if (below_bound_ < options_.window_patience)
@@ -640,13 +659,10 @@ void Trainer::write_metrics_row() {
   row.base.push_back(std::to_string(summary_.updates));
   for (const auto& [name, value] : last_metrics_)
     row.agent.push_back(format_double(value));
-  if (!encoder_metrics_.empty()) {
-    const auto at = [&](int i) {
-      return i >= 0 ? format_double(encoder_metrics_[static_cast<std::size_t>(i)])
-                    : std::string("nan");
-    };
-    row.encoder = {format_double(beta_), std::to_string(window_), at(loss_index_),
-                   at(kl_index_),        at(mi_index_),           format_double(fano_bound_)};
+  if (summary_.encoder_updates > 0) {
+    row.encoder = {format_double(beta_),         std::to_string(window_),
+                   format_double(encoder_loss_), format_double(encoder_rate_),
+                   format_double(mi_estimate_),  format_double(fano_bound_)};
     for (double v : encoder_metrics_)
       row.encoder.push_back(format_double(v));
   }
@@ -660,7 +676,7 @@ void Trainer::flush_rows(bool final) {
   const bool encoder_columns =
       trainable_encoder_ && (options_.encoder_pretrain_steps > 0 || options_.encoder_updates > 0);
   if (!header_written_ && !final &&
-      (metric_names_.empty() || (encoder_columns && encoder_metric_names_.empty())))
+      (metric_names_.empty() || (encoder_columns && summary_.encoder_updates == 0)))
     return;
   const fs::path path = dir_ / "metrics.csv";
   std::ofstream out(path, header_written_ ? std::ios::app : std::ios::trunc);
@@ -671,14 +687,14 @@ void Trainer::flush_rows(bool final) {
     out << ",steps_per_second,updates";
     for (const auto& name : metric_names_)
       out << ',' << name;
-    if (!encoder_metric_names_.empty()) {
+    if (summary_.encoder_updates > 0) {
       out << ",beta,window,ib_loss,ib_kl,mi_estimate,fano_bound";
       for (const auto& name : encoder_metric_names_)
         out << ",encoder_" << name;
     }
     out << '\n';
     header_written_ = true;
-    header_encoder_columns_ = encoder_metric_names_.empty() ? 0 : 6 + encoder_metric_names_.size();
+    header_encoder_columns_ = summary_.encoder_updates > 0 ? 6 + encoder_metric_names_.size() : 0;
   }
   for (const auto& r : pending_rows_) {
     bool first = true;

@@ -18,7 +18,7 @@ namespace {
 
 // 2: pending metrics rows and per-episode evaluation seeds (a format-1 checkpoint would fail
 // halfway through resume, after some state was restored; the format check refuses it first).
-constexpr std::int64_t kCheckpointFormat = 2;
+constexpr std::int64_t kCheckpointFormat = 3;  // 3: the encoder's typed loss and rate
 
 void save_rng(nn::ArchiveWriter& out, const std::string& name, const Rng& rng) {
   const Rng::State s = rng.state();
@@ -167,6 +167,8 @@ void Trainer::write_checkpoint() {
   out.add_number("last_return", last_return_);
   out.add_number("beta", beta_);
   out.add_number("mi_estimate", mi_estimate_);
+  out.add_number("encoder_loss", encoder_loss_);
+  out.add_number("encoder_rate", encoder_rate_);
   out.add_bytes("metric_names", join(metric_names_));
   std::vector<double> agent_metrics;
   for (const auto& [name, value] : last_metrics_)
@@ -285,6 +287,8 @@ void Trainer::resume(const fs::path& file) {
   last_return_ = in.number("last_return");
   beta_ = in.number("beta");
   mi_estimate_ = in.number("mi_estimate");
+  encoder_loss_ = in.number("encoder_loss");
+  encoder_rate_ = in.number("encoder_rate");
   metric_names_ = split(in.bytes("metric_names"));
   const std::vector<double> agent_metrics = read_column(in, "agent_metrics");
   last_metrics_.clear();
@@ -293,7 +297,6 @@ void Trainer::resume(const fs::path& file) {
   encoder_metric_names_ = split(in.bytes("encoder_metric_names"));
   encoder_metrics_ = read_column(in, "encoder_metrics");
   encoder_metric_sums_.assign(encoder_metrics_.size(), 0.0);
-  index_encoder_metrics();
   warnings_ = split(in.bytes("warnings"));
   pending_rows_.clear();
   for (const std::string& line : split(in.bytes("pending_rows"))) {

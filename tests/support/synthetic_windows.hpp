@@ -146,6 +146,10 @@ inline double metric(bcpo::MetricsView m, std::string_view name) {
   return 0;
 }
 
+inline double metric(const bcpo::EncoderUpdate& u, std::string_view name) {
+  return metric(u.metrics, name);
+}
+
 inline Eigen::MatrixXf encode_mean(bcpo::Encoder& enc, const WindowBatch& w) {
   Eigen::MatrixXf mean, log_std;
   enc.encode(w, Eigen::MatrixXf(), mean, log_std);

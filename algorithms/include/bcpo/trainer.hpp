@@ -142,7 +142,9 @@ class Trainer {
   void finish_episode();
   void pretrain_encoder(std::int64_t updates);
   void update_encoder(int updates, double beta);
-  void index_encoder_metrics();
+  // The first EncoderUpdate of a process: no I(C;Z) estimate is a warning, an error with
+  // auto_window.
+  void check_encoder_update(const EncoderUpdate& result);
   void collect_recent_episodes();
   void build_encoder_batch();
   int context_bin(const Context& context) const;
@@ -219,9 +221,12 @@ class Trainer {
   std::vector<int> bins_of_feature_;  // per active feature
   std::vector<std::string> encoder_metric_names_;
   std::vector<double> encoder_metric_sums_, encoder_metrics_;
-  int mi_index_ = -1, loss_index_ = -1, kl_index_ = -1;
   double beta_ = 0;
+  // The encoder's last inner loop, averaged (EncoderUpdate's typed fields; NaN: not reported).
+  double encoder_loss_ = std::numeric_limits<double>::quiet_NaN();
+  double encoder_rate_ = std::numeric_limits<double>::quiet_NaN();
   double mi_estimate_ = std::numeric_limits<double>::quiet_NaN();
+  bool encoder_update_checked_ = false;  // check_encoder_update() ran in this process
   double fano_bound_ = 0;
   int below_bound_ = 0;
   bool warned_window_ = false;

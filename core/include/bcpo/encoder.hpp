@@ -15,12 +15,15 @@
 //    buffer's episodes and recomputes it only after an update.
 //  - trainable() encoders are updated by update(), one gradient step on L_IB with the current
 //    beta (the trainer's encoder schedule applies to every trainable encoder, a plugin's
-//    included); the others return no metrics and are never scheduled.
+//    included); the others are never scheduled. update() returns an EncoderUpdate: the trainer
+//    reads its typed fields (the I(C;Z) estimate drives the window-sufficiency check and
+//    encoder.auto_window) and logs its named metrics.
 //  - needs_positives(): the encoder's update() reads EncoderBatch::positives (a second window of
 //    each sample's context); the trainer fills them only for such encoders.
 //  - save()/load() as for Agent.
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include "bcpo/export.hpp"
 
 #include <Eigen/Core>
@@ -39,6 +42,22 @@ struct EncoderArgs {
   std::uint64_t seed = 0;
 };
 
+// What one update() reports. NaN means "not computed".
+struct EncoderUpdate {
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  double loss = kNone;  // L_IB of the batch (metrics.csv: ib_loss)
+  double rate = kNone;  // the bottleneck term, KL(q(z | O_k) || r(z)) in nats (ib_kl)
+  // I(C; Z) in nats, estimated on this batch (EncoderBatch::context_bins and num_bins give the
+  // binned context): the trainer compares it with the Fano bound of those bins to decide
+  // whether the window identifies the context (the warning, encoder.auto_window).
+  // bcpo/nn/window_encoder.hpp has the centroid estimate kl and infonce report. A trainable encoder
+  // that leaves it NaN gets a warning and no sufficiency check; with auto_window it is an error.
+  double mi_estimate = kNone;
+  // Every diagnostic by name (the typed ones may repeat here), logged as encoder_<name>
+  // columns; the names must not change from one update to the next.
+  MetricsView metrics;
+};
+
 class BCPO_API Encoder {
  public:
   virtual ~Encoder() = default;
@@ -52,7 +71,7 @@ class BCPO_API Encoder {
   // contexts: context_dim x B normalized to [-1, 1] over the train range.
   virtual void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts,
                       Eigen::MatrixXf& mean, Eigen::MatrixXf& log_std) = 0;
-  virtual MetricsView update(const EncoderBatch& batch, double beta, Rng& rng) = 0;
+  virtual EncoderUpdate update(const EncoderBatch& batch, double beta, Rng& rng) = 0;
 
   virtual void save(std::ostream& out) const = 0;
   virtual void load(std::istream& in) = 0;

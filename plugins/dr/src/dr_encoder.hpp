@@ -17,7 +17,7 @@ class DrEncoder final : public Encoder {
   void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean,
               Eigen::MatrixXf& log_std) override;
   // Nothing to learn: no metrics (the trainer never schedules it).
-  MetricsView update(const EncoderBatch&, double, Rng&) override { return {}; }
+  EncoderUpdate update(const EncoderBatch&, double, Rng&) override { return {}; }
 
   // The encoder has no parameters; the tag makes loading another encoder's state an error.
   void save(std::ostream& out) const override;

@@ -71,7 +71,7 @@ TEST_CASE("dr: update returns no metrics", "[dr]") {
   auto enc = make("encoder:\n  name: dr\n");
   bcpo::EncoderBatch batch;
   bcpo::Rng rng(1);
-  CHECK(enc->update(batch, 0.1, rng).empty());
+  CHECK(enc->update(batch, 0.1, rng).metrics.empty());
 }
 
 TEST_CASE("dr: state round-trips and refuses foreign state", "[dr]") {

@@ -60,7 +60,7 @@ void InfoNceEncoder::encode(const WindowBatch& windows, const Eigen::MatrixXf& /
   net_.infer(windows, mean, log_std);
 }
 
-MetricsView InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng& rng) {
+EncoderUpdate InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng& rng) {
   nn::check_encoder_batch_common(batch, kName);
   const Eigen::Index n = batch.size();
   net_.check(batch.windows, "update() windows", n);
@@ -122,7 +122,9 @@ MetricsView InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng& 
   metrics_[4].value = accuracy;
   metrics_[5].value = est.mi;
   metrics_[6].value = est.accuracy;
-  return metrics_;
+  // The centroid estimate, not the InfoNCE bound (mi_estimate in metrics): it is the one kl
+  // reports too, so the sufficiency check and runs of both encoders compare.
+  return {.loss = loss, .rate = kl, .mi_estimate = est.mi, .metrics = metrics_};
 }
 
 std::vector<nn::ParameterGroup> InfoNceEncoder::groups() const {

@@ -79,6 +79,10 @@ TEST_CASE("infonce: loads through the registry with its defaults", "[infonce]") 
                            "centroid_mi", "centroid_accuracy"})
     CHECK(std::isfinite(metric(m, name)));
   CHECK(metric(m, "mi_estimate") == Approx(std::log(6.0) - metric(m, "infonce")));
+  // The trainer's I(C;Z) is the centroid estimate, comparable with kl's.
+  CHECK(m.mi_estimate == metric(m, "centroid_mi"));
+  CHECK(m.loss == metric(m, "loss"));
+  CHECK(m.rate == metric(m, "kl"));
 }
 
 TEST_CASE("infonce: invalid hyperparameters are config errors naming the key", "[infonce]") {
@@ -216,10 +220,10 @@ TEST_CASE("infonce: save and load round trip exactly", "[infonce]") {
   const EncoderBatch next = synthetic_batch(32, data);
   Rng ua(7), ub(7);
   const auto ma = a.update(next, 0.1, ua);
-  const std::vector<bcpo::Metric> copy(ma.begin(), ma.end());
+  const std::vector<bcpo::Metric> copy(ma.metrics.begin(), ma.metrics.end());
   const auto mb = b.update(next, 0.1, ub);
   for (std::size_t i = 0; i < copy.size(); ++i)
-    CHECK(mb[i].value == copy[i].value);
+    CHECK(mb.metrics[i].value == copy[i].value);
   CHECK(encode_mean(a, test.windows) == encode_mean(b, test.windows));
 }
 

@@ -115,7 +115,7 @@ void KlEncoder::check_batch(const EncoderBatch& b) const {
   }
 }
 
-MetricsView KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng) {
+EncoderUpdate KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng) {
   check_batch(batch);
   if (!(std::isfinite(beta) && beta >= 0))
     throw Error("kl: update() beta must be finite and >= 0, got " + std::to_string(beta));
@@ -184,7 +184,7 @@ MetricsView KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng) 
   metrics_[2].value = nll;
   metrics_[3].value = est.mi;
   metrics_[4].value = est.accuracy;
-  return metrics_;
+  return {.loss = loss, .rate = kl, .mi_estimate = est.mi, .metrics = metrics_};
 }
 
 std::vector<nn::ParameterGroup> KlEncoder::groups() const {

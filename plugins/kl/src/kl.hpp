@@ -37,7 +37,7 @@ class KlEncoder final : public Encoder {
 
   void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean,
               Eigen::MatrixXf& log_std) override;
-  MetricsView update(const EncoderBatch& batch, double beta, Rng& rng) override;
+  EncoderUpdate update(const EncoderBatch& batch, double beta, Rng& rng) override;
   void save(std::ostream& out) const override;
   void load(std::istream& in) override;
 

@@ -86,6 +86,10 @@ TEST_CASE("kl: loads through the registry with its defaults", "[kl]") {
   const auto m = enc->update(b, 0.1, rng);
   for (const char* name : {"loss", "kl", "nll", "mi_estimate", "context_accuracy"})
     CHECK(std::isfinite(metric(m, name)));
+  // The typed fields the trainer reads are the named ones.
+  CHECK(m.loss == metric(m, "loss"));
+  CHECK(m.rate == metric(m, "kl"));
+  CHECK(m.mi_estimate == metric(m, "mi_estimate"));
 }
 
 TEST_CASE("kl: invalid hyperparameters are config errors naming the key", "[kl]") {
@@ -265,10 +269,10 @@ TEST_CASE("kl: save and load round trip exactly", "[kl]") {
   const EncoderBatch next = synthetic_batch(32, data);
   Rng ua(7), ub(7);
   const auto ma = a.update(next, 0.1, ua);
-  const std::vector<bcpo::Metric> copy(ma.begin(), ma.end());
+  const std::vector<bcpo::Metric> copy(ma.metrics.begin(), ma.metrics.end());
   const auto mb = b.update(next, 0.1, ub);
   for (std::size_t i = 0; i < copy.size(); ++i)
-    CHECK(mb[i].value == copy[i].value);
+    CHECK(mb.metrics[i].value == copy[i].value);
   CHECK(encode_mean(a, test.windows) == encode_mean(b, test.windows));
 }
 

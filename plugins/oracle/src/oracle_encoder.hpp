@@ -21,7 +21,7 @@ class OracleEncoder final : public Encoder {
   // non-fixed features; log_std = kLogStd everywhere (effectively deterministic).
   void encode(const WindowBatch& windows, const Eigen::MatrixXf& contexts, Eigen::MatrixXf& mean,
               Eigen::MatrixXf& log_std) override;
-  MetricsView update(const EncoderBatch&, double, Rng&) override { return {}; }
+  EncoderUpdate update(const EncoderBatch&, double, Rng&) override { return {}; }
 
   void save(std::ostream& out) const override;
   void load(std::istream& in) override;

@@ -128,7 +128,7 @@ TEST_CASE("oracle: contexts of the wrong dimension are refused", "[oracle]") {
 TEST_CASE("oracle: update returns no metrics, state round-trips, foreign refused", "[oracle]") {
   auto enc = make("encoder:\n  name: oracle\n", nullptr);
   bcpo::Rng rng(1);
-  CHECK(enc->update(bcpo::EncoderBatch{}, 0.1, rng).empty());
+  CHECK(enc->update(bcpo::EncoderBatch{}, 0.1, rng).metrics.empty());
   std::stringstream saved;
   enc->save(saved);
   const std::string text = saved.str();
