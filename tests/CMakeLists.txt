@@ -29,8 +29,11 @@ target_include_directories(test_nn_math PRIVATE nn)
 bcpo_add_test(test_nn SOURCES nn/test_layers.cpp nn/test_gemm.cpp nn/test_optim.cpp nn/test_serialize.cpp
   nn/test_mlp_fit.cpp)
 target_include_directories(test_nn PRIVATE nn)
-# Its own executable: it replaces the global operator new to count allocations.
-bcpo_add_test(test_nn_allocation SOURCES nn/test_no_allocation.cpp)
+# Its own executable: it interposes malloc to count allocations, which cannot coexist with
+# AddressSanitizer's allocator (the sanitizer build leaves it out; the plain build runs it).
+if(NOT BCPO_SANITIZE)
+  bcpo_add_test(test_nn_allocation SOURCES nn/test_no_allocation.cpp)
+endif()
 
 bcpo_add_test(test_registry SOURCES test_registry.cpp LIBRARIES bcpo_registry ${CMAKE_DL_LIBS})
 target_compile_definitions(test_registry PRIVATE

@@ -37,7 +37,9 @@ class SilentEncoder final : public bcpo::Encoder {
     }
   }
   bcpo::EncoderUpdate update(const bcpo::EncoderBatch&, double, bcpo::Rng&) override {
-    return {.loss = 0.0};
+    bcpo::EncoderUpdate result;
+    result.loss = 0.0;
+    return result;
   }
   void save(std::ostream& out) const override { out << "silent " << window_ << '\n'; }
   void load(std::istream& in) override {

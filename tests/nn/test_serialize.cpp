@@ -85,6 +85,23 @@ TEST_CASE("a save/load round trip gives bit-identical outputs and optimizer stat
   CHECK(std::memcmp(z1.data(), z2.data(), sizeof(float) * z1.size()) == 0);
 }
 
+TEST_CASE("a const network saves the same archive through its read-only parameters") {
+  bcpo::Rng rng(5);
+  bcpo::nn::Mlp<float> mlp(small_spec(), rng);
+  const bcpo::nn::Mlp<float>& view = mlp;
+  const bcpo::nn::ConstParameterList<float> read_only = view.parameters();
+  const bcpo::nn::ParameterList<float> writable = mlp.parameters();
+  REQUIRE(read_only.size() == writable.size());
+  for (std::size_t i = 0; i < read_only.size(); ++i)
+    CHECK(read_only[i] == writable[i]);
+  CHECK(view.num_parameters() == 3 * 8 + 8 + 2 * 8 + 8 * 8 + 8 + 2 * 8 + 8 * 2 + 2);
+  bcpo::nn::ArchiveWriter writer;
+  bcpo::nn::save_parameters(writer, read_only, "net");
+  std::ostringstream out;
+  writer.write(out);
+  CHECK(out.str() == saved_model(mlp));
+}
+
 TEST_CASE("a file with other shapes is refused, naming every mismatch, and changes nothing") {
   bcpo::Rng rng(1);
   bcpo::nn::Mlp<float> mlp(small_spec(), rng);

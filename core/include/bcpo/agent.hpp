@@ -29,7 +29,7 @@ struct AgentArgs {
   int observation_dim = 0;
   int latent_dim = 0;
   BoxSpace action_space;
-  std::uint64_t seed = 0;  // for parameter initialisation
+  std::uint64_t seed = 0;  // initial parameters only, via Rng::derive(seed, "<plugin>-...")
 };
 
 class BCPO_API Agent {

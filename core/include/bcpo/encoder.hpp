@@ -39,6 +39,8 @@ struct EncoderArgs {
   int observation_dim = 0;
   int action_dim = 0;
   ContextSpace context_space;  // with the train ranges of this run
+  // For construction-time randomness only (initial parameters), through
+  // Rng::derive(seed, "<plugin>-<purpose>"); update() draws from the Rng it is given.
   std::uint64_t seed = 0;
 };
 

@@ -8,6 +8,8 @@
 //    with the feature name and bounds) and takes effect at the next reset(): an episode never
 //    changes physics half-way.
 //  - seed(s) makes every later reset and step a deterministic function of s and the actions.
+//    The trainer calls it before every episode with a fresh seed from a stream it checkpoints,
+//    so a backend may own an Rng seeded from s and need not save it.
 //  - reset() starts an episode and writes the first observation; step() advances one control
 //    step (frame_skip physics steps) and writes the next observation, the reward, and whether
 //    the episode ended by termination (a terminal state: no bootstrapping) or by truncation (the

@@ -1,8 +1,8 @@
 #include "bcpo/nn/mlp.hpp"
 
 #include <cstdio>
-
 #include <optional>
+#include <utility>
 
 #include "bcpo/error.hpp"
 
@@ -162,7 +162,17 @@ ParameterList<T> Mlp<T>::parameters() {
 }
 
 template <typename T>
-Eigen::Index Mlp<T>::num_parameters() {
+ConstParameterList<T> Mlp<T>::parameters() const {
+  ConstParameterList<T> out;
+  for (const auto& layer : layers_) {
+    for (const auto* p : std::as_const(*layer).parameters())
+      out.push_back(p);
+  }
+  return out;
+}
+
+template <typename T>
+Eigen::Index Mlp<T>::num_parameters() const {
   Eigen::Index n = 0;
   for (auto* p : parameters())
     n += p->size();

@@ -284,10 +284,16 @@ double ArchiveReader::number(const std::string& name) const {
 }
 
 template <typename T>
-void save_parameters(ArchiveWriter& out, const ParameterList<T>& params,
+void save_parameters(ArchiveWriter& out, const ConstParameterList<T>& params,
                      const std::string& prefix) {
   for (const auto* p : params)
     out.add(prefix + "." + p->name, p->value);
+}
+
+template <typename T>
+void save_parameters(ArchiveWriter& out, const ParameterList<T>& params,
+                     const std::string& prefix) {
+  save_parameters(out, ConstParameterList<T>(params.begin(), params.end()), prefix);
 }
 
 template <typename T>
@@ -308,6 +314,9 @@ void load_parameters(const ArchiveReader& in, const ParameterList<T>& params,
     in.get(prefix + "." + p->name, p->value);
 }
 
+template void save_parameters(ArchiveWriter&, const ConstParameterList<float>&, const std::string&);
+template void save_parameters(ArchiveWriter&, const ConstParameterList<double>&,
+                              const std::string&);
 template void save_parameters(ArchiveWriter&, const ParameterList<float>&, const std::string&);
 template void save_parameters(ArchiveWriter&, const ParameterList<double>&, const std::string&);
 template void load_parameters(const ArchiveReader&, const ParameterList<float>&,

@@ -1,11 +1,6 @@
 // Tests of the MuJoCo backend: spaces, masses, rewards and terminations against hand-computed
 // values on constructed states, the context's effect on the physics, determinism, errors, and
 // loading the built plugin through the registry.
-#if defined(__GNUC__) && !defined(__clang__)
-// GCC 12 reports the replaced operator new/delete pair below as mismatched wherever it inlines
-// std::allocator (a false positive: both sides are this file's malloc/free).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -28,22 +23,8 @@
 #include "bcpo/registry.hpp"
 #include "mujoco_env.hpp"
 
-// Counts operator new calls so a test can check that step() does not allocate.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size))
-    return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// Every operator new counted, so a test can check that step() does not allocate.
+#include "counting_new.hpp"
 
 namespace {
 
@@ -558,10 +539,10 @@ TEST_CASE("mujoco: step() does not allocate", "[mujoco]") {
     const std::vector<float> a(env.info().action_space.dim(), 0.1f);
     env.step(a, r);
     const float* data = r.observation.data();
-    const long before = g_allocations.load();
+    const long before = bcpo::test::heap_allocations();
     for (int i = 0; i < 3 && !r.done(); ++i)
       env.step(a, r);
-    CHECK(g_allocations.load() == before);
+    CHECK(bcpo::test::heap_allocations() == before);
     CHECK(r.observation.data() == data);
   }
 }

@@ -18,23 +18,8 @@
 #include "bcpo/registry.hpp"
 #include "native_tasks.hpp"
 
-// Counts operator new calls so a test can check that step() does not allocate. (Eigen allocates
-// with malloc, which this does not see; the stable data pointer below covers that.)
-namespace {
-std::atomic<long> g_allocations{0};
-}
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size))
-    return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+// Every operator new counted, so a test can check that step() does not allocate.
+#include "counting_new.hpp"
 
 namespace {
 
@@ -460,10 +445,10 @@ TEST_CASE("native: step does not allocate", "[native]") {
   env.reset(obs);
   step_with(env, 0.5f, r);  // sizes the caller's vector once
   const float* data = r.observation.data();
-  const long before = g_allocations.load();
+  const long before = bcpo::test::heap_allocations();
   for (int i = 0; i < 50; ++i)
     step_with(env, 0.5f, r);
-  CHECK(g_allocations.load() == before);
+  CHECK(bcpo::test::heap_allocations() == before);
   CHECK(r.observation.data() == data);
 }
 

@@ -47,6 +47,7 @@ class BCPO_API Layer {
   virtual ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
                                               std::span<const Eigen::Index> columns) = 0;
   virtual ParameterList<T> parameters() { return {}; }
+  virtual ConstParameterList<T> parameters() const { return {}; }
   virtual std::string describe() const = 0;
 };
 
@@ -67,6 +68,7 @@ class BCPO_API Linear final : public Layer<T> {
   ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
                                       std::span<const Eigen::Index> columns) override;
   ParameterList<T> parameters() override { return {&weight_, &bias_}; }
+  ConstParameterList<T> parameters() const override { return {&weight_, &bias_}; }
   std::string describe() const override;
 
   Parameter<T>& weight() { return weight_; }
@@ -99,6 +101,7 @@ class BCPO_API LayerNorm final : public Layer<T> {
   ConstMatrixView<T> backward_columns(const ConstMatrixView<T>& grad_out,
                                       std::span<const Eigen::Index> columns) override;
   ParameterList<T> parameters() override { return {&gain_, &bias_}; }
+  ConstParameterList<T> parameters() const override { return {&gain_, &bias_}; }
   std::string describe() const override;
 
  private:

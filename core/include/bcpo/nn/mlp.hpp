@@ -55,7 +55,8 @@ class BCPO_API Mlp {
 
   const MlpSpec& spec() const { return spec_; }
   ParameterList<T> parameters();
-  Eigen::Index num_parameters();
+  ConstParameterList<T> parameters() const;
+  Eigen::Index num_parameters() const;
   // Multiply-adds of the dense layers, x2: the FLOPs of one forward pass of one sample.
   double forward_flops_per_sample() const;
   std::vector<std::unique_ptr<Layer<T>>>& layers() { return layers_; }

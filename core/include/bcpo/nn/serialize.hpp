@@ -86,6 +86,9 @@ class BCPO_API ArchiveReader {
 
 // Parameters under "<prefix>.<parameter name>".
 template <typename T>
+void save_parameters(ArchiveWriter& out, const ConstParameterList<T>& params,
+                     const std::string& prefix);
+template <typename T>
 void save_parameters(ArchiveWriter& out, const ParameterList<T>& params, const std::string& prefix);
 // All-or-nothing: every name and shape is checked first; the error lists every mismatch.
 template <typename T>

@@ -30,6 +30,9 @@ struct Parameter {
 
 template <typename T>
 using ParameterList = std::vector<Parameter<T>*>;
+// Read-only access, e.g. from a const save().
+template <typename T>
+using ConstParameterList = std::vector<const Parameter<T>*>;
 
 template <typename T>
 void zero_grad(const ParameterList<T>& params) {
