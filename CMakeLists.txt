@@ -14,6 +14,8 @@ option(BCPO_WITH_MUJOCO "Build the MuJoCo physics backend" ON)
 option(BCPO_WITH_BULLET "Build the Bullet physics backend" ON)
 option(BCPO_WITH_BOX2D "Build the Box2D physics backend" ON)
 option(BCPO_BUILD_TESTS "Build the Catch2 tests" ON)
+option(BCPO_FUZZ "Build the libFuzzer targets of fuzz/ (clang; scripts/fuzz.sh)" OFF)
+option(BCPO_SANITIZE "Build everything with AddressSanitizer and UBSan (scripts/sanitize.sh)" OFF)
 
 include(GNUInstallDirs)
 set(BCPO_INSTALL_PLUGIN_DIR "${CMAKE_INSTALL_LIBDIR}/bcpo/plugins")
@@ -61,6 +63,21 @@ if(BCPO_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_V
   target_compile_options(bcpo_warnings INTERFACE -Wno-maybe-uninitialized)
 endif()
 
+# Sanitizers apply to every target, so that the libraries a fuzz target or a test calls are
+# checked too. UBSan findings abort (no recovery): a report is a failure, not a log line.
+if(BCPO_FUZZ OR BCPO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(BCPO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BCPO_FUZZ=ON needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage feedback for libFuzzer in the libraries; the targets link the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # Installed executables and libraries find libbcpo_core next to them.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
@@ -81,6 +98,9 @@ add_subdirectory(bench)
 add_subdirectory(algorithms)
 if(BCPO_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(BCPO_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # The SDK: headers, libraries, and a package config with namespaced targets and bcpo_add_plugin.

@@ -3,12 +3,15 @@
 # installed it does nothing (no apt-get update, no root needed). Works as root or through sudo.
 #   --slurm   also Slurm and munge, for the slurm launcher's test (scripts/test.sh passes it;
 #             scripts/slurm-local.sh runs a private single-node cluster with them)
+#   --fuzz    also clang and its runtimes (libFuzzer, ASan, UBSan), for scripts/fuzz.sh
 set -euo pipefail
 with_slurm=false
+with_fuzz=false
 for arg in "$@"; do
   case $arg in
     --slurm) with_slurm=true ;;
-    *) echo "install-deps: unknown option '$arg' (known: --slurm)" >&2; exit 2 ;;
+    --fuzz) with_fuzz=true ;;
+    *) echo "install-deps: unknown option '$arg' (known: --slurm, --fuzz)" >&2; exit 2 ;;
   esac
 done
 
@@ -27,6 +30,9 @@ packages=(
 )
 if $with_slurm; then
   packages+=(slurm-wlm munge)
+fi
+if $with_fuzz; then
+  packages+=(clang libclang-rt-14-dev)
 fi
 
 missing=()
