@@ -5,6 +5,8 @@
 # bcpo::Error fails the run; the input that did it is left in build-fuzz/findings/<target>/ (add
 # it to fuzz/corpus/<target>/ with the fix, and a regression test). The committed seeds in
 # fuzz/corpus/ are read, never written: what a run discovers goes to build-fuzz/corpus/.
+# FUZZ_SEED (default 1) fixes libFuzzer's random seed, so that CI explores the same inputs on
+# every run; set another to explore elsewhere.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]    targets: config override archive mjcf
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -36,7 +38,7 @@ for target in "${targets[@]}"; do
     BCPO_FUZZ_WRITE_SEED="$corpus/valid.state" "$exe"
   fi
   echo "fuzz_$target: ${seconds} s"
-  if ! "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+  if ! "$exe" -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
       -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "${seeds[@]}" \
       >"$build_dir/fuzz_$target.log" 2>&1; then
     echo "fuzz_$target: FAILED (input in $findings/, log $build_dir/fuzz_$target.log):" >&2
