@@ -106,6 +106,9 @@ endif()
 # The SDK: headers, libraries, and a package config with namespaced targets and bcpo_add_plugin.
 include(CMakePackageConfigHelpers)
 install(EXPORT bcpoTargets NAMESPACE bcpo:: DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")
+# The third-party plugin example travels with the SDK: copy it out of share/bcpo/examples and
+# build it against the prefix (tests/install_sdk_test.sh builds the installed copy).
+install(DIRECTORY examples/third_party_plugin DESTINATION "${CMAKE_INSTALL_DATADIR}/bcpo/examples")
 configure_package_config_file(cmake/bcpoConfig.cmake.in "${PROJECT_BINARY_DIR}/bcpoConfig.cmake"
   INSTALL_DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/bcpoConfigVersion.cmake"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the project into a temporary prefix, builds examples/third_party_plugin against the
-# installed SDK only (find_package(bcpo)), and checks that the installed bcpo loads it by name.
+# Installs the project into a temporary prefix, builds the installed copy of
+# examples/third_party_plugin (share/bcpo/examples) against the installed SDK only
+# (find_package(bcpo)), and checks that the installed bcpo loads it by name.
 set -euo pipefail
 build_dir=$1
 source_dir=$2
@@ -26,7 +27,10 @@ if echo "$listing" | grep -q "(build tree)"; then
   exit 1
 fi
 
-cmake -S "$source_dir/examples/third_party_plugin" -B "$work/example" \
+# The example as installed (share/bcpo/examples), built from a copy, as a user would.
+test -f "$work/prefix/share/bcpo/examples/third_party_plugin/CMakeLists.txt"
+cp -r "$work/prefix/share/bcpo/examples/third_party_plugin" "$work/example_src"
+cmake -S "$work/example_src" -B "$work/example" \
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/example" -j2 >/dev/null
 plugin_dir="$work/example/plugins"
