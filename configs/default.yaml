@@ -30,8 +30,13 @@ encoder:
 agent:
   name: sac
   lr: 1e-3
+  gamma: 0.995
 train:
-  total_steps: 30000
+  # gamma 0.995, two SAC updates per step, 40000 steps and z as the encoder's mean: what makes
+  # the result hold on every seed (docs/results.md, "The main job, over seeds").
+  total_steps: 40000
+  updates_per_step: 2
+  latent: mean
   warmup_steps: 1000
   warmup_episodes: 10
   eval_every: 2500

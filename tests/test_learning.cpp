@@ -13,25 +13,37 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double final_eval_return(const std::string& config, const std::string& overrides,
-                         const std::string& tag) {
+// Trains `config` (a file of configs/, or "" for the embedded default) and returns its
+// summary.json.
+std::string train_summary(const std::string& config, const std::string& overrides,
+                          const std::string& tag) {
   const fs::path dir =
       fs::temp_directory_path() / ("bcpo_learning_" + std::to_string(::getpid())) / tag;
   fs::remove_all(dir);
-  const std::string command = "'" BCPO_EXE "' train '" BCPO_SOURCE_DIR "/configs/" + config + "' " +
-                              overrides + " --quiet --out '" + dir.string() + "' 2>&1";
+  const std::string file = config.empty() ? "" : "'" BCPO_SOURCE_DIR "/configs/" + config + "' ";
+  const std::string command =
+      "'" BCPO_EXE "' train " + file + overrides + " --quiet --out '" + dir.string() + "' 2>&1";
   const int status = std::system(command.c_str());
   REQUIRE(WIFEXITED(status));
   REQUIRE(WEXITSTATUS(status) == 0);
   std::ifstream in(dir / "summary.json");
   std::stringstream text;
   text << in.rdbuf();
-  const std::string s = text.str();
-  const auto at = s.find("\"final_eval_return\": ");
+  return text.str();
+}
+
+double summary_number(const std::string& summary, const std::string& key) {
+  const auto at = summary.find("\"" + key + "\": ");
   REQUIRE(at != std::string::npos);
-  const double value = std::stod(s.substr(at + 21));
+  return std::stod(summary.substr(at + key.size() + 4));
+}
+
+double final_eval_return(const std::string& config, const std::string& overrides,
+                         const std::string& tag) {
+  const std::string s = train_summary(config, overrides, tag);
+  const double value = summary_number(s, "final_eval_return");
   UNSCOPED_INFO(config << " " << overrides << ": final evaluation return " << value << " (wall "
-                       << s.substr(s.find("\"wall_seconds\": ") + 16, 8) << " s)");
+                       << summary_number(s, "wall_seconds") << " s)");
   return value;
 }
 
@@ -48,6 +60,22 @@ TEST_CASE("TD3 learns the pendulum: >= -250 within 20000 steps, 3 seeds", "[slow
   for (int seed = 0; seed < 3; ++seed) {
     CHECK(final_eval_return("pendulum_td3.yaml", "seed=" + std::to_string(seed),
                             "td3_pendulum_" + std::to_string(seed)) >= -250.0);
+  }
+}
+
+TEST_CASE(
+    "the main job (BCPO on CartPole, the embedded default) holds on seeds other than 0: "
+    "in-distribution and OOD returns >= 475",
+    "[slow]") {
+  for (int seed : {2, 4}) {  // 4 is the seed that needed gamma 0.995 (docs/results.md)
+    const std::string s =
+        train_summary("", "seed=" + std::to_string(seed), "main_" + std::to_string(seed));
+    const double in_dist = summary_number(s, "in_dist_return");
+    const double ood = summary_number(s, "ood_return");
+    UNSCOPED_INFO("seed " << seed << ": in-distribution " << in_dist << ", OOD " << ood << " (wall "
+                          << summary_number(s, "wall_seconds") << " s)");
+    CHECK(in_dist >= 475.0);
+    CHECK(ood >= 475.0);
   }
 }
 

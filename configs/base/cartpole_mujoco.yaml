@@ -1,6 +1,10 @@
 # CartPole on the MuJoCo backend with the paper's 3-D context (pole mass, pole half-length, cart
 # mass): trained over [0.75, 2.0] x the default of each feature, evaluated out of distribution
-# over [0.5, 2.5] x. SAC with lr 1e-3 (3e-4 plateaued near 270 within this budget; docs/results.md).
+# over [0.5, 2.5] x. The same agent and budget for every method: SAC with lr 1e-3 (3e-4
+# plateaued near 270), gamma 0.995 (a cart drifting to the rail's end is seen 200 steps ahead),
+# two updates per environment step and 40000 steps, z given to the agent as the encoder's mean.
+# At 30000 steps, one update per step and gamma 0.99 a run's result depended on the seed (BCPO
+# 273 to 500); docs/results.md, "The main job, over seeds", has the study.
 env:
   backend: mujoco
   task: cartpole
@@ -18,8 +22,11 @@ context:
 agent:
   name: sac
   lr: 1e-3
+  gamma: 0.995
 train:
-  total_steps: 30000
+  total_steps: 40000
+  updates_per_step: 2
+  latent: mean
   warmup_steps: 1000
   warmup_episodes: 10
   eval_every: 2500
