@@ -14,7 +14,7 @@ option(BCPO_WITH_MUJOCO "Build the MuJoCo physics backend" ON)
 option(BCPO_WITH_BULLET "Build the Bullet physics backend" ON)
 option(BCPO_WITH_BOX2D "Build the Box2D physics backend" ON)
 option(BCPO_BUILD_TESTS "Build the Catch2 tests" ON)
-option(BCPO_FUZZ "Build the libFuzzer targets of fuzz/ (clang; scripts/fuzz.sh)" OFF)
+option(BCPO_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang; scripts/fuzz.sh)" OFF)
 option(BCPO_SANITIZE "Build everything with AddressSanitizer and UBSan (scripts/sanitize.sh)" OFF)
 
 include(GNUInstallDirs)
@@ -100,7 +100,7 @@ if(BCPO_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(BCPO_FUZZ)
-  add_subdirectory(fuzz)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # The SDK: headers, libraries, and a package config with namespaced targets and bcpo_add_plugin.

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets of fuzz/ with clang, AddressSanitizer and UBSan into build-fuzz/
+# Builds the libFuzzer targets of tests/fuzz/ with clang, AddressSanitizer and UBSan into build-fuzz/
 # (core and envs only: no engine, no plugin) and runs each for SECONDS (default 60). A crash, a
 # sanitizer report, a leak, an input that takes over 10 s or 2 GiB, or an exception other than
 # bcpo::Error fails the run; the input that did it is left in build-fuzz/findings/<target>/ (add
-# it to fuzz/corpus/<target>/ with the fix, and a regression test). The committed seeds in
-# fuzz/corpus/ are read, never written: what a run discovers goes to build-fuzz/corpus/.
+# it to tests/fuzz/corpus/<target>/ with the fix, and a regression test). The committed seeds in
+# tests/fuzz/corpus/ are read, never written: what a run discovers goes to build-fuzz/corpus/.
 # FUZZ_SEED (default 1) fixes libFuzzer's random seed, so that CI explores the same inputs on
 # every run; set another to explore elsewhere.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]    targets: config override archive mjcf
@@ -26,11 +26,11 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 failed=()
 for target in "${targets[@]}"; do
-  exe="$build_dir/fuzz/fuzz_$target"
+  exe="$build_dir/tests/fuzz/fuzz_$target"
   corpus="$build_dir/corpus/$target"
   findings="$build_dir/findings/$target"
   mkdir -p "$corpus" "$findings"
-  seeds=("$root/fuzz/corpus/$target")
+  seeds=("$root/tests/fuzz/corpus/$target")
   # The MJCF reader also starts from the project's models.
   [[ $target == mjcf ]] && seeds+=("$root/envs/mujoco")
   if [[ $target == archive ]]; then
