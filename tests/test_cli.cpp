@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
@@ -26,6 +27,17 @@ fs::path write_temp(const std::string& name, const std::string& text) {
   fs::create_directories(dir);
   std::ofstream(dir / name) << text;
   return dir / name;
+}
+
+// Runs `args`, and checks its exit code and that its output holds every part (an error that
+// says what and where).
+void check_message(const std::string& args, int exit_code,
+                   std::initializer_list<std::string> parts) {
+  const Result r = run(args);
+  INFO(args << "\n" << r.output);
+  CHECK(r.exit_code == exit_code);
+  for (const std::string& part : parts)
+    CHECK_THAT(r.output, Contains(part));
 }
 
 }  // namespace
@@ -192,9 +204,7 @@ TEST_CASE("an error thrown inside a plugin during training exits 1 with its mess
 TEST_CASE("inputs that would take unbounded memory are refused before they are read or built") {
   // Not a regular file, a file over the 16 MiB cap, and nested YAML aliases (a 400-byte file
   // expanding to 10^9 values): each an error naming the file, exit 1.
-  const Result device = run("config check /dev/zero");
-  CHECK(device.exit_code == 1);
-  CHECK_THAT(device.output, Contains("/dev/zero: config file is not a regular file"));
+  check_message("config check /dev/zero", 1, {"/dev/zero: config file is not a regular file"});
   const fs::path big = write_temp("big.yaml", "");
   {
     std::ofstream out(big);
@@ -202,9 +212,8 @@ TEST_CASE("inputs that would take unbounded memory are refused before they are r
     for (int i = 0; i < 17 * 1024; ++i)
       out << line;
   }
-  const Result huge = run("config check '" + big.string() + "'");
-  CHECK(huge.exit_code == 1);
-  CHECK_THAT(huge.output, Contains("is 17.0 MiB; config files are limited to 16 MiB"));
+  check_message("config check '" + big.string() + "'", 1,
+                {"is 17.0 MiB; config files are limited to 16 MiB"});
   std::string laughs = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
   for (int i = 1; i <= 8; ++i) {
     const std::string name = std::string("a").append(std::to_string(i));
@@ -214,44 +223,34 @@ TEST_CASE("inputs that would take unbounded memory are refused before they are r
       laughs.append(", ").append(prev);
     laughs.append("]\n");
   }
-  const Result aliases = run("config check '" + write_temp("laughs.yaml", laughs).string() + "'");
-  CHECK(aliases.exit_code == 1);
-  CHECK_THAT(aliases.output, Contains("laughs.yaml: expands to more than 1000000 values"));
+  check_message("config check '" + write_temp("laughs.yaml", laughs).string() + "'", 1,
+                {"laughs.yaml: expands to more than 1000000 values"});
   // A window longer than an episode, a network over the parameter limit: refused with the key.
-  const Result window = run("config check encoder.window=100000");
-  CHECK(window.exit_code == 1);
-  CHECK_THAT(window.output, Contains("key 'encoder.window': 100000 steps is longer than an "
-                                     "episode of cartpole (env time limit 500 steps)"));
-  const Result wide = run("config check 'agent.actor_hidden=[65536, 65536]'");
-  CHECK(wide.exit_code == 1);
-  CHECK_THAT(wide.output, Contains("agent plugin 'sac'") && Contains("over the limit of 64M"));
+  check_message("config check encoder.window=100000", 1,
+                {"key 'encoder.window': 100000 steps is longer than an "
+                 "episode of cartpole (env time limit 500 steps)"});
+  check_message("config check 'agent.actor_hidden=[65536, 65536]'", 1,
+                {"agent plugin 'sac'", "over the limit of 64M"});
 }
 
 TEST_CASE("inputs once accepted silently are refused with what and where") {
   // A defaults entry that is a folder, or a file without keys.
   const fs::path empty = write_temp("empty_defaults.yaml", "# nothing\n");
-  const Result folder =
-      run("config check '" + write_temp("with_folder.yaml", "defaults: [/tmp]\n").string() + "'");
-  CHECK(folder.exit_code == 1);
-  CHECK_THAT(folder.output,
-             Contains("with_folder.yaml:1:12: defaults entry '/tmp'") && Contains("is a folder"));
-  const Result no_keys =
-      run("config check '" +
-          write_temp("with_empty.yaml", "defaults: [empty_defaults.yaml]\n").string() + "'");
-  CHECK(no_keys.exit_code == 1);
-  CHECK_THAT(no_keys.output, Contains("defaults file 'empty_defaults.yaml'") &&
-                                 Contains("has no keys") && Contains(empty.string()));
+  check_message(
+      "config check '" + write_temp("with_folder.yaml", "defaults: [/tmp]\n").string() + "'", 1,
+      {"with_folder.yaml:1:12: defaults entry '/tmp'", "is a folder"});
+  check_message("config check '" +
+                    write_temp("with_empty.yaml", "defaults: [empty_defaults.yaml]\n").string() +
+                    "'",
+                1, {"defaults file 'empty_defaults.yaml'", "has no keys", empty.string()});
   // The same key twice on the command line; a run name that is a path.
-  const Result twice = run("config check agent.lr=1e-3 agent.lr=2e-3");
-  CHECK(twice.exit_code == 1);
-  CHECK_THAT(twice.output, Contains("'agent.lr=1e-3' and 'agent.lr=2e-3' both set 'agent.lr'"));
-  const Result escape = run("config check name=../../escape");
-  CHECK(escape.exit_code == 1);
-  CHECK_THAT(escape.output, Contains("key 'name': '../../escape' is not a plain run name"));
+  check_message("config check agent.lr=1e-3 agent.lr=2e-3", 1,
+                {"'agent.lr=1e-3' and 'agent.lr=2e-3' both set 'agent.lr'"});
+  check_message("config check name=../../escape", 1,
+                {"key 'name': '../../escape' is not a plain run name"});
   // config check makes train's cross-key checks.
-  const Result batch = run("config check train.batch_size=5000 train.warmup_steps=100");
-  CHECK(batch.exit_code == 1);
-  CHECK_THAT(batch.output, Contains("raise train.warmup_steps or lower train.batch_size"));
+  check_message("config check train.batch_size=5000 train.warmup_steps=100", 1,
+                {"raise train.warmup_steps or lower train.batch_size"});
   // An empty --out is not "no --out".
   const Result out = run("train train.total_steps=10 --out ''");
   CHECK(out.exit_code != 0);
@@ -286,42 +285,28 @@ TEST_CASE("a run folder has one writer, and an interrupted run is not trained ov
   REQUIRE(fs::exists(dir / "checkpoint.bcpo"));
   fs::remove(dir / "metrics.csv");
   fs::remove(dir / "config.yaml");
-  const Result again = run(run_args);
-  CHECK(again.exit_code == 1);
-  CHECK_THAT(again.output,
-             Contains("already holds a run (checkpoint.bcpo)") && Contains("bcpo train --resume"));
+  check_message(run_args, 1, {"already holds a run (checkpoint.bcpo)", "bcpo train --resume"});
 }
 
 TEST_CASE("usage and input mistakes get messages that say what is wrong") {
-  const Result unknown = run("trian");
-  CHECK(unknown.exit_code == 2);
-  CHECK_THAT(unknown.output, Contains("unknown command 'trian'; did you mean 'train'?") &&
-                                 Contains("commands: bench, config"));
-  const Result option = run("--frob");
-  CHECK(option.exit_code == 2);
-  CHECK_THAT(option.output, Contains("unknown option '--frob'"));
-  const Result batch = run("bench sac --batch 0");
-  CHECK(batch.exit_code == 2);
-  CHECK_THAT(batch.output, Contains("--batch: must be > 0, got 0"));
-  const Result seed = run("env cartpole --backend native --seed -1");
-  CHECK(seed.exit_code == 2);
-  CHECK_THAT(seed.output, Contains("--seed: must be >= 0, got -1"));
-  const Result twice = run("env cartpole --backend native pole_mass=0.1 pole_mass=0.2");
-  CHECK(twice.exit_code == 1);
-  CHECK_THAT(twice.output, Contains("context feature 'pole_mass' is given twice"));
-  const Result tab =
-      run("config check '" + write_temp("tab.yaml", "name: x\nagent:\n\tlr: 1\n").string() + "'");
-  CHECK(tab.exit_code == 1);
-  CHECK_THAT(tab.output, Contains("tab.yaml:3") && Contains("line 3 is indented with a tab"));
+  check_message("trian", 2,
+                {"unknown command 'trian'; did you mean 'train'?", "commands: bench, config"});
+  check_message("--frob", 2, {"unknown option '--frob'"});
+  check_message("bench sac --batch 0", 2, {"--batch: must be > 0, got 0"});
+  check_message("env cartpole --backend native --seed -1", 2, {"--seed: must be >= 0, got -1"});
+  check_message("env cartpole --backend native pole_mass=0.1 pole_mass=0.2", 1,
+                {"context feature 'pole_mass' is given twice"});
+  check_message(
+      "config check '" + write_temp("tab.yaml", "name: x\nagent:\n\tlr: 1\n").string() + "'", 1,
+      {"tab.yaml:3", "line 3 is indented with a tab"});
   // A plugin folder the config names that is not there: a warning naming it.
-  const Result missing =
-      run("config check '" +
-          write_temp("missing_plugins.yaml",
-                     "defaults: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n"
-                     "plugin_path: [/nonexistent/bcpo_plugins]\n")
-              .string() +
-          "'");
-  CHECK(missing.exit_code == 0);
-  CHECK_THAT(missing.output, Contains("warning: plugin folder /nonexistent/bcpo_plugins "
-                                      "(plugin_path of the config) does not exist"));
+  check_message("config check '" +
+                    write_temp("missing_plugins.yaml",
+                               "defaults: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n"
+                               "plugin_path: [/nonexistent/bcpo_plugins]\n")
+                        .string() +
+                    "'",
+                0,
+                {"warning: plugin folder /nonexistent/bcpo_plugins "
+                 "(plugin_path of the config) does not exist"});
 }
