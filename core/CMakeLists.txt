@@ -14,6 +14,7 @@ add_library(bcpo_core SHARED
   src/nn/optim.cpp
   src/nn/serialize.cpp
   src/nn/losses.cpp
+  src/parallel.cpp
   src/plugin.cpp
   src/replay.cpp
   src/rng.cpp
@@ -24,7 +25,8 @@ set_target_properties(bcpo_core PROPERTIES EXPORT_NAME core OUTPUT_NAME bcpo_cor
 target_include_directories(bcpo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(bcpo_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp bcpo_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(bcpo_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp Threads::Threads bcpo_warnings)
 target_compile_features(bcpo_core PUBLIC cxx_std_20)
 # Eigen's alignment of heap blocks depends on the instruction set: everything that shares Eigen
 # objects with the core (plugins included) must be compiled for the same one, so the flag is

@@ -9,6 +9,7 @@
 
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace {
 std::atomic<long> allocations{0};
@@ -57,16 +58,20 @@ TEST_CASE("the allocation counter sees Eigen's heap allocations") {
   CHECK(allocations.load() > before);
 }
 
-TEST_CASE("forward, backward and Adam allocate nothing after the first call") {
+TEST_CASE("forward, backward and Adam allocate nothing after the first call, on 1 or 2 threads") {
   using MatrixF = bcpo::nn::Matrix<float>;
   bcpo::Rng rng(1);
-  for (auto norm : {bcpo::nn::Norm::none, bcpo::nn::Norm::layernorm}) {
+  bcpo::WorkerPool pool(2);
+  for (auto [norm, threads] : {std::pair{bcpo::nn::Norm::none, &pool},
+                               {bcpo::nn::Norm::layernorm, &pool},
+                               {bcpo::nn::Norm::none, static_cast<bcpo::WorkerPool*>(nullptr)}}) {
     bcpo::nn::Mlp<float> mlp({.input_dim = 256,
                               .hidden = {256, 256},
                               .output_dim = 256,
                               .norm = norm,
                               .activation = bcpo::nn::Activation::gelu},
                              rng);
+    mlp.set_pool(threads);
     bcpo::nn::Adam<float> adam(mlp.parameters(), {.max_grad_norm = 1.0});
     const MatrixF x = MatrixF::Random(256, 128);
     const MatrixF g = MatrixF::Random(256, 128);
@@ -74,7 +79,7 @@ TEST_CASE("forward, backward and Adam allocate nothing after the first call") {
       adam.zero_grad();
       mlp.forward(x);
       mlp.backward(g, {.need_input_grad = false});
-      adam.step();
+      adam.step(threads);
     };
     iteration();
     const float* output = mlp.forward(x).data();

@@ -211,6 +211,10 @@ bool available() {
   return true;
 }
 
+bool uses_kernel(Index rows, Index cols, Index depth) {
+  return worth_the_kernel(rows, cols, depth);
+}
+
 void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y) {
   check_shape(y, w.rows(), x.cols(), "w x");
   if (!worth_the_kernel(w.rows(), x.cols(), w.cols())) {
@@ -246,6 +250,10 @@ void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, F
 #else  // no AVX-512: Eigen throughout
 
 bool available() {
+  return false;
+}
+
+bool uses_kernel(Index, Index, Index) {
   return false;
 }
 

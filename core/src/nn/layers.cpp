@@ -9,6 +9,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/nn/gemm.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::nn {
 
@@ -74,6 +75,24 @@ void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<
     fast_gemm::multiply_transposed_lhs(w, g, y);
   else
     y.noalias() = w.transpose() * g;
+}
+
+// A product is split in two only when each half keeps at least this many rows or columns: the
+// kernel takes both halves if it takes the whole (it wants 8 or more, gemm.cpp), so the split
+// changes no result.
+constexpr Eigen::Index kSplitMin = 16;
+// Where to split n rows or columns: a multiple of 16 near the middle, so that both halves start
+// where the whole would have a vector boundary.
+inline Eigen::Index split_point(Eigen::Index n) {
+  return std::max<Eigen::Index>(kSplitMin, (n / 2) / 16 * 16);
+}
+// Whether a product whose `split` dimension is cut in two (the other two: `other`, `depth`)
+// keeps every bit: the kernel must take the whole and both halves.
+template <typename T>
+bool splittable(Eigen::Index split, Eigen::Index other, Eigen::Index depth) {
+  return std::is_same_v<T, float> && split >= 2 * kSplitMin &&
+         fast_gemm::uses_kernel(kSplitMin, other, depth) &&
+         fast_gemm::uses_kernel(split, other, depth);
 }
 
 // The leading `cols` columns of a buffer that only grows (backward_columns' batches vary).
@@ -148,21 +167,37 @@ Linear<T>::Linear(Eigen::Index in_dim, Eigen::Index out_dim, Rng& rng, const std
 }
 
 template <typename T>
-const Matrix<T>& Linear<T>::forward(const Matrix<T>& x) {
-  input_ = &x;
-  output_.resize(out_dim(), x.cols());
-  multiply<T>(weight_.value, x, output_);
+void Linear<T>::forward_columns(const Matrix<T>& x, Eigen::Index begin, Eigen::Index end) {
+  const Eigen::Index n = end - begin;
+  auto out = output_.middleCols(begin, n);
+  multiply<T>(weight_.value, x.middleCols(begin, n), out);
   if (fused_ == Activation::gelu) {
-    pre_activation_.resize(out_dim(), x.cols());
-    pre_activation_ = output_.colwise() + bias_.value.col(0);
-    apply_activation<T>(fused_, pre_activation_.array(), output_.array());
+    auto pre = pre_activation_.middleCols(begin, n);
+    pre = out.colwise() + bias_.value.col(0);
+    apply_activation<T>(fused_, pre.array(), out.array());
   } else if (fused_ == Activation::identity) {
-    output_.colwise() += bias_.value.col(0);
+    out.colwise() += bias_.value.col(0);
   } else {
-    for (Eigen::Index b = 0; b < output_.cols(); ++b) {
-      auto column = output_.col(b).array();
+    for (Eigen::Index b = 0; b < n; ++b) {
+      auto column = out.col(b).array();
       apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
     }
+  }
+}
+
+template <typename T>
+const Matrix<T>& Linear<T>::forward(const Matrix<T>& x) {
+  input_ = &x;
+  const Eigen::Index batch = x.cols();
+  output_.resize(out_dim(), batch);
+  if (fused_ == Activation::gelu)
+    pre_activation_.resize(out_dim(), batch);
+  // Each column of the output is its own product: two blocks of columns change no bit.
+  if (pool_ != nullptr && pool_->threads() > 1 && splittable<T>(batch, out_dim(), in_dim())) {
+    const Eigen::Index half = split_point(batch);
+    pool_->run([&] { forward_columns(x, 0, half); }, [&] { forward_columns(x, half, batch); });
+  } else {
+    forward_columns(x, 0, batch);
   }
   return output_;
 }
@@ -177,13 +212,50 @@ const Matrix<T>& Linear<T>::backward(const Matrix<T>& grad_out, const BackwardOp
                            grad_output_.array());
     g = &grad_output_;
   }
-  if (options.accumulate_param_grads) {
-    add_multiply_transposed_rhs<T>(*g, *input_, weight_.grad);
-    bias_.grad.col(0).noalias() += g->rowwise().sum();
-  }
-  if (options.need_input_grad) {
-    grad_input_.resize(in_dim(), g->cols());
-    multiply_transposed_lhs<T>(weight_.value, *g, grad_input_);
+  const Eigen::Index out = out_dim(), batch = g->cols();
+  // Rows [begin, end) of dW += g x^T: each element is the same dot product over the batch
+  // however the rows are split.
+  const auto weight_rows = [&](Eigen::Index begin, Eigen::Index end) {
+    add_multiply_transposed_rhs<T>(g->middleRows(begin, end - begin), *input_,
+                                   weight_.grad.middleRows(begin, end - begin));
+  };
+  const auto bias_grad = [&] { bias_.grad.col(0).noalias() += g->rowwise().sum(); };
+  // Columns [begin, end) of dx = W^T g: each column is its own product.
+  const auto input_columns = [&](Eigen::Index begin, Eigen::Index end) {
+    multiply_transposed_lhs<T>(weight_.value, g->middleCols(begin, end - begin),
+                               grad_input_.middleCols(begin, end - begin));
+  };
+  if (options.need_input_grad)
+    grad_input_.resize(in_dim(), batch);
+  WorkerPool* const pool = pool_;
+  const bool pooled = pool != nullptr && pool->threads() > 1;
+  if (pooled && options.accumulate_param_grads && options.need_input_grad) {
+    // The input gradient is the smaller result (in x batch against out x in): it is the one
+    // that crosses to the other thread; the weight gradient stays where the optimizer reads it.
+    pool->run(
+        [&] {
+          weight_rows(0, out);
+          bias_grad();
+        },
+        [&] { input_columns(0, batch); });
+  } else if (pooled && options.accumulate_param_grads && splittable<T>(out, in_dim(), batch)) {
+    const Eigen::Index half = split_point(out);
+    pool->run(
+        [&] {
+          weight_rows(0, half);
+          bias_grad();
+        },
+        [&] { weight_rows(half, out); });
+  } else if (pooled && options.need_input_grad && splittable<T>(batch, in_dim(), out)) {
+    const Eigen::Index half = split_point(batch);
+    pool->run([&] { input_columns(0, half); }, [&] { input_columns(half, batch); });
+  } else {
+    if (options.accumulate_param_grads) {
+      weight_rows(0, out);
+      bias_grad();
+    }
+    if (options.need_input_grad)
+      input_columns(0, batch);
   }
   return grad_input_;
 }
@@ -211,11 +283,20 @@ ConstMatrixView<T> Linear<T>::backward_columns(const ConstMatrixView<T>& grad_ou
 
 template <typename T>
 void Linear<T>::infer(const Matrix<T>& x, Matrix<T>& y) const {
-  y.resize(out_dim(), x.cols());
-  multiply<T>(weight_.value, x, y);
-  for (Eigen::Index b = 0; b < y.cols(); ++b) {
-    auto column = y.col(b).array();
-    apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
+  const Eigen::Index batch = x.cols();
+  y.resize(out_dim(), batch);
+  const auto columns = [&](Eigen::Index begin, Eigen::Index end) {
+    multiply<T>(weight_.value, x.middleCols(begin, end - begin), y.middleCols(begin, end - begin));
+    for (Eigen::Index b = begin; b < end; ++b) {
+      auto column = y.col(b).array();
+      apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
+    }
+  };
+  if (pool_ != nullptr && pool_->threads() > 1 && splittable<T>(batch, out_dim(), in_dim())) {
+    const Eigen::Index half = split_point(batch);
+    pool_->run([&] { columns(0, half); }, [&] { columns(half, batch); });
+  } else {
+    columns(0, batch);
   }
 }
 

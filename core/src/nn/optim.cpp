@@ -31,6 +31,12 @@ Adam<T>::Adam(ParameterList<T> params, AdamOptions options)
     m_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
     v_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
   }
+  // The first index where the values before it reach half of all.
+  Eigen::Index total = 0, before = 0;
+  for (const auto* p : params_)
+    total += p->value.size();
+  while (half_ < params_.size() && 2 * before < total)
+    before += params_[half_++]->value.size();
 }
 
 template <typename T>
@@ -42,20 +48,31 @@ void Adam<T>::set_lr(double lr) {
 }
 
 template <typename T>
-T Adam<T>::step() {
+T Adam<T>::step(WorkerPool* pool) {
   // The norm costs a pass over every gradient: computed only when clipping needs it.
   const T norm = options_.max_grad_norm > 0
                      ? clip_grad_norm(params_, static_cast<T>(options_.max_grad_norm))
                      : T(0);
   ++steps_;
   const double t = static_cast<double>(steps_);
-  const T b1 = static_cast<T>(options_.beta1);
-  const T b2 = static_cast<T>(options_.beta2);
   // PyTorch's form: p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps).
   const T step_size = static_cast<T>(options_.lr / (1.0 - std::pow(options_.beta1, t)));
   const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(1.0 - std::pow(options_.beta2, t)));
+  if (pool != nullptr && pool->threads() > 1) {
+    pool->run([&] { update(0, half_, step_size, inv_sqrt_bc2); },
+              [&] { update(half_, params_.size(), step_size, inv_sqrt_bc2); });
+  } else {
+    update(0, params_.size(), step_size, inv_sqrt_bc2);
+  }
+  return norm;
+}
+
+template <typename T>
+void Adam<T>::update(std::size_t begin, std::size_t end, T step_size, T inv_sqrt_bc2) {
+  const T b1 = static_cast<T>(options_.beta1);
+  const T b2 = static_cast<T>(options_.beta2);
   const T eps = static_cast<T>(options_.eps);
-  for (std::size_t i = 0; i < params_.size(); ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     auto g = params_[i]->grad.array();
     auto m = m_[i].array();
     auto v = v_[i].array();
@@ -63,7 +80,6 @@ T Adam<T>::step() {
     v = b2 * v + (T(1) - b2) * g.square();
     params_[i]->value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
   }
-  return norm;
 }
 
 template <typename T>

@@ -30,5 +30,10 @@ BCPO_API void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatV
 
 // Whether this build has the AVX-512 kernel (else all three are Eigen products).
 BCPO_API bool available();
+// Whether a product of `rows x depth` by `depth x cols` goes to the kernel. Each output element
+// of the kernel is the same dot product whatever the rest of the product is, so a product the
+// kernel takes may be split into blocks of rows or columns it also takes without changing a bit
+// (the layers do that across two threads); Eigen's blocking gives no such promise.
+BCPO_API bool uses_kernel(Eigen::Index rows, Eigen::Index cols, Eigen::Index depth);
 
 }  // namespace bcpo::nn::fast_gemm

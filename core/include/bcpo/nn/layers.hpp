@@ -15,6 +15,10 @@
 #include "bcpo/nn/tensor.hpp"
 #include "bcpo/rng.hpp"
 
+namespace bcpo {
+class WorkerPool;
+}
+
 namespace bcpo::nn {
 
 enum class Activation { identity, relu, tanh, gelu };
@@ -49,6 +53,10 @@ class BCPO_API Layer {
   virtual ParameterList<T> parameters() { return {}; }
   virtual ConstParameterList<T> parameters() const { return {}; }
   virtual std::string describe() const = 0;
+  // A pool of two threads for the layer's products (nullptr: one thread). A dense layer splits
+  // its products in two (blocks of rows or columns, or the weight and input gradients side by
+  // side) only where every bit of the result stays the same (gemm.hpp, uses_kernel).
+  virtual void set_pool(WorkerPool* /*pool*/) {}
 };
 
 // y = act(W x + b), act = identity unless an activation is fused in (saves a pass over memory
@@ -70,6 +78,7 @@ class BCPO_API Linear final : public Layer<T> {
   ParameterList<T> parameters() override { return {&weight_, &bias_}; }
   ConstParameterList<T> parameters() const override { return {&weight_, &bias_}; }
   std::string describe() const override;
+  void set_pool(WorkerPool* pool) override { pool_ = pool; }
 
   Parameter<T>& weight() { return weight_; }
   Parameter<T>& bias() { return bias_; }
@@ -77,7 +86,11 @@ class BCPO_API Linear final : public Layer<T> {
  private:
   Parameter<T> weight_;  // out x in
   Parameter<T> bias_;    // out x 1
+  // Columns [begin, end) of the output: act(W x + b), and W x + b too for GeLU.
+  void forward_columns(const Matrix<T>& x, Eigen::Index begin, Eigen::Index end);
+
   Activation fused_;
+  WorkerPool* pool_ = nullptr;
   const Matrix<T>* input_ = nullptr;
   Matrix<T> pre_activation_;  // kept only for GeLU, whose derivative needs it
   Matrix<T> output_;

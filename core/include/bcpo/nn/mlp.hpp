@@ -53,6 +53,13 @@ class BCPO_API Mlp {
   // Forward without caches for backward (see Layer::infer); writes y.
   void infer(const Matrix<T>& x, Matrix<T>& y);
 
+  // The pool of every layer (Layer::set_pool); nullptr for one thread. Results do not depend on
+  // it. A network used from inside a pool task runs its own products on that thread.
+  void set_pool(WorkerPool* pool) {
+    for (auto& layer : layers_)
+      layer->set_pool(pool);
+  }
+
   const MlpSpec& spec() const { return spec_; }
   ParameterList<T> parameters();
   ConstParameterList<T> parameters() const;

@@ -6,6 +6,7 @@
 #include "bcpo/export.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/nn/tensor.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::nn {
 
@@ -25,8 +26,10 @@ class BCPO_API Adam {
   Adam(ParameterList<T> params, AdamOptions options);
 
   // One update from the accumulated gradients; returns the global gradient norm before
-  // clipping when clipping is on (0 otherwise). Does not zero the gradients.
-  T step();
+  // clipping when clipping is on (0 otherwise). Does not zero the gradients. With a pool, the
+  // parameters are split in two halves of about equal size, one per thread: each parameter's
+  // update is the same arithmetic either way, so the result does not depend on the pool.
+  T step(WorkerPool* pool = nullptr);
   void zero_grad() { nn::zero_grad(params_); }
 
   std::int64_t steps() const { return steps_; }
@@ -43,8 +46,11 @@ class BCPO_API Adam {
   void load(const ArchiveReader& in, const std::string& prefix);
 
  private:
+  void update(std::size_t begin, std::size_t end, T step_size, T inv_sqrt_bc2);
+
   ParameterList<T> params_;
   AdamOptions options_;
+  std::size_t half_ = 0;  // params_[0, half_) and [half_, end) hold about as many values
   std::vector<Matrix<T>> m_, v_;
   std::int64_t steps_ = 0;
 };

@@ -1,0 +1,85 @@
+#pragma once
+// A persistent worker for running two independent pieces of work at once (SAC's and TD3's twin
+// critics, their Adam steps, Polyak updates). Results never depend on the thread count: the two
+// pieces must write disjoint data and are the same computations whether they run side by side
+// (threads = 2) or one after the other (threads = 1), so every number is bit-identical.
+//
+// The worker is created once; a call allocates nothing. Between calls it spins briefly (the
+// pieces of one update come microseconds apart) and then sleeps on a futex, so an idle pool
+// costs no CPU time that a second run on the machine could use.
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <thread>
+#include <type_traits>
+#include <utility>
+
+#include "bcpo/export.hpp"
+
+namespace bcpo {
+
+// The most threads one run uses: every split in the agents is in two.
+inline constexpr int kMaxRunThreads = 2;
+
+// train.threads' default: 2 where the machine has two cores, else 1.
+BCPO_API int default_run_threads();
+
+class BCPO_API WorkerPool {
+ public:
+  // threads: 1 (everything on the caller) or 2 (one worker); throws bcpo::Error otherwise.
+  explicit WorkerPool(int threads = 1);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  int threads() const { return worker_.joinable() ? 2 : 1; }
+
+  // Runs first() on the calling thread and second() on the worker, and returns when both are
+  // done; with one thread, or when called from inside first() or second() (a nested call),
+  // first() then second(). An exception from either is rethrown here (first()'s when both
+  // throw) once both have stopped.
+  template <typename First, typename Second>
+  void run(First&& first, Second&& second) {
+    if (!worker_.joinable() || running_) {
+      first();
+      second();
+      return;
+    }
+    running_ = true;
+    using S = std::remove_reference_t<Second>;
+    start(const_cast<void*>(static_cast<const void*>(std::addressof(second))),
+          [](void* task) { (*static_cast<S*>(task))(); });
+    std::exception_ptr first_error;
+    try {
+      first();
+    } catch (...) {
+      first_error = std::current_exception();
+    }
+    std::exception_ptr second_error = finish();
+    running_ = false;
+    if (first_error)
+      std::rethrow_exception(first_error);
+    if (second_error)
+      std::rethrow_exception(second_error);
+  }
+
+ private:
+  using Trampoline = void (*)(void*);
+  void start(void* task, Trampoline call);
+  std::exception_ptr finish();
+  void work();
+
+  void* task_ = nullptr;
+  Trampoline call_ = nullptr;
+  std::exception_ptr error_;
+  // Set by the caller for the span of a parallel run (the worker sees it through posted_).
+  bool running_ = false;
+  // Odd while a task is posted and not done; the worker's and the caller's only handshake.
+  alignas(64) std::atomic<std::uint32_t> posted_{0};
+  alignas(64) std::atomic<std::uint32_t> done_{0};
+  std::atomic<bool> stop_{false};
+  std::thread worker_;
+};
+
+}  // namespace bcpo

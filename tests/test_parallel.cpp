@@ -1,0 +1,169 @@
+// The worker pool behind train.threads: both pieces run, on two threads when asked, errors come
+// back to the caller, nested calls run in order, and layers and Adam give the same bits with
+// and without it.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "bcpo/error.hpp"
+#include "bcpo/nn/layers.hpp"
+#include "bcpo/nn/mlp.hpp"
+#include "bcpo/nn/optim.hpp"
+#include "bcpo/parallel.hpp"
+
+using bcpo::WorkerPool;
+using Catch::Matchers::Contains;
+
+TEST_CASE("a pool of two runs the second piece on another thread, a pool of one in order") {
+  const auto caller = std::this_thread::get_id();
+  for (int threads : {1, 2}) {
+    WorkerPool pool(threads);
+    CHECK(pool.threads() == threads);
+    for (int round = 0; round < 200; ++round) {
+      std::thread::id first_on, second_on;
+      int order = 0, first_at = -1, second_at = -1;
+      pool.run(
+          [&] {
+            first_on = std::this_thread::get_id();
+            first_at = order++;
+          },
+          [&] {
+            second_on = std::this_thread::get_id();
+            if (threads == 1)
+              second_at = order++;
+          });
+      REQUIRE(first_on == caller);
+      if (threads == 2) {
+        REQUIRE(second_on != caller);
+      } else {
+        REQUIRE(second_on == caller);
+        REQUIRE((first_at == 0 && second_at == 1));
+      }
+    }
+  }
+}
+
+TEST_CASE("an error in either piece reaches the caller after both have stopped") {
+  WorkerPool pool(2);
+  std::atomic<bool> second_done{false};
+  CHECK_THROWS_WITH(pool.run([] { throw std::runtime_error("first failed"); },
+                             [&] {
+                               std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                               second_done = true;
+                             }),
+                    "first failed");
+  CHECK(second_done);
+  CHECK_THROWS_WITH(pool.run([] {}, [] { throw bcpo::Error("second failed"); }), "second failed");
+  // Both fail: the first's error wins; the pool still works afterwards.
+  CHECK_THROWS_WITH(
+      pool.run([] { throw std::runtime_error("a"); }, [] { throw std::runtime_error("b"); }), "a");
+  int sum = 0;
+  pool.run([&] { sum += 1; }, [&] { sum += 2; });
+  CHECK(sum == 3);
+}
+
+TEST_CASE("a run nested inside a piece runs its pieces in order on that thread") {
+  WorkerPool pool(2);
+  std::thread::id inner_first, inner_second, outer_second;
+  pool.run([] {},
+           [&] {
+             outer_second = std::this_thread::get_id();
+             pool.run([&] { inner_first = std::this_thread::get_id(); },
+                      [&] { inner_second = std::this_thread::get_id(); });
+           });
+  CHECK(inner_first == outer_second);
+  CHECK(inner_second == outer_second);
+}
+
+TEST_CASE("a pool of 0 or 3 threads is refused") {
+  CHECK_THROWS_WITH(WorkerPool(0), Contains("threads must be 1 or 2"));
+  CHECK_THROWS_WITH(WorkerPool(3), Contains("threads must be 1 or 2"));
+  CHECK(bcpo::default_run_threads() >= 1);
+  CHECK(bcpo::default_run_threads() <= bcpo::kMaxRunThreads);
+}
+
+namespace {
+using MatrixF = bcpo::nn::Matrix<float>;
+
+MatrixF random_matrix(Eigen::Index rows, Eigen::Index cols, bcpo::Rng& rng) {
+  MatrixF m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    m.data()[i] = static_cast<float>(rng.normal());
+  return m;
+}
+}  // namespace
+
+TEST_CASE("an MLP on a pool gives the same bits as on one thread: forward, infer, backward") {
+  // Layer sizes and batches where every product can be split (each half 16 or more wide) and
+  // where it cannot; odd widths put the split off any tile edge.
+  bcpo::nn::MlpSpec spec;
+  spec.input_dim = 19;
+  spec.hidden = {96, 80};
+  spec.output_dim = 7;
+  WorkerPool pool(2);
+  for (auto norm : {bcpo::nn::Norm::none, bcpo::nn::Norm::layernorm}) {
+    for (auto activation :
+         {bcpo::nn::Activation::relu, bcpo::nn::Activation::gelu, bcpo::nn::Activation::tanh}) {
+      spec.norm = norm;
+      spec.activation = activation;
+      bcpo::Rng init_a(5), init_b(5), data(6);
+      bcpo::nn::Mlp<float> a(spec, init_a), b(spec, init_b);
+      b.set_pool(&pool);
+      for (const Eigen::Index batch : {50, 33, 24, 128}) {
+        INFO("batch " << batch);
+        const MatrixF x = random_matrix(19, batch, data), g = random_matrix(7, batch, data);
+        MatrixF ya, yb;
+        a.infer(x, ya);
+        b.infer(x, yb);
+        REQUIRE(ya == yb);
+        REQUIRE(a.forward(x) == b.forward(x));
+        // Every kind of backward pass: weights and inputs, weights only (the first layer's
+        // weight gradient split by rows), inputs only (split by columns).
+        for (const bcpo::nn::BackwardOptions options :
+             {bcpo::nn::BackwardOptions{}, bcpo::nn::BackwardOptions{.need_input_grad = false},
+              bcpo::nn::BackwardOptions{.accumulate_param_grads = false}}) {
+          const MatrixF ga = a.backward(g, options);
+          const MatrixF gb = b.backward(g, options);
+          if (options.need_input_grad)
+            REQUIRE(ga == gb);
+          const auto pa = a.parameters(), pb = b.parameters();
+          for (std::size_t i = 0; i < pa.size(); ++i)
+            REQUIRE(pa[i]->grad == pb[i]->grad);  // accumulated over the passes
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("Adam's step split over a pool gives the same bits as one thread") {
+  bcpo::Rng rng(9);
+  std::vector<bcpo::nn::Parameter<float>> a, b;
+  for (const auto& [rows, cols] :
+       {std::pair{64, 17}, {64, 1}, {64, 64}, {64, 1}, {3, 64}, {3, 1}}) {
+    const MatrixF value = random_matrix(rows, cols, rng);
+    std::string name = "p";  // (`"p" + std::to_string` trips GCC 12's -Wrestrict, bug 105329)
+    name += std::to_string(a.size());
+    a.push_back({name, value, MatrixF::Zero(rows, cols)});
+    b.push_back(a.back());
+  }
+  bcpo::nn::ParameterList<float> la, lb;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    la.push_back(&a[i]);
+    lb.push_back(&b[i]);
+  }
+  bcpo::nn::Adam<float> one(la, {.lr = 1e-2, .max_grad_norm = 0.5});
+  bcpo::nn::Adam<float> two(lb, {.lr = 1e-2, .max_grad_norm = 0.5});
+  WorkerPool pool(2);
+  for (int step = 0; step < 5; ++step) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      a[i].grad = random_matrix(a[i].value.rows(), a[i].value.cols(), rng);
+      b[i].grad = a[i].grad;
+    }
+    CHECK(one.step() == two.step(&pool));
+    for (std::size_t i = 0; i < a.size(); ++i)
+      REQUIRE(a[i].value == b[i].value);
+  }
+}
