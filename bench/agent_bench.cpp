@@ -54,7 +54,8 @@ Figures agent_bench(const AgentBenchOptions& o, const Registry& registry) {
   ConfigNode section = ConfigNode::map(Location{"bench", 0, 0});
   section.set("name", ConfigNode::scalar(o.agent, Location{"bench", 0, 0}),
               Location{"bench", 0, 0});
-  AgentArgs args{o.observation_dim, o.latent_dim, BoxSpace::uniform_bounds(o.action_dim, -1, 1), 1};
+  AgentArgs args{o.observation_dim, o.latent_dim, BoxSpace::uniform_bounds(o.action_dim, -1, 1), 1,
+                 o.threads};
   auto agent = registry.make_agent(section, args, "agent");
 
   Rng rng(7);
@@ -97,6 +98,7 @@ Figures agent_bench(const AgentBenchOptions& o, const Registry& registry) {
           {"gflop_per_update", flops * 1e-9},
           {"gflops", flops / seconds * 1e-9},
           {"batch", static_cast<double>(o.batch)},
+          {"threads", static_cast<double>(o.threads)},
           {"updates_measured", static_cast<double>(per_repeat * o.repeats)}};
 }
 

@@ -56,6 +56,7 @@ struct AgentBenchOptions {
   int batch = 128;
   int updates = 3000;
   int repeats = 5;
+  int threads = 1;
   std::int64_t buffer_transitions = 100000;
 };
 

@@ -222,6 +222,45 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("a run gives the same bits on 1 and 2 threads: metrics, model and summary") {
+  // BCPO (the kl encoder) with SAC, and TD3 with domain randomization.
+  for (const std::string& method : {std::string(" encoder.name=kl") + kSmallEncoder,
+                                    std::string(" agent.name=td3 encoder.name=dr")}) {
+    INFO(method);
+    std::vector<fs::path> dirs;
+    for (const char* threads : {"1", "2"}) {
+      dirs.push_back(temp_dir(std::string("threads") + threads));
+      const Result r = run("train" + kCartpole + method + " train.threads=" + threads + " --out '" +
+                           dirs.back().string() + "'");
+      INFO(r.output);
+      REQUIRE(r.exit_code == 0);
+      CHECK_THAT(read(dirs.back() / "summary.json"),
+                 Contains(std::string("\"threads\": ") + threads));
+    }
+    // Every column but the wall-clock one.
+    const Csv one = read_csv(dirs[0] / "metrics.csv"), two = read_csv(dirs[1] / "metrics.csv");
+    REQUIRE(one.header == two.header);
+    REQUIRE(one.rows.size() == two.rows.size());
+    const std::size_t clock = one.column("steps_per_second");
+    for (std::size_t row = 0; row < one.rows.size(); ++row) {
+      for (std::size_t col = 0; col < one.header.size(); ++col) {
+        if (col != clock)
+          REQUIRE(one.rows[row][col] == two.rows[row][col]);
+      }
+    }
+    for (const char* file : {"model/agent.state", "model/encoder.state", "eval.csv"}) {
+      INFO(file);
+      if (fs::exists(dirs[0] / file))
+        CHECK(read(dirs[0] / file) == read(dirs[1] / file));
+    }
+    const auto eval_returns = [](const fs::path& dir) {
+      const std::string text = read(dir / "summary.json");
+      return text.substr(text.find("\"final_eval_return\""), 200);
+    };
+    CHECK(eval_returns(dirs[0]) == eval_returns(dirs[1]));
+  }
+}
+
 TEST_CASE(
     "a trainable encoder that reports no mutual-information estimate gets a warning, and "
     "auto_window an error") {

@@ -1,4 +1,5 @@
-// bcpo bench sac|td3: agent updates per second at given shapes (one thread).
+// bcpo bench sac|td3: agent updates per second at given shapes and thread count.
+#include "bcpo/parallel.hpp"
 #include "bcpo/registry.hpp"
 #include "bench_output.hpp"
 #include "command.hpp"
@@ -17,6 +18,8 @@ Setup agent_bench_setup(const std::string& agent) {
     app.add_option("--batch", o->batch, "Batch size")->check(positive());
     app.add_option("--updates", o->updates, "Updates measured in all")->check(positive());
     app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")->check(positive());
+    app.add_option("--threads", o->threads, "Threads of each update (1 or 2, as train.threads)")
+        ->check(CLI::Range(1, kMaxRunThreads));
     app.add_flag("--json", *json, "Print JSON");
     return [=] {
       const Registry registry(Registry::default_search_path());

@@ -29,6 +29,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/grid.hpp"
+#include "bcpo/parallel.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/run_config.hpp"
 #include "bcpo/trainer.hpp"
@@ -80,6 +81,10 @@ void validate(Grid& grid) {
         c + 1 < grid.cell_first_run.size() ? grid.cell_first_run[c + 1] : grid.runs.size();
     ConfigNode resolved = resolver.resolve(grid.runs[first]);
     resolved.erase("seed");  // the runs of a cell differ by their seed only
+    // Results do not depend on the thread count: a grid resumed on another machine (whose
+    // default differs) or with another count is the same grid.
+    if (ConfigNode* train = resolved.find("train"))
+      train->erase("threads");
     const std::string cell = to_yaml(resolved);
     for (std::size_t i = first; i < end; ++i)
       grid.runs[i].config_hash = config_fingerprint(cell, grid.runs[i].seed);
@@ -122,12 +127,20 @@ extern "C" void on_launcher_signal(int signal) {
   launcher_signal.store(signal);
 }
 
-pid_t spawn_task(const Grid& grid, const GridRun& run) {
+pid_t spawn_task(const Grid& grid, const GridRun& run, int threads) {
   std::string self = "/proc/self/exe";
   const std::string out = grid.out.string(), index = std::to_string(run.index);
-  const std::string parent = std::to_string(::getpid());
-  const char* argv[] = {"bcpo",    "grid",        "run-task",           out.c_str(),
-                        "--index", index.c_str(), "--stop-with-parent", parent.c_str(),
+  const std::string parent = std::to_string(::getpid()), thread_count = std::to_string(threads);
+  const char* argv[] = {"bcpo",
+                        "grid",
+                        "run-task",
+                        out.c_str(),
+                        "--index",
+                        index.c_str(),
+                        "--stop-with-parent",
+                        parent.c_str(),
+                        "--threads",
+                        thread_count.c_str(),
                         nullptr};
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
@@ -151,6 +164,10 @@ pid_t spawn_task(const Grid& grid, const GridRun& run) {
 }
 
 int launch_local(const Grid& grid, int jobs) {
+  // Parallel runs share the cores: each gets its share as train.threads (results do not depend
+  // on it), so that `jobs` runs of 2 threads never fight over 2 cores.
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::clamp(cores / jobs, 1, kMaxRunThreads);
   const GridProgress progress = grid_progress(grid);
   std::deque<std::size_t> queue(progress.to_run.begin(), progress.to_run.end());
   int done = progress.done, failed = progress.failed_for_good;
@@ -205,7 +222,7 @@ int launch_local(const Grid& grid, int jobs) {
     while (!stopping && static_cast<int>(running.size()) < jobs && !queue.empty()) {
       const std::size_t i = queue.front();
       queue.pop_front();
-      running[spawn_task(grid, grid.runs[i])] = {i, std::chrono::steady_clock::now()};
+      running[spawn_task(grid, grid.runs[i], threads)] = {i, std::chrono::steady_clock::now()};
     }
     if (running.empty())
       break;
@@ -271,6 +288,7 @@ struct GridArgs {
   std::size_t index = 0;
   long stop_with_parent = 0;  // run-task: the launcher's pid (its death stops this run)
   std::string scheduler;      // run-task: "slurm" in an array task
+  int threads = 0;            // run-task: train.threads for the run (0: the run's own)
 };
 
 int run_grid(const GridArgs& a) {
@@ -374,6 +392,20 @@ int run_task(const GridArgs& a) {
     t.out = run.folder.string();
     t.overwrite = true;
   }
+  // The launcher's share of the cores (an array task's: its --cpus-per-task), unless the grid
+  // sets train.threads for the run itself.
+  int threads = a.threads;
+  if (threads == 0 && slurm) {
+    const char* cpus = std::getenv("SLURM_CPUS_PER_TASK");
+    threads = cpus ? std::atoi(cpus) : 1;
+  }
+  const bool grid_sets_threads =
+      std::any_of(run.overrides.begin(), run.overrides.end(),
+                  [](const std::string& o) { return o.rfind("train.threads=", 0) == 0; });
+  if (threads > 0 && !grid_sets_threads) {
+    t.overrides.push_back("train.threads=" +
+                          std::to_string(std::clamp(threads, 1, kMaxRunThreads)));
+  }
   int code = 1;
   try {
     code = train(t);
@@ -476,6 +508,10 @@ const RegisterCommand command{
       task->add_option("--index", a->index, "The run's index in grid.json")->required();
       task->add_option("--stop-with-parent", a->stop_with_parent,
                        "Stop (with a checkpoint) when the process with this pid ends");
+      task->add_option("--threads", a->threads,
+                       "train.threads for the run (0: the run's own; the launcher gives each "
+                       "run its share of the cores)")
+          ->check(CLI::Range(0, 1 << 20));
       task->add_option("--scheduler", a->scheduler,
                        "slurm: an array task (requeues itself when stopped or retried)")
           ->check(CLI::IsMember({"slurm"}));

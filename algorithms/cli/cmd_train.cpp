@@ -45,9 +45,11 @@ int train(const TrainArgs& a) {
     if (!a.out.empty() || a.overwrite)
       throw Error("--resume continues in its own folder: --out and --overwrite do not apply");
     for (const auto& o : all) {
-      if (o.rfind("train.total_steps=", 0) != 0) {
+      // The thread count changes no result (bit-identical), so it may differ on resume.
+      if (o.rfind("train.total_steps=", 0) != 0 && o.rfind("train.threads=", 0) != 0) {
         throw Error("--resume: override '" + o +
-                    "' would change the run; only train.total_steps may change on resume");
+                    "' would change the run; only train.total_steps (and train.threads) may "
+                    "change on resume");
       }
     }
     path = fs::path(a.resume) / "config.yaml";

@@ -6,6 +6,7 @@
 
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo {
 
@@ -32,6 +33,11 @@ ConfigSchema train_schema() {
   s.integer("batch_size", 128, "minibatch size of agent updates").at_least(1);
   s.integer("buffer_capacity", 500000, "replay buffer capacity in transitions").at_least(1);
   s.integer("updates_per_step", 1, "agent updates per environment step (N_rl)").at_least(1);
+  s.integer("threads", default_run_threads(),
+            "threads of the agent's and the encoder's updates, 1 or 2 (default: 2 where the "
+            "machine has two cores); results are bit-identical for either")
+      .at_least(1)
+      .at_most(kMaxRunThreads);
   s.number("log_every_seconds", 10.0, "seconds between progress lines").greater_than(0);
   s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
       .at_least(0);
@@ -152,6 +158,13 @@ std::vector<fs::path> config_plugin_path(const ConfigNode& root) {
 
 namespace {
 
+// train.threads (validated by load_run_config; 1 where a caller gave no train section).
+int run_threads(const ConfigNode& root) {
+  const ConfigNode* train = root.find("train");
+  const ConfigNode* threads = train ? train->find("threads") : nullptr;
+  return threads ? static_cast<int>(parse_integer(*threads).value_or(1)) : 1;
+}
+
 // The memoized object for `key`, made by `make` when it is new; without a memo, always made. The
 // memo holds a few objects only (networks are large; grids vary their last axis fastest).
 template <class T, class Make>
@@ -240,10 +253,12 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
       }
     }
     EncoderArgs args{static_cast<int>(info.observation_space.dim()),
-                     static_cast<int>(info.action_space.dim()), run.context_space, seed};
+                     static_cast<int>(info.action_space.dim()), run.context_space, seed,
+                     run_threads(root)};
     if (memo != nullptr) {
       registry.resolve(PluginKind::encoder, *encoder, "encoder");
-      encoder_key += "\n--\n" + shape_key(registry, PluginKind::encoder, *encoder);
+      encoder_key += "\n--\n" + shape_key(registry, PluginKind::encoder, *encoder) +
+                     "\nthreads: " + std::to_string(args.threads);
     }
     run.encoder = memoized(memo ? &memo->encoders : nullptr, encoder_key,
                            [&] { return registry.make_encoder(*encoder, args, "encoder"); });
@@ -251,7 +266,7 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
   }
   if (ConfigNode* agent = root.find("agent")) {
     AgentArgs args{static_cast<int>(info.observation_space.dim()), latent_dim, info.action_space,
-                   seed};
+                   seed, run_threads(root)};
     std::string agent_key;
     if (memo != nullptr) {
       registry.resolve(PluginKind::agent, *agent, "agent");

@@ -60,6 +60,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.batch_size = static_cast<int>(train.integer("batch_size"));
   o.buffer_capacity = train.integer("buffer_capacity");
   o.updates_per_step = static_cast<int>(train.integer("updates_per_step"));
+  o.threads = static_cast<int>(train.integer("threads"));
   o.eval_every = train.integer("eval_every");
   o.checkpoint_every = train.integer("checkpoint_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
@@ -611,7 +612,7 @@ void Trainer::grow_window() {
   section.set("window", ConfigNode::scalar(std::to_string(k), section.location()),
               section.location());
   const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));
-  EncoderArgs args{obs_dim_, act_dim_, run_.context_space, seed};
+  EncoderArgs args{obs_dim_, act_dim_, run_.context_space, seed, options_.threads};
   ConfigNode copy = section;
   run_.encoder = registry_->make_encoder(copy, args, "encoder");
   window_ = run_.encoder->window_length();
@@ -897,6 +898,7 @@ void Trainer::write_summary() const {
   json << "  \"warmup_end_step\": " << summary_.warmup_end_step << ",\n";
   json << "  \"encoder_window\": " << summary_.encoder_window << ",\n";
   json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds) << ",\n";
+  json << "  \"threads\": " << options_.threads << ",\n";
   json << "  \"steps_per_second\": "
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds) << ",\n";
   json << "  \"final_eval_return\": " << json_number(last.mean()) << ",\n";

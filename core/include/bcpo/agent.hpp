@@ -30,6 +30,9 @@ struct AgentArgs {
   int latent_dim = 0;
   BoxSpace action_space;
   std::uint64_t seed = 0;  // initial parameters only, via Rng::derive(seed, "<plugin>-...")
+  // Threads an update may use (train.threads: 1 or 2). An agent that uses more than one must
+  // give bit-identical results for every count (bcpo/parallel.hpp says how).
+  int threads = 1;
 };
 
 class BCPO_API Agent {

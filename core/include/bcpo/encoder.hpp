@@ -42,6 +42,9 @@ struct EncoderArgs {
   // For construction-time randomness only (initial parameters), through
   // Rng::derive(seed, "<plugin>-<purpose>"); update() draws from the Rng it is given.
   std::uint64_t seed = 0;
+  // Threads an update may use (train.threads: 1 or 2); results must not depend on it
+  // (bcpo/parallel.hpp says how).
+  int threads = 1;
 };
 
 // What one update() reports. NaN means "not computed".

@@ -41,8 +41,9 @@ InfoNceEncoder::InfoNceEncoder(const InfoNceOptions& o, const EncoderArgs& args)
         Rng rng = Rng::derive(args.seed, "infonce-encoder");
         return nn::WindowNetwork(o.encoder, args.observation_dim, args.action_dim, rng, kName);
       }()),
-      opt_(net_.mlp().parameters(),
-           {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}) {
+      opt_(net_.mlp().parameters(), {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}),
+      pool_(args.threads) {
+  net_.mlp().set_pool(&pool_);
   if (!(o.temperature > 0))
     throw Error("infonce: temperature must be > 0");
   metrics_ = {{"loss", 0},
@@ -110,7 +111,7 @@ EncoderUpdate InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng
   if (options_.contrast_sample)
     grad_log_std_.array() += grad_v_.array() * (z_ - mu_).array();  // dz/dlog_std = z - mu
   net_.backward(grad_mu_, grad_log_std_);
-  opt_.step();
+  opt_.step(&pool_);
   ++updates_;
 
   anchor_mu_ = mu_.leftCols(n);

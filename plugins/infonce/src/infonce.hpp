@@ -11,6 +11,7 @@
 #include "bcpo/encoder.hpp"
 #include "bcpo/nn/agent_tools.hpp"
 #include "bcpo/nn/window_encoder.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::infonce {
 
@@ -52,6 +53,7 @@ class InfoNceEncoder final : public Encoder {
   int obs_dim_, act_dim_;
   nn::WindowNetwork net_;
   nn::Adam<float> opt_;
+  WorkerPool pool_;  // the networks' and the optimizer's (EncoderArgs::threads)
   std::int64_t updates_ = 0;
 
   MatrixF input_, mu_, log_std_, eps_, z_, unit_, anchors_, positives_, grad_anchors_,

@@ -82,7 +82,10 @@ KlEncoder::KlEncoder(const KlOptions& o, const EncoderArgs& args)
               p.push_back(x);
             return p;
           }(),
-          {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}) {
+          {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}),
+      pool_(args.threads) {
+  net_.mlp().set_pool(&pool_);
+  decoder_.set_pool(&pool_);
   metrics_ = {{"loss", 0}, {"kl", 0}, {"nll", 0}, {"mi_estimate", 0}, {"context_accuracy", 0}};
 }
 
@@ -175,7 +178,7 @@ EncoderUpdate KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng
   // z = mu + exp(log_std) eps: dz/dlog_std = exp(log_std) eps = z - mu.
   grad_log_std_.array() += grad_z_.array() * (z_ - mu_).array();
   net_.backward(grad_mu_, grad_log_std_);
-  opt_.step();
+  opt_.step(&pool_);
   ++updates_;
 
   const nn::CentroidEstimate est = estimator_(mu_, batch.context_bins, batch.num_bins);

@@ -10,6 +10,7 @@
 #include "bcpo/encoder.hpp"
 #include "bcpo/nn/agent_tools.hpp"
 #include "bcpo/nn/window_encoder.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::kl {
 
@@ -55,6 +56,7 @@ class KlEncoder final : public Encoder {
   nn::WindowNetwork net_;
   nn::Mlp<float> decoder_;
   nn::Adam<float> opt_;
+  WorkerPool pool_;  // the networks' and the optimizer's (EncoderArgs::threads)
   std::int64_t updates_ = 0;
 
   MatrixF input_, mu_, log_std_, eps_, z_, dec_in_, dec_mean_, dec_log_std_, target_, grad_mu_,

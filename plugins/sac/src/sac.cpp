@@ -106,7 +106,12 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
             return p;
           }(),
           {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
-      alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}) {
+      alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}),
+      pool_(args.threads),
+      q1_params_(q1_.parameters()),
+      q2_params_(q2_.parameters()),
+      q1_target_params_(q1_target_.parameters()),
+      q2_target_params_(q2_target_.parameters()) {
   if (obs_dim_ < 1 || latent_dim_ < 0)
     throw Error("sac: bad observation or latent size");
   if (!(o.gamma > 0 && o.gamma <= 1))
@@ -115,6 +120,9 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
     throw Error("sac: tau must be in (0, 1]");
   nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
   nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
+  // Every network splits its products over the pool where no bit changes (layers.hpp).
+  for (auto* net : {&actor_, &q1_, &q2_, &q1_target_, &q2_target_})
+    net->set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"alpha", 0}, {"entropy", 0}, {"q", 0}};
 }
 
@@ -153,53 +161,79 @@ void Sac::act(std::span<const float> observation, std::span<const float> latent,
   scaler_.to_env(act_unit_.col(0), action);
 }
 
-void Sac::update_critics(const TransitionBatch& batch, Rng& rng) {
+// Both policy samples of an update: a' ~ pi(s') for the critics' target and a~ ~ pi(s) for the
+// actor's loss. The actor does not change before its own step, so a~ can be drawn before the
+// critics move, beside a' (infer() and forward() use separate buffers); the noise is drawn in
+// the serial algorithm's order, first a''s and then a~'s.
+void Sac::sample_actions() {
+  // The forward pass stays on the calling thread, where the actor's backward pass reads its
+  // caches.
+  pool_.run(
+      [&] {
+        head_ = &actor_.forward(state_);
+        split_head(*head_, mean_, log_std_);
+        policy_.forward(mean_, log_std_, eps_, pi_action_, log_prob_);
+        nn::stack_rows(state_, pi_action_, pi_critic_input_);
+      },
+      [&] {
+        actor_.infer(next_state_, next_head_);
+        split_head(next_head_, next_mean_, next_log_std_);
+        next_policy_.forward(next_mean_, next_log_std_, next_eps_, next_action_, next_log_prob_);
+        nn::stack_rows(next_state_, next_action_, next_critic_input_);
+      });
+}
+
+// One critic's regression on target_: accumulates its gradients, returns mean (Q - y)^2.
+double Sac::fit_critic(nn::Mlp<float>& critic, MatrixF& grad) {
+  const auto n = static_cast<float>(target_.cols());
+  const MatrixF& q = critic.forward(critic_input_);
+  grad = (2.0f / n) * (q - target_);
+  const double loss = (q - target_).squaredNorm() / static_cast<double>(n);
+  if (&critic == &q1_)
+    q_mean_ = q.mean();
+  critic.backward(grad, {.need_input_grad = false});
+  return loss;
+}
+
+void Sac::update_critics(const TransitionBatch& batch) {
   const Eigen::Index n = batch.size();
   const float gamma = static_cast<float>(options_.gamma);
   const float alpha = static_cast<float>(this->alpha());
-  // Target: r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s')), a' ~ pi(s').
-  actor_.infer(next_state_, next_head_);
-  split_head(next_head_, next_mean_, next_log_std_);
-  nn::standard_normal(rng, act_dim_, n, eps_);
-  next_policy_.forward(next_mean_, next_log_std_, eps_, next_action_, next_log_prob_);
-  nn::stack_rows(next_state_, next_action_, next_critic_input_);
-  q1_target_.infer(next_critic_input_, q1_next_);
-  q2_target_.infer(next_critic_input_, q2_next_);
+  // Target: r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s')).
+  pool_.run([&] { q1_target_.infer(next_critic_input_, q1_next_); },
+            [&] { q2_target_.infer(next_critic_input_, q2_next_); });
   target_.resize(1, n);
   target_.array() =
       batch.rewards.transpose().array() +
       gamma * (1.0f - batch.terminated.transpose().array()) *
           (q1_next_.array().min(q2_next_.array()) - alpha * next_log_prob_.transpose().array());
 
-  // Both critics regress on it: loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
+  // Both critics regress on it, side by side: loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
   nn::stack_rows(state_, unit_actions_, critic_input_);
-  critic_opt_.zero_grad();
-  const MatrixF& q1 = q1_.forward(critic_input_);
-  grad_q_ = (2.0f / static_cast<float>(n)) * (q1 - target_);
-  const double loss1 = (q1 - target_).squaredNorm() / static_cast<double>(n);
-  q_mean_ = q1.mean();
-  q1_.backward(grad_q_, {.need_input_grad = false});
-  const MatrixF& q2 = q2_.forward(critic_input_);
-  grad_q2_ = (2.0f / static_cast<float>(n)) * (q2 - target_);
-  const double loss2 = (q2 - target_).squaredNorm() / static_cast<double>(n);
-  q2_.backward(grad_q2_, {.need_input_grad = false});
+  double loss1 = 0, loss2 = 0;
+  pool_.run(
+      [&] {
+        nn::zero_grad(q1_params_);
+        loss1 = fit_critic(q1_, grad_q_);
+      },
+      [&] {
+        nn::zero_grad(q2_params_);
+        loss2 = fit_critic(q2_, grad_q2_);
+      });
   critic_loss_ = loss1 + loss2;
   nn::check_finite(critic_loss_, "critic loss", kName, updates_);
-  critic_opt_.step();
+  critic_opt_.step(&pool_);
 }
 
-void Sac::update_actor_and_alpha(Rng& rng) {
+void Sac::update_actor_and_alpha() {
   const Eigen::Index n = state_.cols();
   const float alpha = static_cast<float>(this->alpha());
-  // Actor: minimise mean(alpha log pi(a~ | s) - min Q(s, a~)), a~ reparameterised.
-  actor_opt_.zero_grad();
-  const MatrixF& head = actor_.forward(state_);
-  split_head(head, mean_, log_std_);
-  nn::standard_normal(rng, act_dim_, n, eps_);
-  policy_.forward(mean_, log_std_, eps_, pi_action_, log_prob_);
-  nn::stack_rows(state_, pi_action_, pi_critic_input_);
-  const MatrixF& q1 = q1_.forward(pi_critic_input_);
-  const MatrixF& q2 = q2_.forward(pi_critic_input_);
+  // Actor: minimise mean(alpha log pi(a~ | s) - min Q(s, a~)), a~ reparameterised (sampled in
+  // sample_actions), through the critics just updated.
+  const MatrixF* q1 = nullptr;
+  const MatrixF* q2 = nullptr;
+  pool_.run([&] { q1 = &q1_.forward(pi_critic_input_); },
+            [&] { q2 = &q2_.forward(pi_critic_input_); });
   // dL/dQ = -1/n through the smaller critic of each sample, so each critic backpropagates only
   // the columns where it is the smaller one (half the work of two full backward passes);
   // input gradients only.
@@ -207,23 +241,27 @@ void Sac::update_actor_and_alpha(Rng& rng) {
   q2_smaller_.clear();
   double q_min_sum = 0;
   for (Eigen::Index b = 0; b < n; ++b) {
-    const bool first = q1(0, b) <= q2(0, b);
+    const bool first = (*q1)(0, b) <= (*q2)(0, b);
     (first ? q1_smaller_ : q2_smaller_).push_back(b);
-    q_min_sum += first ? q1(0, b) : q2(0, b);
-  }
-  grad_action_.resize(act_dim_, n);
-  grad_min_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
-  for (auto [critic, columns] : {std::pair{&q1_, &q1_smaller_}, std::pair{&q2_, &q2_smaller_}}) {
-    if (columns->empty())
-      continue;
-    const auto count = static_cast<Eigen::Index>(columns->size());
-    const auto grad_input = critic->backward_columns(grad_min_q_.leftCols(count), *columns);
-    for (Eigen::Index c = 0; c < count; ++c)
-      grad_action_.col((*columns)[static_cast<std::size_t>(c)]) = grad_input.col(c).tail(act_dim_);
+    q_min_sum += first ? (*q1)(0, b) : (*q2)(0, b);
   }
   actor_loss_ = (alpha * log_prob_.sum() - q_min_sum) / static_cast<double>(n);
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
+  grad_action_.resize(act_dim_, n);
+  grad_min_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
+  // The two critics write disjoint columns of grad_action_.
+  const auto through = [&](nn::Mlp<float>& critic, const std::vector<Eigen::Index>& columns) {
+    if (columns.empty())
+      return;
+    const auto count = static_cast<Eigen::Index>(columns.size());
+    const auto grad_input = critic.backward_columns(grad_min_q_.leftCols(count), columns);
+    for (Eigen::Index c = 0; c < count; ++c)
+      grad_action_.col(columns[static_cast<std::size_t>(c)]) = grad_input.col(c).tail(act_dim_);
+  };
+  pool_.run([&] { through(q1_, q1_smaller_); }, [&] { through(q2_, q2_smaller_); });
   entropy_ = -log_prob_.mean();
+
+  actor_opt_.zero_grad();
   grad_log_prob_.setConstant(n, alpha / static_cast<float>(n));
   policy_.backward(grad_action_, grad_log_prob_, grad_mean_, grad_log_std_);
   // Through the soft bound of log std: d/dx [lo + (hi-lo)(tanh x + 1)/2] = (hi-lo)/2 (1 - tanh^2).
@@ -233,9 +271,18 @@ void Sac::update_actor_and_alpha(Rng& rng) {
   grad_head_.topRows(act_dim_) = grad_mean_;
   grad_head_.bottomRows(act_dim_).array() =
       grad_log_std_.array() * 0.5f * (hi - lo) *
-      (1.0f - head.bottomRows(act_dim_).array().tanh().square());
+      (1.0f - head_->bottomRows(act_dim_).array().tanh().square());
   actor_.backward(grad_head_, {.need_input_grad = false});
-  actor_opt_.step();
+  // The actor's step beside the critics' Polyak averaging (the critics are final for this
+  // update). Each thread keeps the networks it always works on (critic 1 and its target on the
+  // calling thread, critic 2 and its target on the worker) in its own cache.
+  const auto tau = static_cast<float>(options_.tau);
+  pool_.run(
+      [&] {
+        actor_opt_.step();
+        nn::polyak_update(q1_params_, q1_target_params_, tau);
+      },
+      [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
 
   if (options_.tune_alpha) {
     // loss = -log_alpha * mean(log pi + target_entropy): d/dlog_alpha = -mean(...).
@@ -263,11 +310,11 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
   unit_actions_.resize(act_dim_, n);
   scaler_.to_unit(batch.actions, unit_actions_);
-  update_critics(batch, rng);
-  update_actor_and_alpha(rng);
-  const float tau = static_cast<float>(options_.tau);
-  nn::polyak_update(q1_.parameters(), q1_target_.parameters(), tau);
-  nn::polyak_update(q2_.parameters(), q2_target_.parameters(), tau);
+  nn::standard_normal(rng, act_dim_, n, next_eps_);
+  nn::standard_normal(rng, act_dim_, n, eps_);
+  sample_actions();
+  update_critics(batch);
+  update_actor_and_alpha();
   ++updates_;
   metrics_[0].value = critic_loss_;
   metrics_[1].value = actor_loss_;

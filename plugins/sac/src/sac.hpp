@@ -11,6 +11,7 @@
 #include "bcpo/nn/distributions.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::sac {
 
@@ -53,8 +54,11 @@ class Sac final : public Agent {
   using VectorF = nn::Vector<float>;
   // Actor head -> mean and log std (softly bounded to [log_std_min, log_std_max]).
   void split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const;
-  void update_critics(const TransitionBatch& batch, Rng& rng);
-  void update_actor_and_alpha(Rng& rng);
+  // The steps of update(), in order; the comments in sac.cpp say what runs beside what.
+  void sample_actions();
+  void update_critics(const TransitionBatch& batch);
+  double fit_critic(nn::Mlp<float>& critic, MatrixF& grad);
+  void update_actor_and_alpha();
   std::vector<nn::ParameterGroup> groups() const;
   nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
 
@@ -65,10 +69,14 @@ class Sac final : public Agent {
   nn::Parameter<float> log_alpha_;
   nn::Adam<float> actor_opt_, critic_opt_, alpha_opt_;
   std::int64_t updates_ = 0;
+  WorkerPool pool_;
+  // Parameter lists, built once (the hot path allocates nothing).
+  nn::ParameterList<float> q1_params_, q2_params_, q1_target_params_, q2_target_params_;
 
   // Workspaces, sized on the first update.
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
-  MatrixF head_, mean_, log_std_, eps_, pi_action_, next_head_, next_mean_, next_log_std_,
+  const MatrixF* head_ = nullptr;  // the actor's forward output, read again by its backward
+  MatrixF mean_, log_std_, eps_, next_eps_, pi_action_, next_head_, next_mean_, next_log_std_,
       next_action_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_, grad_head_,
       grad_mean_, grad_log_std_, grad_min_q_;
   VectorF log_prob_, next_log_prob_, grad_log_prob_;

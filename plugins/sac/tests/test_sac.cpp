@@ -466,3 +466,36 @@ TEST_CASE("sac: learns a one-step bandit", "[sac]") {
   const auto a = act_det(agent, {1.f}, {}, 1);
   CHECK(a[0] == Approx(0.5).margin(0.1));
 }
+
+TEST_CASE("sac: two threads give bit-identical updates to one", "[sac]") {
+  // Network and batch sizes where every product goes through the AVX-512 kernel and both threads
+  // have real work; max_grad_norm and tuned alpha cover the clipped Adam step and alpha's.
+  const std::string yaml =
+      "actor_hidden: [64, 64]\ncritic_hidden: [64, 64]\ntune_alpha: true\nmax_grad_norm: 1.0\n";
+  const auto box = BoxSpace::uniform_bounds(3, -2, 2);
+  AgentArgs one = args_for(5, 2, box, 4), two = one;
+  two.threads = 2;
+  Sac a = make_sac(one, yaml), b = make_sac(two, yaml);
+  Rng ra(11), rb(11), data(3);
+  for (int i = 0; i < 40; ++i) {
+    const TransitionBatch batch = random_batch(5, 2, 3, 48, data);
+    const auto ma = a.update(batch, ra);
+    const std::vector<bcpo::Metric> copy_a(ma.begin(), ma.end());
+    const auto mb = b.update(batch, rb);
+    for (std::size_t m = 0; m < copy_a.size(); ++m)
+      REQUIRE(mb[m].value == copy_a[m].value);
+  }
+  // Everything the agent holds: parameters, targets, Adam moments, alpha, the update count.
+  std::stringstream sa, sb;
+  a.save(sa);
+  b.save(sb);
+  CHECK(sa.str() == sb.str());
+  CHECK(ra.uniform() == rb.uniform());  // the same draws from the run's Rng
+}
+
+TEST_CASE("sac: threads outside 1-2 are refused", "[sac]") {
+  AgentArgs args = args_for(3, 0, BoxSpace::uniform_bounds(1, -1, 1));
+  args.threads = 3;
+  CHECK_THAT(message_of<bcpo::Error>([&] { (void)make_sac(args); }),
+             Catch::Matchers::Contains("threads must be 1 or 2"));
+}

@@ -91,7 +91,14 @@ Td3::Td3(const Td3Options& o, const AgentArgs& args)
               p.push_back(x);
             return p;
           }(),
-          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}) {
+          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
+      pool_(args.threads),
+      actor_params_(actor_.parameters()),
+      actor_target_params_(actor_target_.parameters()),
+      q1_params_(q1_.parameters()),
+      q2_params_(q2_.parameters()),
+      q1_target_params_(q1_target_.parameters()),
+      q2_target_params_(q2_target_.parameters()) {
   if (obs_dim_ < 1 || latent_dim_ < 0)
     throw Error("td3: bad observation or latent size");
   if (!(o.gamma > 0 && o.gamma <= 1))
@@ -109,6 +116,9 @@ Td3::Td3(const Td3Options& o, const AgentArgs& args)
   nn::copy_parameters(actor_.parameters(), actor_target_.parameters());
   nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
   nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
+  // Every network splits its products over the pool where no bit changes (layers.hpp).
+  for (auto* net : {&actor_, &actor_target_, &q1_, &q2_, &q1_target_, &q2_target_})
+    net->set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"q", 0}};
 }
 
@@ -138,58 +148,92 @@ void Td3::act(std::span<const float> observation, std::span<const float> latent,
   scaler_.to_env(act_unit_.col(0), action);
 }
 
-void Td3::update_critics(const TransitionBatch& batch, Rng& rng) {
-  const Eigen::Index n = batch.size();
-  const auto gamma = static_cast<float>(options_.gamma);
+// Target policy smoothing, a' = clip(pi'(s') + clip(noise, -c, c), -1, 1), from noise_ drawn by
+// update(); on an actor step, beside it, the actor's forward pass pi(s): the actor does not change
+// before its own step, and it is another network than the target actor. The forward pass stays
+// on the calling thread, where the actor's backward pass reads its caches.
+void Td3::target_actions(bool actor_step) {
   const auto sigma = static_cast<float>(options_.policy_noise);
   const auto clip = static_cast<float>(options_.noise_clip);
-  // Target policy smoothing: a' = clip(pi'(s') + clip(N(0, sigma), -c, c), -1, 1).
-  actor_target_.infer(next_state_, next_action_);
-  nn::standard_normal(rng, act_dim_, n, noise_);
-  next_action_.array() =
-      (next_action_.array() + (sigma * noise_.array()).cwiseMax(-clip).cwiseMin(clip))
-          .cwiseMax(-1.f)
-          .cwiseMin(1.f);
-  nn::stack_rows(next_state_, next_action_, next_critic_input_);
-  q1_target_.infer(next_critic_input_, q1_next_);
-  q2_target_.infer(next_critic_input_, q2_next_);
+  const auto smoothed_target = [&] {
+    actor_target_.infer(next_state_, next_action_);
+    next_action_.array() =
+        (next_action_.array() + (sigma * noise_.array()).cwiseMax(-clip).cwiseMin(clip))
+            .cwiseMax(-1.f)
+            .cwiseMin(1.f);
+    nn::stack_rows(next_state_, next_action_, next_critic_input_);
+  };
+  if (actor_step) {
+    pool_.run([&] { nn::stack_rows(state_, actor_.forward(state_), pi_critic_input_); },
+              smoothed_target);
+  } else {
+    smoothed_target();
+  }
+}
+
+// One critic's regression on target_: accumulates its gradients, returns mean (Q - y)^2.
+double Td3::fit_critic(nn::Mlp<float>& critic, MatrixF& grad) {
+  const auto n = static_cast<float>(target_.cols());
+  const MatrixF& q = critic.forward(critic_input_);
+  grad = (2.0f / n) * (q - target_);
+  const double loss = (q - target_).squaredNorm() / static_cast<double>(n);
+  if (&critic == &q1_)
+    q_mean_ = q.mean();
+  critic.backward(grad, {.need_input_grad = false});
+  return loss;
+}
+
+void Td3::update_critics(const TransitionBatch& batch) {
+  const Eigen::Index n = batch.size();
+  const auto gamma = static_cast<float>(options_.gamma);
+  pool_.run([&] { q1_target_.infer(next_critic_input_, q1_next_); },
+            [&] { q2_target_.infer(next_critic_input_, q2_next_); });
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a'): truncation (terminated = 0) bootstraps.
   target_.resize(1, n);
   target_.array() =
       batch.rewards.transpose().array() + gamma * (1.0f - batch.terminated.transpose().array()) *
                                               q1_next_.array().min(q2_next_.array());
 
-  // loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
+  // loss = mean (Q1 - y)^2 + mean (Q2 - y)^2, the two critics side by side.
   nn::stack_rows(state_, unit_actions_, critic_input_);
-  critic_opt_.zero_grad();
-  const MatrixF& q1 = q1_.forward(critic_input_);
-  grad_q_ = (2.0f / static_cast<float>(n)) * (q1 - target_);
-  const double loss1 = (q1 - target_).squaredNorm() / static_cast<double>(n);
-  q_mean_ = q1.mean();
-  q1_.backward(grad_q_, {.need_input_grad = false});
-  const MatrixF& q2 = q2_.forward(critic_input_);
-  grad_q2_ = (2.0f / static_cast<float>(n)) * (q2 - target_);
-  const double loss2 = (q2 - target_).squaredNorm() / static_cast<double>(n);
-  q2_.backward(grad_q2_, {.need_input_grad = false});
+  double loss1 = 0, loss2 = 0;
+  pool_.run(
+      [&] {
+        nn::zero_grad(q1_params_);
+        loss1 = fit_critic(q1_, grad_q_);
+      },
+      [&] {
+        nn::zero_grad(q2_params_);
+        loss2 = fit_critic(q2_, grad_q2_);
+      });
   critic_loss_ = loss1 + loss2;
   nn::check_finite(critic_loss_, "critic loss", kName, updates_);
-  critic_opt_.step();
+  critic_opt_.step(&pool_);
 }
 
-void Td3::update_actor() {
+void Td3::update_actor_and_targets() {
   const Eigen::Index n = state_.cols();
-  // loss = -mean Q1(s, pi(s)); the gradient reaches the actor through Q1's input only.
-  actor_opt_.zero_grad();
-  const MatrixF& pi = actor_.forward(state_);
-  nn::stack_rows(state_, pi, pi_critic_input_);
+  // loss = -mean Q1(s, pi(s)), pi(s) from target_actions(); the gradient reaches the actor
+  // through Q1's input only.
   const MatrixF& q1 = q1_.forward(pi_critic_input_);
   actor_loss_ = -static_cast<double>(q1.mean());
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
   grad_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
   const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
   grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
+  actor_opt_.zero_grad();
   actor_.backward(grad_action_, {.need_input_grad = false});
-  actor_opt_.step();
+  // The actor's step and its target beside the critics' targets (the critics are final). Each
+  // thread keeps the networks it always works on (critic 1 and its target on the calling
+  // thread, critic 2 and its target on the worker) in its own cache.
+  const auto tau = static_cast<float>(options_.tau);
+  pool_.run(
+      [&] {
+        actor_opt_.step();
+        nn::polyak_update(actor_params_, actor_target_params_, tau);
+        nn::polyak_update(q1_params_, q1_target_params_, tau);
+      },
+      [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
 }
 
 MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
@@ -215,15 +259,13 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
   unit_actions_.resize(act_dim_, n);
   scaler_.to_unit(batch.actions, unit_actions_);
-  update_critics(batch, rng);
+  nn::standard_normal(rng, act_dim_, n, noise_);
   // Delayed policy updates: the actor and all targets move on every policy_delay-th update.
-  if ((updates_ + 1) % options_.policy_delay == 0) {
-    update_actor();
-    const auto tau = static_cast<float>(options_.tau);
-    nn::polyak_update(actor_.parameters(), actor_target_.parameters(), tau);
-    nn::polyak_update(q1_.parameters(), q1_target_.parameters(), tau);
-    nn::polyak_update(q2_.parameters(), q2_target_.parameters(), tau);
-  }
+  const bool actor_step = (updates_ + 1) % options_.policy_delay == 0;
+  target_actions(actor_step);
+  update_critics(batch);
+  if (actor_step)
+    update_actor_and_targets();
   ++updates_;
   metrics_[0].value = critic_loss_;
   metrics_[1].value = actor_loss_;

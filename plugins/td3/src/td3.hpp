@@ -10,6 +10,7 @@
 #include "bcpo/nn/agent_tools.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
+#include "bcpo/parallel.hpp"
 
 namespace bcpo::td3 {
 
@@ -52,8 +53,11 @@ class Td3 final : public Agent {
 
  private:
   using MatrixF = nn::Matrix<float>;
-  void update_critics(const TransitionBatch& batch, Rng& rng);
-  void update_actor();
+  // The steps of update(); the comments in td3.cpp say what runs beside what.
+  void target_actions(bool actor_step);
+  void update_critics(const TransitionBatch& batch);
+  double fit_critic(nn::Mlp<float>& critic, MatrixF& grad);
+  void update_actor_and_targets();
   std::vector<nn::ParameterGroup> groups() const;
   nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
 
@@ -63,6 +67,10 @@ class Td3 final : public Agent {
   nn::Mlp<float> actor_, actor_target_, q1_, q2_, q1_target_, q2_target_;
   nn::Adam<float> actor_opt_, critic_opt_;
   std::int64_t updates_ = 0;
+  WorkerPool pool_;
+  // Parameter lists, built once (the hot path allocates nothing).
+  nn::ParameterList<float> actor_params_, actor_target_params_, q1_params_, q2_params_,
+      q1_target_params_, q2_target_params_;
 
   // Workspaces, sized on the first update.
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;

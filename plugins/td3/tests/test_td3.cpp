@@ -593,3 +593,27 @@ TEST_CASE("td3: learns a one-step bandit", "[td3]") {
   const auto a = act_det(agent, {1.f}, {}, 1);
   CHECK(a[0] == Approx(0.5).margin(0.1));
 }
+
+TEST_CASE("td3: two threads give bit-identical updates to one", "[td3]") {
+  // Sizes where every product goes through the AVX-512 kernel; 41 updates cover actor steps
+  // and the critic-only updates between them; max_grad_norm covers the clipped Adam step.
+  const std::string yaml = "actor_hidden: [64, 64]\ncritic_hidden: [64, 64]\nmax_grad_norm: 1.0\n";
+  const auto box = BoxSpace::uniform_bounds(3, -2, 2);
+  AgentArgs one = args_for(5, 2, box, 4), two = one;
+  two.threads = 2;
+  Td3 a = make_td3(one, yaml), b = make_td3(two, yaml);
+  Rng ra(11), rb(11), data(3);
+  for (int i = 0; i < 41; ++i) {
+    const TransitionBatch batch = random_batch(5, 2, 3, 48, data);
+    const auto ma = a.update(batch, ra);
+    const std::vector<bcpo::Metric> copy_a(ma.begin(), ma.end());
+    const auto mb = b.update(batch, rb);
+    for (std::size_t m = 0; m < copy_a.size(); ++m)
+      REQUIRE(mb[m].value == copy_a[m].value);
+  }
+  std::stringstream sa, sb;
+  a.save(sa);
+  b.save(sb);
+  CHECK(sa.str() == sb.str());
+  CHECK(ra.uniform() == rb.uniform());
+}
