@@ -60,9 +60,9 @@ TEST_CASE("an error in either piece reaches the caller after both have stopped")
   // Both fail: the first's error wins; the pool still works afterwards.
   CHECK_THROWS_WITH(
       pool.run([] { throw std::runtime_error("a"); }, [] { throw std::runtime_error("b"); }), "a");
-  int sum = 0;
-  pool.run([&] { sum += 1; }, [&] { sum += 2; });
-  CHECK(sum == 3);
+  int first = 0, second = 0;  // one each: the pieces must write disjoint data
+  pool.run([&] { first = 1; }, [&] { second = 2; });
+  CHECK(first + second == 3);
 }
 
 TEST_CASE("a run nested inside a piece runs its pieces in order on that thread") {
