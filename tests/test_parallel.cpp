@@ -3,10 +3,13 @@
 // and without it.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "bcpo/error.hpp"
 #include "bcpo/nn/layers.hpp"
@@ -22,13 +25,16 @@ TEST_CASE("a pool of two runs the second piece on another thread, a pool of one 
   for (int threads : {1, 2}) {
     WorkerPool pool(threads);
     CHECK(pool.threads() == threads);
-    for (int round = 0; round < 200; ++round) {
+    int on_worker = 0;
+    for (int round = 0; round < 50; ++round) {
       std::thread::id first_on, second_on;
       int order = 0, first_at = -1, second_at = -1;
       pool.run(
           [&] {
             first_on = std::this_thread::get_id();
             first_at = order++;
+            // Long enough for the worker to take the second piece (else the caller runs it).
+            std::this_thread::sleep_for(std::chrono::microseconds(500));
           },
           [&] {
             second_on = std::this_thread::get_id();
@@ -36,13 +42,14 @@ TEST_CASE("a pool of two runs the second piece on another thread, a pool of one 
               second_at = order++;
           });
       REQUIRE(first_on == caller);
-      if (threads == 2) {
-        REQUIRE(second_on != caller);
-      } else {
-        REQUIRE(second_on == caller);
+      on_worker += second_on != caller ? 1 : 0;
+      if (threads == 1)
         REQUIRE((first_at == 0 && second_at == 1));
-      }
     }
+    if (threads == 2)
+      CHECK(on_worker > 0);
+    else
+      CHECK(on_worker == 0);
   }
 }
 
@@ -76,6 +83,28 @@ TEST_CASE("a run nested inside a piece runs its pieces in order on that thread")
            });
   CHECK(inner_first == outer_second);
   CHECK(inner_second == outer_second);
+}
+
+TEST_CASE("with more busy threads than cores every piece runs exactly once") {
+  // Three pools of two on this machine's cores: workers lose their core, and the caller then
+  // runs the second piece itself; each piece must still run once per call, never twice.
+  constexpr int kCalls = 3000;
+  std::vector<std::array<int, 2>> counts(3, {0, 0});
+  std::vector<std::thread> users;
+  for (int u = 0; u < 3; ++u) {
+    users.emplace_back([&, u] {
+      WorkerPool pool(2);
+      for (int call = 0; call < kCalls; ++call) {
+        pool.run([&] { ++counts[u][0]; }, [&] { ++counts[u][1]; });
+      }
+    });
+  }
+  for (auto& t : users)
+    t.join();
+  for (int u = 0; u < 3; ++u) {
+    CHECK(counts[u][0] == kCalls);
+    CHECK(counts[u][1] == kCalls);
+  }
 }
 
 TEST_CASE("a pool of 0 or 3 threads is refused") {

@@ -50,16 +50,31 @@ WorkerPool::~WorkerPool() {
   worker_.join();
 }
 
+namespace {
+constexpr std::uint32_t kFree = 0, kWorker = 1, kCaller = 2, kDone = 3;
+}
+
 void WorkerPool::start(void* task, Trampoline call) {
   task_ = task;
   call_ = call;
+  claim_.store(kFree, std::memory_order_release);  // publishes task_ and call_
   posted_.fetch_add(1, std::memory_order_release);
   posted_.notify_one();
 }
 
 std::exception_ptr WorkerPool::finish() {
-  const std::uint32_t posted = posted_.load(std::memory_order_relaxed);
-  wait_for_change(done_, posted - 1);
+  std::uint32_t expected = kFree;
+  if (claim_.compare_exchange_strong(expected, kCaller, std::memory_order_acq_rel)) {
+    // The worker has not started it: run it here (the same computation on another thread).
+    try {
+      call_(task_);
+    } catch (...) {
+      return std::current_exception();
+    }
+    return nullptr;
+  }
+  if (expected == kWorker)
+    wait_for_change(claim_, kWorker);
   return std::exchange(error_, nullptr);
 }
 
@@ -70,13 +85,16 @@ void WorkerPool::work() {
     seen = posted_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_relaxed))
       return;
+    std::uint32_t expected = kFree;
+    if (!claim_.compare_exchange_strong(expected, kWorker, std::memory_order_acq_rel))
+      continue;  // the caller ran it
     try {
       call_(task_);
     } catch (...) {
       error_ = std::current_exception();
     }
-    done_.store(seen, std::memory_order_release);
-    done_.notify_one();
+    claim_.store(kDone, std::memory_order_release);
+    claim_.notify_one();
   }
 }
 

@@ -6,7 +6,9 @@
 //
 // The worker is created once; a call allocates nothing. Between calls it spins briefly (the
 // pieces of one update come microseconds apart) and then sleeps on a futex, so an idle pool
-// costs no CPU time that a second run on the machine could use.
+// costs no CPU time that a second run on the machine could use. When the worker has not started
+// the second piece by the time the caller is done with the first (its core is busy), the
+// caller runs it itself.
 #include <atomic>
 #include <cstdint>
 #include <exception>
@@ -75,9 +77,12 @@ class BCPO_API WorkerPool {
   std::exception_ptr error_;
   // Set by the caller for the span of a parallel run (the worker sees it through posted_).
   bool running_ = false;
-  // Odd while a task is posted and not done; the worker's and the caller's only handshake.
+  // Bumped for each posted task: what wakes the worker.
   alignas(64) std::atomic<std::uint32_t> posted_{0};
-  alignas(64) std::atomic<std::uint32_t> done_{0};
+  // Who runs the posted task: kFree until the worker (kWorker, then kDone) or the caller
+  // (kCaller, when the worker has not started it by the time first() is done: a worker without
+  // a core of its own never holds the caller up for long) claims it.
+  alignas(64) std::atomic<std::uint32_t> claim_{0};
   std::atomic<bool> stop_{false};
   std::thread worker_;
 };
