@@ -19,7 +19,9 @@ void wait_for_change(const std::atomic<std::uint32_t>& value, std::uint32_t old)
   for (int i = 1;; ++i) {
     if (value.load(std::memory_order_acquire) != old)
       return;
-    __builtin_ia32_pause();
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();  // lets the other hyperthread run; elsewhere a plain spin
+#endif
     if (i % 64 == 0 && std::chrono::steady_clock::now() > until)
       break;
   }

@@ -37,9 +37,10 @@ class BCPO_API WorkerPool {
 
   int threads() const { return worker_.joinable() ? 2 : 1; }
 
-  // Runs first() on the calling thread and second() on the worker, and returns when both are
-  // done; with one thread, or when called from inside first() or second() (a nested call),
-  // first() then second(). An exception from either is rethrown here (first()'s when both
+  // Runs first() on the calling thread and second() on the worker (or on the calling thread
+  // after first(), when the worker has not started it by then), and returns when both are done;
+  // with one thread, or when called from inside first() or second() (a nested call), first()
+  // then second(). An exception from either is rethrown here (first()'s when both
   // throw) once both have stopped.
   template <typename First, typename Second>
   void run(First&& first, Second&& second) {
