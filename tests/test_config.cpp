@@ -257,6 +257,44 @@ TEST_CASE("malformed overrides are errors") {
              Contains("cannot be overridden"));
 }
 
+// A fuzzer found a stack overflow: an override with thousands of dotted segments built a map
+// that deep, and every recursive walk over it (emit, copy, destruction) ran off the stack.
+TEST_CASE("a config or an override nested deeper than 64 levels is refused, not a crash") {
+  const auto nested_flow = [](int levels) {
+    std::string text = "a: ";
+    for (int i = 0; i < levels; ++i)
+      text += "{b: ";
+    text += "1";
+    text += std::string(static_cast<std::size_t>(levels), '}');
+    return text + "\n";
+  };
+  // "a" is level 1: 63 more maps and the scalar make 64, one more is too deep.
+  CHECK_NOTHROW(bcpo::parse_yaml(nested_flow(63), "deep.yaml"));
+  CHECK_THAT(error_of([&] { bcpo::parse_yaml(nested_flow(64), "deep.yaml"); }),
+             Contains("deep.yaml:1:") && Contains("nested more than 64 levels"));
+  CHECK_THAT(error_of([&] { bcpo::parse_yaml(nested_flow(5000), "deep.yaml"); }),
+             Contains("deep.yaml:1:"));
+
+  bcpo::ConfigNode root = bcpo::parse_yaml("seed: 0\n", "run.yaml");
+  std::string dotted = "k";
+  for (int i = 1; i < 64; ++i)
+    dotted += ".k";
+  CHECK_NOTHROW(bcpo::apply_override(root, dotted + "=1"));
+  CHECK_THAT(error_of([&] { bcpo::apply_override(root, dotted + ".k=1"); }),
+             Contains("command-line override 'k.k.k") && Contains("nested more than 64"));
+  // The key's depth and the value's add up.
+  CHECK_THAT(error_of([&] { bcpo::apply_override(root, dotted + "={x: 1}"); }),
+             Contains("nested more than 64"));
+  std::string thousands = "k";
+  for (int i = 0; i < 20000; ++i)
+    thousands += ".k";
+  const std::string message = error_of([&] { bcpo::apply_override(root, thousands + "=1"); });
+  CHECK_THAT(message, Contains("nested more than 64"));
+  CHECK(message.size() < 600);  // the override is quoted by its start, not whole
+  // What stays is well formed: it prints and reads back.
+  CHECK_NOTHROW(bcpo::parse_yaml(bcpo::to_yaml(root), "written.yaml"));
+}
+
 TEST_CASE("the resolved config prints as YAML that parses back to the same values") {
   bcpo::ConfigNode root = bcpo::parse_yaml(
       "name: run\nagent:\n  hidden: [64, 64]\n  tag: \"007\"\n  nested: {a: 1}\n", "run.yaml");

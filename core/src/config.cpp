@@ -149,7 +149,34 @@ Location at(const std::string& source, const YAML::Mark& mark) {
 // point, so a few hundred bytes of nested aliases could expand to billions.
 constexpr std::size_t kMaxConfigValues = 1'000'000;
 
-ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_t& budget) {
+// A config nests at most this deep. Real ones nest four or five levels; the limit keeps every
+// recursive walk over a config (merge, emit, destruction) far from the end of the stack.
+constexpr int kMaxConfigDepth = 64;
+
+std::string too_deep(const std::string& where) {
+  return where + ": nested more than " + std::to_string(kMaxConfigDepth) +
+         " levels deep; a config nests at most " + std::to_string(kMaxConfigDepth) + " levels";
+}
+
+// Levels below `node`: 0 for a scalar, 1 for a list of scalars.
+int depth_of(const ConfigNode& node) {
+  int deepest = -1;
+  if (node.is_sequence()) {
+    for (const auto& item : node.items())
+      deepest = std::max(deepest, depth_of(item));
+  } else if (node.is_map()) {
+    for (const auto& e : node.entries())
+      deepest = std::max(deepest, depth_of(e.value));
+  } else {
+    return 0;
+  }
+  return deepest + 1;
+}
+
+ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_t& budget,
+                   int depth) {
+  if (depth > kMaxConfigDepth)
+    throw ConfigError(too_deep(at(source, node.Mark()).str()));
   if (budget == 0) {
     throw ConfigError(source + ": expands to more than " + std::to_string(kMaxConfigValues) +
                       " values (YAML aliases '*name' repeating large nodes?); a config is "
@@ -167,7 +194,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
     case YAML::NodeType::Sequence: {
       ConfigNode seq = ConfigNode::sequence(where);
       for (const auto& item : node)
-        seq.push_back(convert(item, source, budget));
+        seq.push_back(convert(item, source, budget, depth + 1));
       return seq;
     }
     case YAML::NodeType::Map: {
@@ -182,7 +209,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
           throw ConfigError(key_where.str() + ": key '" + key + "' appears twice (first at " +
                             previous->key_location.str() + ")");
         }
-        map.set(key, convert(kv.second, source, budget), key_where);
+        map.set(key, convert(kv.second, source, budget, depth + 1), key_where);
       }
       return map;
     }
@@ -353,7 +380,7 @@ ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
   try {
     YAML::Node node = YAML::Load(std::string(text));
     std::size_t budget = kMaxConfigValues;
-    return convert(node, source_name, budget);
+    return convert(node, source_name, budget, 0);
   } catch (const YAML::ParserException& e) {
     // yaml-cpp reports a tab in the indentation as some other error: say it.
     std::string hint;
@@ -445,12 +472,18 @@ void merge_config(ConfigNode& base, const ConfigNode& overlay) {
 
 void apply_override(ConfigNode& root, std::string_view assignment) {
   const std::string text(assignment);
-  const std::string source = "command-line override '" + text + "'";
+  // Every node of the value carries this name: a long override is named by its start.
+  constexpr std::size_t kQuotedLength = 160;
+  const std::string source =
+      "command-line override '" +
+      (text.size() <= kQuotedLength ? text : text.substr(0, kQuotedLength) + "...") + "'";
   const auto eq = text.find('=');
   if (eq == std::string::npos) {
     throw ConfigError(source + ": expected key=value (for example agent.lr=1e-3)");
   }
   const std::string dotted = text.substr(0, eq);
+  if (static_cast<int>(std::count(dotted.begin(), dotted.end(), '.')) >= kMaxConfigDepth)
+    throw ConfigError(too_deep(source + ": key '" + dotted.substr(0, 80) + "...'"));
   std::vector<std::string> segments;
   std::stringstream parts(dotted);
   for (std::string seg; std::getline(parts, seg, '.');)
@@ -486,6 +519,8 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
     }
   };
   relocate(value);
+  if (static_cast<int>(segments.size()) + depth_of(value) > kMaxConfigDepth)
+    throw ConfigError(too_deep(source));
 
   if (!root.is_map())
     root = ConfigNode::map(where);
