@@ -61,6 +61,33 @@ TEST_CASE("bcpo train writes the resolved config, a metrics row per episode and 
   CHECK_THAT(summary, Contains("\"updates\": 501"));
 }
 
+TEST_CASE("a linear learning-rate schedule ends at the run's planned updates") {
+  // 700 steps, 200 of warm-up, one update per step: the agent is told of 500 planned updates,
+  // and each update's factor is 1 - (1 - 0.2) * min(1, (updates before it) / 500).
+  const fs::path dir = temp_dir("lr_schedule");
+  const Result r = run("train" + kShort + " agent.lr_schedule=linear agent.lr_final=0.2 --out '" +
+                       dir.string() + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto rows = bcpo::test::read_csv_rows(dir / "metrics.csv");
+  REQUIRE(rows.size() == 4);
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(rows[0].begin(), rows[0].end(), name);
+    REQUIRE(it != rows[0].end());
+    return static_cast<std::size_t>(it - rows[0].begin());
+  };
+  const std::size_t updates = column("updates"), scale = column("lr_scale");
+  // The first episode ends in the warm-up: no update yet, an empty cell.
+  CHECK(rows[1][scale].empty());
+  for (std::size_t i = 2; i < rows.size(); ++i) {
+    const double done = std::stod(rows[i][updates]) - 1;
+    CHECK(std::stod(rows[i][scale]) == Approx(1 - 0.8 * std::min(1.0, done / 500)));
+  }
+  CHECK(std::stod(rows.back()[scale]) < 0.5);
+  CHECK_THAT(read(dir / "config.yaml"),
+             Contains("lr_schedule: linear") && Contains("lr_final: 0.2"));
+}
+
 TEST_CASE("the same seed gives the same run, another seed another") {
   const fs::path da = temp_dir("a"), db = temp_dir("b"), dc = temp_dir("c");
   const Result a = run("train" + kShort + " --out '" + da.string() + "'");

@@ -165,6 +165,21 @@ int run_threads(const ConfigNode& root) {
   return threads ? static_cast<int>(parse_integer(*threads).value_or(1)) : 1;
 }
 
+// AgentArgs::planned_updates: (total_steps - warmup_steps) x updates_per_step of the validated
+// train section; 0 where a caller gave none.
+std::int64_t planned_updates(const ConfigNode& root) {
+  const ConfigNode* train = root.find("train");
+  const auto integer = [&](const char* key) -> std::optional<std::int64_t> {
+    const ConfigNode* value = train ? train->find(key) : nullptr;
+    return value ? parse_integer(*value) : std::nullopt;
+  };
+  const auto total = integer("total_steps"), warmup = integer("warmup_steps"),
+             per_step = integer("updates_per_step");
+  if (!total || !warmup || !per_step)
+    return 0;
+  return std::max<std::int64_t>(0, *total - *warmup) * *per_step;
+}
+
 // The memoized object for `key`, made by `make` when it is new; without a memo, always made. The
 // memo holds a few objects only (networks are large; grids vary their last axis fastest).
 template <class T, class Make>
@@ -265,12 +280,17 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
     latent_dim = run.encoder->latent_dim();
   }
   if (ConfigNode* agent = root.find("agent")) {
-    AgentArgs args{static_cast<int>(info.observation_space.dim()), latent_dim, info.action_space,
-                   seed, run_threads(root)};
+    AgentArgs args{static_cast<int>(info.observation_space.dim()),
+                   latent_dim,
+                   info.action_space,
+                   seed,
+                   run_threads(root),
+                   planned_updates(root)};
     std::string agent_key;
     if (memo != nullptr) {
       registry.resolve(PluginKind::agent, *agent, "agent");
-      agent_key = encoder_key + "\n--\n" + shape_key(registry, PluginKind::agent, *agent);
+      agent_key = encoder_key + "\n--\n" + shape_key(registry, PluginKind::agent, *agent) +
+                  "\nplanned_updates: " + std::to_string(args.planned_updates);
     }
     run.agent = memoized(memo ? &memo->agents : nullptr, agent_key,
                          [&] { return registry.make_agent(*agent, args, "agent"); });

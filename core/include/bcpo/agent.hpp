@@ -33,6 +33,10 @@ struct AgentArgs {
   // Threads an update may use (train.threads: 1 or 2). An agent that uses more than one must
   // give bit-identical results for every count (bcpo/parallel.hpp says how).
   int threads = 1;
+  // The updates the run plans ((train.total_steps - train.warmup_steps) x
+  // train.updates_per_step), the horizon of a learning-rate schedule; 0 when the caller does not
+  // know (a benchmark, a test).
+  std::int64_t planned_updates = 0;
 };
 
 class BCPO_API Agent {

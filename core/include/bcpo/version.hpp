@@ -9,6 +9,6 @@ inline constexpr const char* kVersion = "0.1.0";
 // Bumped whenever a change to an SDK header alters what a compiled plugin sees (a virtual
 // function, a struct layout, a factory signature). The registry refuses a plugin built against
 // another number before it calls anything else in it.
-inline constexpr std::uint32_t kPluginApiVersion = 6;  // 6: AgentArgs::threads
+inline constexpr std::uint32_t kPluginApiVersion = 7;  // 7: AgentArgs::planned_updates
 
 }  // namespace bcpo

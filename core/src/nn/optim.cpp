@@ -1,5 +1,6 @@
 #include "bcpo/nn/optim.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "bcpo/error.hpp"
@@ -166,6 +167,38 @@ void polyak_update(const ParameterList<T>& source, const ParameterList<T>& targe
 template <typename T>
 void copy_parameters(const ParameterList<T>& source, const ParameterList<T>& target) {
   polyak_update(source, target, T(1));
+}
+
+double LrSchedule::scale(std::int64_t updates) const {
+  if (!linear || horizon <= 0)
+    return 1.0;
+  const double done = std::min(1.0, static_cast<double>(updates) / static_cast<double>(horizon));
+  return 1.0 - (1.0 - final_fraction) * done;
+}
+
+void declare_lr_schedule_keys(ConfigSchema& schema) {
+  schema
+      .string("lr_schedule", "constant",
+              "learning rates: constant, or linear down to lr_final of them at the run's last "
+              "planned update")
+      .one_of({"constant", "linear"});
+  schema.number("lr_final", 0.1, "with lr_schedule linear: the rates' fraction at the end")
+      .greater_than(0)
+      .at_most(1);
+}
+
+LrSchedule lr_schedule_from_config(const ConfigSection& section, std::int64_t planned_updates) {
+  LrSchedule schedule;
+  schedule.linear = section.string("lr_schedule") == "linear";
+  schedule.final_fraction = section.number("lr_final");
+  schedule.horizon = planned_updates;
+  if (schedule.linear && planned_updates <= 0) {
+    section.fail("lr_schedule",
+                 "'linear' needs the updates the run plans ((train.total_steps - "
+                 "train.warmup_steps) x train.updates_per_step), and there are none here (a "
+                 "benchmark or a test gives none): use 'constant'");
+  }
+  return schedule;
 }
 
 template class Adam<float>;

@@ -23,6 +23,7 @@ ConfigSchema config_schema() {
   s.optional("actor_lr", ParamType::number, "actor learning rate (default lr)").greater_than(0);
   s.optional("critic_lr", ParamType::number, "critic learning rate (default lr)").greater_than(0);
   s.optional("alpha_lr", ParamType::number, "alpha learning rate (default lr)").greater_than(0);
+  nn::declare_lr_schedule_keys(s);
   s.number("log_std_min", -5.0, "lower bound of the policy's log std");
   s.number("log_std_max", 2.0, "upper bound of the policy's log std");
   s.number("max_grad_norm", 0.0, "clip each network's gradient norm (0: off)").at_least(0);
@@ -41,6 +42,7 @@ SacOptions options_from_config(const ConfigSection& c, const AgentArgs& args) {
   o.actor_lr = c.has("actor_lr") ? c.number("actor_lr") : lr;
   o.critic_lr = c.has("critic_lr") ? c.number("critic_lr") : lr;
   o.alpha_lr = c.has("alpha_lr") ? c.number("alpha_lr") : lr;
+  o.lr_schedule = nn::lr_schedule_from_config(c, args.planned_updates);
   o.target_entropy = c.has("target_entropy") ? c.number("target_entropy")
                                              : -static_cast<double>(args.action_space.dim());
   o.log_std_min = c.number("log_std_min");
@@ -124,6 +126,9 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
   for (auto* net : {&actor_, &q1_, &q2_, &q1_target_, &q2_target_})
     net->set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"alpha", 0}, {"entropy", 0}, {"q", 0}};
+  // A scheduled run logs the factor of its rates (a metrics.csv column).
+  if (options_.lr_schedule.linear)
+    metrics_.push_back({"lr_scale", 0});
 }
 
 void Sac::split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const {
@@ -305,6 +310,12 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
                 "; expected " + std::to_string(obs_dim_) + " and " + std::to_string(latent_dim_) +
                 " rows)");
   }
+  if (options_.lr_schedule.linear) {
+    const double scale = options_.lr_schedule.scale(updates_);
+    actor_opt_.set_lr(options_.actor_lr * scale);
+    critic_opt_.set_lr(options_.critic_lr * scale);
+    alpha_opt_.set_lr(options_.alpha_lr * scale);
+  }
   nn::stack_rows(batch.observations, batch.latents, state_);
   // z belongs to the episode, so s' shares the latent of s.
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
@@ -321,6 +332,8 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
   metrics_[2].value = alpha();
   metrics_[3].value = entropy_;
   metrics_[4].value = q_mean_;
+  if (options_.lr_schedule.linear)
+    metrics_.back().value = options_.lr_schedule.scale(updates_ - 1);
   return metrics_;
 }
 

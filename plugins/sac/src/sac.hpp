@@ -22,6 +22,7 @@ struct SacOptions {
   bool tune_alpha = false;
   double target_entropy = 0.0;  // used when tune_alpha; default -|A|
   double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
+  nn::LrSchedule lr_schedule;  // scales the three rates above
   double log_std_min = -5.0, log_std_max = 2.0;
   double max_grad_norm = 0.0;
   nn::MlpSpec actor, critic;  // input/output sizes are filled in by the agent
@@ -47,6 +48,8 @@ class Sac final : public Agent {
   double alpha() const { return std::exp(log_alpha_.value(0, 0)); }
   nn::Mlp<float>& actor() { return actor_; }
   nn::Mlp<float>& critic1() { return q1_; }
+  const nn::Adam<float>& actor_optimizer() const { return actor_opt_; }
+  const nn::Adam<float>& critic_optimizer() const { return critic_opt_; }
   nn::Mlp<float>& target_critic1() { return q1_target_; }
 
  private:

@@ -146,6 +146,8 @@ TEST_CASE("sac: invalid hyperparameters are config errors naming the key", "[sac
   fails("log_std_max: -6\n", "log_std_max");
   fails("actor_hidden: [0]\n", "actor_hidden");
   fails("lrr: 1\n", "lr");
+  fails("lr_schedule: cosine\n", "lr_schedule");
+  fails("lr_final: 0\n", "lr_final");
 
   // tau = 1 (hard copies) is allowed.
   ConfigNode ok = bcpo::parse_yaml("name: sac\ntau: 1\n" + kSmall, "a.yaml");
@@ -348,6 +350,47 @@ TEST_CASE("sac: a NaN reward is an error naming the loss and the update", "[sac]
       msg, Catch::Contains("critic loss") && Catch::Contains("update 2") && Catch::Contains("sac"));
   CHECK(agent.update_count() == 2);
   CHECK(act_det(agent, s, z, 2) == before);  // no step was taken
+}
+
+TEST_CASE("sac: lr_schedule linear lowers the rates to lr_final at the planned updates", "[sac]") {
+  const auto box = BoxSpace::uniform_bounds(2, -2, 2);
+  AgentArgs args = args_for(3, 2, box);
+  args.planned_updates = 4;
+  const std::string yaml =
+      kSmall + "lr: 0.01\ncritic_lr: 0.02\nlr_schedule: linear\nlr_final: 0.5\n";
+  Sac agent = make_sac(args, yaml);
+  Rng rng(1), data(2);
+  // Update k (k updates before it) uses 1 - (1 - 0.5) * min(1, k / 4) of the configured rates.
+  const std::vector<double> scales{1.0, 0.875, 0.75, 0.625, 0.5, 0.5, 0.5};
+  std::stringstream saved;
+  for (std::size_t k = 0; k < scales.size(); ++k) {
+    INFO("update " << k);
+    if (k == 3)
+      agent.save(saved);
+    agent.update(random_batch(3, 2, 2, 16, data), rng);
+    CHECK(agent.actor_optimizer().options().lr == Approx(0.01 * scales[k]));
+    CHECK(agent.critic_optimizer().options().lr == Approx(0.02 * scales[k]));
+  }
+  // A resumed agent goes on where the schedule was.
+  Sac resumed = make_sac(args, yaml);
+  resumed.load(saved);
+  resumed.update(random_batch(3, 2, 2, 16, data), rng);
+  CHECK(resumed.actor_optimizer().options().lr == Approx(0.01 * 0.625));
+
+  // constant (the default) keeps the rates.
+  Sac constant = make_sac(args, kSmall + "lr: 0.01\n");
+  for (int k = 0; k < 6; ++k)
+    constant.update(random_batch(3, 2, 2, 16, data), rng);
+  CHECK(constant.actor_optimizer().options().lr == 0.01);
+
+  // Without planned updates (a benchmark) a linear schedule is a config error naming the key.
+  bcpo::Registry reg({{BCPO_TEST_PLUGIN_DIR, "build tree"}});
+  ConfigNode n = bcpo::parse_yaml("name: sac\nlr_schedule: linear\n" + kSmall, "a.yaml");
+  const auto msg = message_of<bcpo::ConfigError>([&] {
+    (void)reg.make_agent(n, AgentArgs{3, 0, BoxSpace::uniform_bounds(2, -2, 2), 1});
+  });
+  CHECK_THAT(msg, Catch::Contains("a.yaml:2") && Catch::Contains("lr_schedule") &&
+                      Catch::Contains("updates the run plans"));
 }
 
 TEST_CASE("sac: save and load round trip exactly", "[sac]") {

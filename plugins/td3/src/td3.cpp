@@ -36,6 +36,7 @@ ConfigSchema config_schema() {
   s.number("lr", 3e-4, "learning rate of actor and critics").greater_than(0);
   s.optional("actor_lr", ParamType::number, "actor learning rate (default lr)").greater_than(0);
   s.optional("critic_lr", ParamType::number, "critic learning rate (default lr)").greater_than(0);
+  nn::declare_lr_schedule_keys(s);
   s.integer("policy_delay", 2, "update the actor and the targets every this many updates")
       .at_least(1);
   s.number("policy_noise", 0.2, "std of the target policy smoothing noise (unit action box)")
@@ -56,6 +57,7 @@ Td3Options options_from_config(const ConfigSection& c, const AgentArgs& args) {
   const double lr = c.number("lr");
   o.actor_lr = c.has("actor_lr") ? c.number("actor_lr") : lr;
   o.critic_lr = c.has("critic_lr") ? c.number("critic_lr") : lr;
+  o.lr_schedule = nn::lr_schedule_from_config(c, args.planned_updates);
   o.policy_delay = c.integer("policy_delay");
   o.policy_noise = c.number("policy_noise");
   o.noise_clip = c.number("noise_clip");
@@ -120,6 +122,9 @@ Td3::Td3(const Td3Options& o, const AgentArgs& args)
   for (auto* net : {&actor_, &actor_target_, &q1_, &q2_, &q1_target_, &q2_target_})
     net->set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"q", 0}};
+  // A scheduled run logs the factor of its rates (a metrics.csv column).
+  if (options_.lr_schedule.linear)
+    metrics_.push_back({"lr_scale", 0});
 }
 
 void Td3::act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
@@ -254,6 +259,11 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
                 "; expected " + std::to_string(obs_dim_) + ", " + std::to_string(act_dim_) +
                 " and " + std::to_string(latent_dim_) + " rows)");
   }
+  if (options_.lr_schedule.linear) {
+    const double scale = options_.lr_schedule.scale(updates_);
+    actor_opt_.set_lr(options_.actor_lr * scale);
+    critic_opt_.set_lr(options_.critic_lr * scale);
+  }
   nn::stack_rows(batch.observations, batch.latents, state_);
   // z belongs to the episode, so s' shares the latent of s.
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
@@ -270,6 +280,8 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
   metrics_[0].value = critic_loss_;
   metrics_[1].value = actor_loss_;
   metrics_[2].value = q_mean_;
+  if (options_.lr_schedule.linear)
+    metrics_.back().value = options_.lr_schedule.scale(updates_ - 1);
   return metrics_;
 }
 

@@ -18,6 +18,7 @@ struct Td3Options {
   double gamma = 0.99;
   double tau = 0.005;
   double actor_lr = 3e-4, critic_lr = 3e-4;
+  nn::LrSchedule lr_schedule;      // scales the two rates above
   std::int64_t policy_delay = 2;   // actor and target updates every this many updates
   double policy_noise = 0.2;       // std of the target policy smoothing noise (unit box)
   double noise_clip = 0.5;         // the smoothing noise is clipped to +-noise_clip
@@ -47,6 +48,8 @@ class Td3 final : public Agent {
   nn::Mlp<float>& actor() { return actor_; }
   nn::Mlp<float>& target_actor() { return actor_target_; }
   nn::Mlp<float>& critic1() { return q1_; }
+  const nn::Adam<float>& actor_optimizer() const { return actor_opt_; }
+  const nn::Adam<float>& critic_optimizer() const { return critic_opt_; }
   nn::Mlp<float>& critic2() { return q2_; }
   nn::Mlp<float>& target_critic1() { return q1_target_; }
   nn::Mlp<float>& target_critic2() { return q2_target_; }

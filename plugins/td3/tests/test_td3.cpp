@@ -224,6 +224,7 @@ TEST_CASE("td3: invalid hyperparameters are config errors naming the key", "[td3
   fails("max_grad_norm: -1\n", "max_grad_norm");
   fails("critic_activation: sigmoid\n", "critic_activation");
   fails("policy_dleay: 3\n", "policy_delay");
+  fails("lr_schedule: step\n", "lr_schedule");
 
   ConfigNode ok = bcpo::parse_yaml(
       "name: td3\ntau: 1\npolicy_delay: 1\npolicy_noise: 0\nexploration_noise: 0\n" + kSmall,
@@ -472,6 +473,28 @@ TEST_CASE("td3: a NaN reward is an error naming the loss and the update", "[td3]
   TransitionBatch inf_obs = random_batch(3, 2, 2, 16, data);
   inf_obs.observations(0, 0) = std::numeric_limits<float>::infinity();
   CHECK_THROWS_AS(agent.update(inf_obs, rng), bcpo::Error);
+}
+
+TEST_CASE("td3: lr_schedule linear lowers the rates to lr_final at the planned updates", "[td3]") {
+  AgentArgs args = args_for(3, 2, BoxSpace::uniform_bounds(2, -2, 2));
+  args.planned_updates = 4;
+  Td3 agent =
+      make_td3(args, kSmall + "lr: 0.01\ncritic_lr: 0.02\nlr_schedule: linear\nlr_final: 0.5\n");
+  Rng rng(1), data(2);
+  // Update k (k updates before it) uses 1 - (1 - 0.5) * min(1, k / 4) of the configured rates.
+  const std::vector<double> scales{1.0, 0.875, 0.75, 0.625, 0.5, 0.5};
+  for (std::size_t k = 0; k < scales.size(); ++k) {
+    INFO("update " << k);
+    agent.update(random_batch(3, 2, 2, 16, data), rng);
+    CHECK(agent.actor_optimizer().options().lr == Approx(0.01 * scales[k]));
+    CHECK(agent.critic_optimizer().options().lr == Approx(0.02 * scales[k]));
+  }
+  bcpo::Registry reg({{BCPO_TEST_PLUGIN_DIR, "build tree"}});
+  ConfigNode n = bcpo::parse_yaml("name: td3\nlr_schedule: linear\n" + kSmall, "a.yaml");
+  const auto msg = message_of<bcpo::ConfigError>([&] {
+    (void)reg.make_agent(n, AgentArgs{3, 0, BoxSpace::uniform_bounds(2, -2, 2), 1});
+  });
+  CHECK_THAT(msg, Catch::Contains("a.yaml:2") && Catch::Contains("lr_schedule"));
 }
 
 TEST_CASE("td3: save and load round trip exactly", "[td3]") {

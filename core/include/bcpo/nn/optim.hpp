@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 
+#include "bcpo/config.hpp"
 #include "bcpo/export.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/nn/tensor.hpp"
@@ -17,6 +18,25 @@ struct AdamOptions {
   double eps = 1e-8;
   double max_grad_norm = 0.0;  // > 0: clip the global gradient norm to this before each step
 };
+
+// An agent's learning-rate schedule (the keys `lr_schedule` and `lr_final`): constant, or
+// linear from the configured rates down to `final_fraction` of them at `horizon` updates (the
+// run's planned updates, AgentArgs::planned_updates), flat after. Lowering the rates toward
+// the end keeps the last updates from moving the policy the run ends with by as much as the
+// early ones (docs/results.md, "The main job, over seeds").
+struct BCPO_API LrSchedule {
+  bool linear = false;
+  double final_fraction = 0.1;
+  std::int64_t horizon = 0;
+  // The factor of the configured rates for the update after `updates` updates.
+  double scale(std::int64_t updates) const;
+};
+// Declares `lr_schedule` (constant | linear, default constant) and `lr_final`.
+BCPO_API void declare_lr_schedule_keys(ConfigSchema& schema);
+// A linear schedule with no planned updates (0: the caller did not say, as in a benchmark) is a
+// config error naming `lr_schedule`.
+BCPO_API LrSchedule lr_schedule_from_config(const ConfigSection& section,
+                                            std::int64_t planned_updates);
 
 template <typename T>
 class BCPO_API Adam {
