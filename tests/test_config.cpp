@@ -295,6 +295,32 @@ TEST_CASE("a config or an override nested deeper than 64 levels is refused, not 
   CHECK_NOTHROW(bcpo::parse_yaml(bcpo::to_yaml(root), "written.yaml"));
 }
 
+// The fuzzer's finding in CI: an alias inside the node it names made the YAML graph a cycle, and
+// reading it recursed until the stack overflowed.
+TEST_CASE("a YAML alias inside the node it names is an error, an ordinary alias is not") {
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("a: &x [1, *x]\n", "cycle.yaml"); }),
+             Contains("cycle.yaml:1:") && Contains("contains it (a cycle)"));
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("a: &x {b: {c: *x}}\n", "cycle.yaml"); }),
+             Contains("a cycle"));
+  const bcpo::ConfigNode shared =
+      bcpo::parse_yaml("a: &x {lr: 0.1}\nb: *x\nc: [*x, *x]\n", "alias.yaml");
+  CHECK(shared.find("b")->find("lr")->text() == "0.1");
+  CHECK(shared.find("c")->items().size() == 2);
+}
+
+TEST_CASE("a defaults list of more than 64 files is refused") {
+  TempDir dir;
+  dir.write("base.yaml", "seed: 1\n");
+  std::string many = "defaults: [";
+  for (int i = 0; i < 65; ++i)
+    many += std::string(i ? ", " : "") + "base.yaml";
+  const fs::path top = dir.write("run.yaml", many + "]\n");
+  CHECK_THAT(error_of([&] { bcpo::load_config_file(top); }),
+             Contains("run.yaml:1:") && Contains("names 65 files") && Contains("at most 64"));
+  const fs::path ok = dir.write("ok.yaml", "defaults: [base.yaml, base.yaml]\nseed: 2\n");
+  CHECK(bcpo::load_config_file(ok).find("seed")->text() == "2");
+}
+
 TEST_CASE("the resolved config prints as YAML that parses back to the same values") {
   bcpo::ConfigNode root = bcpo::parse_yaml(
       "name: run\nagent:\n  hidden: [64, 64]\n  tag: \"007\"\n  nested: {a: 1}\n", "run.yaml");

@@ -10,6 +10,8 @@
 #include <functional>
 #include <limits>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -173,10 +175,26 @@ int depth_of(const ConfigNode& node) {
   return deepest + 1;
 }
 
+// `enclosing` holds the nodes above `node`: an alias inside the node it names ("a: &x [*x]")
+// makes the YAML graph a cycle, which would otherwise recurse until the stack ran out.
 ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_t& budget,
-                   int depth) {
-  if (depth > kMaxConfigDepth)
+                   std::vector<YAML::Node>& enclosing) {
+  if (static_cast<int>(enclosing.size()) > kMaxConfigDepth)
     throw ConfigError(too_deep(at(source, node.Mark()).str()));
+  if (node.IsSequence() || node.IsMap()) {
+    for (const YAML::Node& above : enclosing) {
+      if (above.is(node)) {
+        throw ConfigError(at(source, node.Mark()).str() +
+                          ": a YAML alias '*name' stands for a node that contains it (a cycle); "
+                          "a config must be a tree");
+      }
+    }
+  }
+  enclosing.push_back(node);
+  struct Pop {
+    std::vector<YAML::Node>& nodes;
+    ~Pop() { nodes.pop_back(); }
+  } pop{enclosing};
   if (budget == 0) {
     throw ConfigError(source + ": expands to more than " + std::to_string(kMaxConfigValues) +
                       " values (YAML aliases '*name' repeating large nodes?); a config is "
@@ -194,7 +212,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
     case YAML::NodeType::Sequence: {
       ConfigNode seq = ConfigNode::sequence(where);
       for (const auto& item : node)
-        seq.push_back(convert(item, source, budget, depth + 1));
+        seq.push_back(convert(item, source, budget, enclosing));
       return seq;
     }
     case YAML::NodeType::Map: {
@@ -209,7 +227,7 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
           throw ConfigError(key_where.str() + ": key '" + key + "' appears twice (first at " +
                             previous->key_location.str() + ")");
         }
-        map.set(key, convert(kv.second, source, budget, depth + 1), key_where);
+        map.set(key, convert(kv.second, source, budget, enclosing), key_where);
       }
       return map;
     }
@@ -328,6 +346,14 @@ ConfigNode load_composed(const std::string& text, const std::string& source,
                       ": 'defaults' must be a file name or a list of file names");
   }
 
+  // Each entry reads and merges a file (and its own defaults): thousands of them are a mistake,
+  // and slow.
+  constexpr std::size_t kMaxDefaults = 64;
+  if (names.size() > kMaxDefaults) {
+    throw ConfigError(defaults->value.location().str() + ": 'defaults' names " +
+                      std::to_string(names.size()) + " files; a config composes at most " +
+                      std::to_string(kMaxDefaults));
+  }
   ConfigNode composed = ConfigNode::map(root.location());
   for (const ConfigNode* name : names) {
     if (!name->is_scalar()) {
@@ -380,7 +406,8 @@ ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
   try {
     YAML::Node node = YAML::Load(std::string(text));
     std::size_t budget = kMaxConfigValues;
-    return convert(node, source_name, budget, 0);
+    std::vector<YAML::Node> enclosing;
+    return convert(node, source_name, budget, enclosing);
   } catch (const YAML::ParserException& e) {
     // yaml-cpp reports a tab in the indentation as some other error: say it.
     std::string hint;

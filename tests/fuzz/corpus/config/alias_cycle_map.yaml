@@ -1,0 +1,1 @@
+encoder: &e {name: kl, inner: {back: *e}}
