@@ -107,6 +107,36 @@ TEST_CASE("with more busy threads than cores every piece runs exactly once") {
   }
 }
 
+TEST_CASE("each piece has its own scratch buffer, whichever thread runs it") {
+  // The GEMM kernel packs into piece_scratch(): a second piece the caller takes over from a
+  // busy worker must find the buffer that piece warmed up, or it allocates (a flaky
+  // no-allocation test under load was the symptom). Three pools on two cores force takeovers.
+  constexpr int kCalls = 2000;
+  std::vector<int> wrong(3, 0);
+  std::vector<std::thread> users;
+  for (int u = 0; u < 3; ++u) {
+    users.emplace_back([&, u] {
+      WorkerPool pool(2);
+      std::vector<float>* const outside = &bcpo::piece_scratch();
+      std::vector<float>* first = nullptr;
+      std::vector<float>* second = nullptr;
+      pool.run([&] { first = &bcpo::piece_scratch(); }, [&] { second = &bcpo::piece_scratch(); });
+      for (int call = 0; call < kCalls; ++call) {
+        std::vector<float>* a = nullptr;
+        std::vector<float>* b = nullptr;
+        pool.run([&] { a = &bcpo::piece_scratch(); }, [&] { b = &bcpo::piece_scratch(); });
+        wrong[u] += (a != first) + (b != second);
+      }
+      wrong[u] += (first == second) + (first == outside) + (second == outside);
+      wrong[u] += (&bcpo::piece_scratch() != outside);  // restored after the runs
+    });
+  }
+  for (auto& t : users)
+    t.join();
+  for (int u = 0; u < 3; ++u)
+    CHECK(wrong[u] == 0);
+}
+
 TEST_CASE("a pool of 0 or 3 threads is refused") {
   CHECK_THROWS_WITH(WorkerPool(0), Contains("threads must be 1 or 2"));
   CHECK_THROWS_WITH(WorkerPool(3), Contains("threads must be 1 or 2"));

@@ -30,6 +30,27 @@ void wait_for_change(const std::atomic<std::uint32_t>& value, std::uint32_t old)
 }
 }  // namespace
 
+namespace {
+thread_local std::vector<float>* t_piece_scratch = nullptr;
+}
+
+std::vector<float>& piece_scratch() {
+  if (t_piece_scratch != nullptr)
+    return *t_piece_scratch;
+  // Declared here, not above: a thread-local with a destructor registers it (and allocates) on
+  // its thread's first pass, which must not happen inside a piece.
+  thread_local std::vector<float> own;
+  return own;
+}
+
+WorkerPool::ScratchScope::ScratchScope(std::vector<float>* buffer) : previous_(t_piece_scratch) {
+  t_piece_scratch = buffer;
+}
+
+WorkerPool::ScratchScope::~ScratchScope() {
+  t_piece_scratch = previous_;
+}
+
 int default_run_threads() {
   return std::thread::hardware_concurrency() >= 2 ? 2 : 1;
 }
@@ -68,6 +89,7 @@ std::exception_ptr WorkerPool::finish() {
   std::uint32_t expected = kFree;
   if (claim_.compare_exchange_strong(expected, kCaller, std::memory_order_acq_rel)) {
     // The worker has not started it: run it here (the same computation on another thread).
+    const ScratchScope scope(&scratch_[1]);
     try {
       call_(task_);
     } catch (...) {
@@ -91,6 +113,7 @@ void WorkerPool::work() {
     if (!claim_.compare_exchange_strong(expected, kWorker, std::memory_order_acq_rel))
       continue;  // the caller ran it
     try {
+      const ScratchScope scope(&scratch_[1]);
       call_(task_);
     } catch (...) {
       error_ = std::current_exception();

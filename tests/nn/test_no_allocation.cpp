@@ -81,6 +81,7 @@ TEST_CASE("forward, backward and Adam allocate nothing after the first call, on 
       mlp.backward(g, {.need_input_grad = false});
       adam.step(threads);
     };
+    INFO("layernorm " << (norm == bcpo::nn::Norm::layernorm) << ", pool " << (threads != nullptr));
     iteration();
     const float* output = mlp.forward(x).data();
     const long before = allocations.load();

@@ -16,6 +16,7 @@
 #include <thread>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "bcpo/export.hpp"
 
@@ -26,6 +27,12 @@ inline constexpr int kMaxRunThreads = 2;
 
 // train.threads' default: 2 where the machine has two cores, else 1.
 BCPO_API int default_run_threads();
+
+// Scratch memory of the code running on this thread (the GEMM kernel's packing buffer), grown
+// as needed and kept. Inside WorkerPool::run each of the two pieces has a buffer of its own,
+// whichever thread runs it: a piece the caller takes over from a busy worker then finds the
+// buffer it warmed up, and allocates nothing. Outside a run, a buffer per thread.
+BCPO_API std::vector<float>& piece_scratch();
 
 class BCPO_API WorkerPool {
  public:
@@ -54,10 +61,13 @@ class BCPO_API WorkerPool {
     start(const_cast<void*>(static_cast<const void*>(std::addressof(second))),
           [](void* task) { (*static_cast<S*>(task))(); });
     std::exception_ptr first_error;
-    try {
-      first();
-    } catch (...) {
-      first_error = std::current_exception();
+    {
+      const ScratchScope scope(&scratch_[0]);
+      try {
+        first();
+      } catch (...) {
+        first_error = std::current_exception();
+      }
     }
     std::exception_ptr second_error = finish();
     running_ = false;
@@ -68,6 +78,18 @@ class BCPO_API WorkerPool {
   }
 
  private:
+  // Points piece_scratch() at `buffer` on this thread for the scope's life.
+  class BCPO_API ScratchScope {
+   public:
+    explicit ScratchScope(std::vector<float>* buffer);
+    ~ScratchScope();
+    ScratchScope(const ScratchScope&) = delete;
+    ScratchScope& operator=(const ScratchScope&) = delete;
+
+   private:
+    std::vector<float>* previous_;
+  };
+
   using Trampoline = void (*)(void*);
   void start(void* task, Trampoline call);
   std::exception_ptr finish();
@@ -85,6 +107,7 @@ class BCPO_API WorkerPool {
   // a core of its own never holds the caller up for long) claims it.
   alignas(64) std::atomic<std::uint32_t> claim_{0};
   std::atomic<bool> stop_{false};
+  std::vector<float> scratch_[2];  // the first piece's and the second's (piece_scratch())
   std::thread worker_;
 };
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "bcpo/error.hpp"
+#include "bcpo/parallel.hpp"
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -168,8 +169,9 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
   Index lhs_step = lhs.col_stride;
   Index lhs_tile_stride = kTileRows;  // floats from one row tile to the next
   if (lhs.row_stride != 1) {
-    // Grows once per thread to the largest operand, then the hot path allocates nothing.
-    thread_local std::vector<float> packed;
+    // Grows once (per thread, or per piece of a WorkerPool run) to the largest operand, then
+    // the hot path allocates nothing.
+    std::vector<float>& packed = piece_scratch();
     const auto needed = static_cast<std::size_t>(row_tiles * kTileRows * depth);
     if (packed.size() < needed)
       packed.resize(needed);
