@@ -30,10 +30,20 @@ encoder:
 agent:
   name: sac
   lr: 1e-3
-  gamma: 0.995
+  # gamma 0.998 puts the whole 500-step episode within the discount's horizon: with 0.995, 2 of
+  # 10 seeds ended with a policy that fell after about 320 steps in most contexts.
+  gamma: 0.998
+  # The rates fall linearly to a tenth by the run's last update: with constant ones, a late
+  # update could undo a good policy (seed 4 went from 500 to 426).
+  lr_schedule: linear
+  lr_final: 0.1
+  # The entropy weight tuned toward -|A| (fixed at 0.1 before, when 2 of 10 seeds still fell
+  # short at the edges of the context range: short poles, light carts).
+  tune_alpha: true
 train:
-  # gamma 0.995, two SAC updates per step, 40000 steps and z as the encoder's mean: what makes
-  # the result hold on every seed (docs/results.md, "The main job, over seeds").
+  # gamma 0.998, the rates' schedule, the tuned entropy weight, two SAC updates per step, 40000
+  # steps and z as the encoder's mean: docs/results.md, "The main job, over seeds", has what
+  # each did over seeds.
   total_steps: 40000
   updates_per_step: 2
   latent: mean

@@ -67,7 +67,9 @@ TEST_CASE(
     "the main job (BCPO on CartPole, the embedded default) holds on seeds other than 0: "
     "in-distribution and OOD returns >= 475",
     "[slow]") {
-  for (int seed : {2, 4}) {  // 4 is the seed that needed gamma 0.995 (docs/results.md)
+  // Seed 4 fell short with constant learning rates, seed 6 with gamma 0.995 (docs/results.md,
+  // "The main job, over seeds"): each caught an earlier default.
+  for (int seed : {4, 6}) {
     const std::string s =
         train_summary("", "seed=" + std::to_string(seed), "main_" + std::to_string(seed));
     const double in_dist = summary_number(s, "in_dist_return");

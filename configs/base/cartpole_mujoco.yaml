@@ -1,10 +1,13 @@
 # CartPole on the MuJoCo backend with the paper's 3-D context (pole mass, pole half-length, cart
 # mass): trained over [0.75, 2.0] x the default of each feature, evaluated out of distribution
 # over [0.5, 2.5] x. The same agent and budget for every method: SAC with lr 1e-3 (3e-4
-# plateaued near 270), gamma 0.995 (a cart drifting to the rail's end is seen 200 steps ahead),
-# two updates per environment step and 40000 steps, z given to the agent as the encoder's mean.
-# At 30000 steps, one update per step and gamma 0.99 a run's result depended on the seed (BCPO
-# 273 to 500); docs/results.md, "The main job, over seeds", has the study.
+# plateaued near 270), gamma 0.998 (the 500-step episode within the discount's horizon: with
+# 0.995 a failure 320 steps ahead was discounted to a fifth), the rates lowered linearly to a
+# tenth by the last update (with constant ones a late update could undo a good policy), the
+# entropy weight tuned toward the target entropy (with a fixed 0.1, 2 of 10 seeds fell short at
+# the edges of the context range), two updates per environment step, 40000 steps, z given to the
+# agent as the encoder's mean. docs/results.md, "The main job, over seeds", has the study over
+# 10 seeds.
 env:
   backend: mujoco
   task: cartpole
@@ -22,7 +25,10 @@ context:
 agent:
   name: sac
   lr: 1e-3
-  gamma: 0.995
+  gamma: 0.998
+  lr_schedule: linear
+  lr_final: 0.1
+  tune_alpha: true
 train:
   total_steps: 40000
   updates_per_step: 2
