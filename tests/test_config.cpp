@@ -272,8 +272,9 @@ TEST_CASE("a config or an override nested deeper than 64 levels is refused, not 
   CHECK_NOTHROW(bcpo::parse_yaml(nested_flow(63), "deep.yaml"));
   CHECK_THAT(error_of([&] { bcpo::parse_yaml(nested_flow(64), "deep.yaml"); }),
              Contains("deep.yaml:1:") && Contains("nested more than 64 levels"));
+  // Past yaml-cpp's own limit (2000 levels, "bad file") the message is the same.
   CHECK_THAT(error_of([&] { bcpo::parse_yaml(nested_flow(5000), "deep.yaml"); }),
-             Contains("deep.yaml:1:"));
+             Contains("deep.yaml:1:") && Contains("nested more than 64 levels"));
 
   bcpo::ConfigNode root = bcpo::parse_yaml("seed: 0\n", "run.yaml");
   std::string dotted = "k";

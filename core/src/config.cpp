@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include "bcpo/error.hpp"
@@ -408,6 +409,9 @@ ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
     std::size_t budget = kMaxConfigValues;
     std::vector<YAML::Node> enclosing;
     return convert(node, source_name, budget, enclosing);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's own depth guard, far below the stack's end, says only "bad file".
+    throw ConfigError(too_deep(at(source_name, e.mark).str()));
   } catch (const YAML::ParserException& e) {
     // yaml-cpp reports a tab in the indentation as some other error: say it.
     std::string hint;
