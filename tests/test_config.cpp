@@ -257,8 +257,9 @@ TEST_CASE("malformed overrides are errors") {
              Contains("cannot be overridden"));
 }
 
-// A fuzzer found a stack overflow: an override with thousands of dotted segments built a map
-// that deep, and every recursive walk over it (emit, copy, destruction) ran off the stack.
+// Every recursive walk over a config (convert, merge, emit, copy, destruction) must stay far
+// from the stack's end: an override with thousands of dotted segments used to build a map that
+// deep (10000 took 17 s and 20000 over 2 GiB under the fuzzer's ASan build).
 TEST_CASE("a config or an override nested deeper than 64 levels is refused, not a crash") {
   const auto nested_flow = [](int levels) {
     std::string text = "a: ";

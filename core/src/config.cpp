@@ -513,8 +513,6 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
     throw ConfigError(source + ": expected key=value (for example agent.lr=1e-3)");
   }
   const std::string dotted = text.substr(0, eq);
-  if (static_cast<int>(std::count(dotted.begin(), dotted.end(), '.')) >= kMaxConfigDepth)
-    throw ConfigError(too_deep(source + ": key '" + dotted.substr(0, 80) + "...'"));
   std::vector<std::string> segments;
   std::stringstream parts(dotted);
   for (std::string seg; std::getline(parts, seg, '.');)
@@ -529,6 +527,9 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
     throw ConfigError(source + ": 'defaults' cannot be overridden; compose in a config file");
   }
   ConfigNode value = parse_yaml(text.substr(eq + 1), source);
+  // The key's levels and the value's: checked before anything is copied or built.
+  if (static_cast<int>(segments.size()) + depth_of(value) > kMaxConfigDepth)
+    throw ConfigError(too_deep(source));
   // Every node of the value points at the override, not at a line of a file.
   const Location where{source, 0, 0};
   std::function<void(ConfigNode&)> relocate = [&](ConfigNode& n) {
@@ -550,8 +551,6 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
     }
   };
   relocate(value);
-  if (static_cast<int>(segments.size()) + depth_of(value) > kMaxConfigDepth)
-    throw ConfigError(too_deep(source));
 
   if (!root.is_map())
     root = ConfigNode::map(where);

@@ -259,11 +259,9 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
                 "; expected " + std::to_string(obs_dim_) + ", " + std::to_string(act_dim_) +
                 " and " + std::to_string(latent_dim_) + " rows)");
   }
-  if (options_.lr_schedule.linear) {
-    const double scale = options_.lr_schedule.scale(updates_);
-    actor_opt_.set_lr(options_.actor_lr * scale);
-    critic_opt_.set_lr(options_.critic_lr * scale);
-  }
+  const double lr_scale = nn::apply_lr_schedule<float>(
+      options_.lr_schedule, updates_,
+      {{&actor_opt_, options_.actor_lr}, {&critic_opt_, options_.critic_lr}});
   nn::stack_rows(batch.observations, batch.latents, state_);
   // z belongs to the episode, so s' shares the latent of s.
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
@@ -281,7 +279,7 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
   metrics_[1].value = actor_loss_;
   metrics_[2].value = q_mean_;
   if (options_.lr_schedule.linear)
-    metrics_.back().value = options_.lr_schedule.scale(updates_ - 1);
+    metrics_.back().value = lr_scale;
   return metrics_;
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // Adam (PyTorch's update, with bias correction), global-norm gradient clipping, Polyak averaging.
 #include <cstdint>
+#include <initializer_list>
 #include <string>
+#include <utility>
 
 #include "bcpo/config.hpp"
 #include "bcpo/export.hpp"
@@ -74,6 +76,20 @@ class BCPO_API Adam {
   std::vector<Matrix<T>> m_, v_;
   std::int64_t steps_ = 0;
 };
+
+// Sets each optimizer's rate to its configured one (the pair's second) times the schedule's
+// factor for the update after `updates` updates, and returns that factor; a constant schedule
+// leaves the rates alone and returns 1.
+template <typename T>
+double apply_lr_schedule(const LrSchedule& schedule, std::int64_t updates,
+                         std::initializer_list<std::pair<Adam<T>*, double>> optimizers) {
+  if (!schedule.linear)
+    return 1.0;
+  const double scale = schedule.scale(updates);
+  for (const auto& [optimizer, configured] : optimizers)
+    optimizer->set_lr(configured * scale);
+  return scale;
+}
 
 // sqrt of the sum of squared gradients over all parameters.
 template <typename T>
