@@ -251,6 +251,10 @@ TEST_CASE("malformed overrides are errors") {
   bcpo::ConfigNode root = bcpo::parse_yaml("agent:\n  lr: 0.1\n", "run.yaml");
   CHECK_THAT(error_of([&] { bcpo::apply_override(root, "agent.lr"); }), Contains("key=value"));
   CHECK_THAT(error_of([&] { bcpo::apply_override(root, ".lr=1"); }), Contains("dotted key"));
+  const std::string long_bad_key =
+      error_of([&] { bcpo::apply_override(root, std::string(60000, 'a') + "..b=1"); });
+  CHECK_THAT(long_bad_key, Contains("is not a dotted key"));
+  CHECK(long_bad_key.size() < 600);  // quoted by its start, not whole
   CHECK_THAT(error_of([&] { bcpo::apply_override(root, "agent.lr.x=1"); }),
              Contains("'agent.lr' is 0.1") && Contains("run.yaml:2:7"));
   CHECK_THAT(error_of([&] { bcpo::apply_override(root, "defaults=[a.yaml]"); }),

@@ -521,7 +521,10 @@ void apply_override(ConfigNode& root, std::string_view assignment) {
       !std::all_of(segments.begin(), segments.end(),
                    [](const auto& s) { return valid_key_segment(s); }) ||
       dotted.back() == '.') {
-    throw ConfigError(source + ": '" + dotted + "' is not a dotted key such as agent.lr");
+    throw ConfigError(
+        source + ": '" +
+        (dotted.size() <= kQuotedLength ? dotted : dotted.substr(0, kQuotedLength) + "...") +
+        "' is not a dotted key such as agent.lr");
   }
   if (segments.front() == "defaults") {
     throw ConfigError(source + ": 'defaults' cannot be overridden; compose in a config file");
