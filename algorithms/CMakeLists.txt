@@ -7,6 +7,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_C
 
 add_library(bcpo_algorithms STATIC
   src/contextual_policy.cpp
+  src/embedding_stats.cpp
   src/evaluation.cpp
   src/grid.cpp
   src/process.cpp

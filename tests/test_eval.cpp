@@ -1,5 +1,6 @@
 // Evaluation over context grids: the grids, evaluate_grid on a real env and agent, and the
-// `bcpo eval` / `bcpo embed` commands on a model folder written with save_run_model.
+// `bcpo eval` / `bcpo embed` commands on a model folder written with save_run_model, and the
+// diagnostics of z (embedding_stats, a pinned latent).
 #include <catch2/catch.hpp>
 
 #include "csv.hpp"
@@ -17,9 +18,12 @@
 #include <set>
 #include <sstream>
 
+#include "bcpo/contextual_policy.hpp"
+#include "bcpo/embedding_stats.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/rng.hpp"
 #include "bcpo/run_config.hpp"
 #include "bcpo/run_model.hpp"
 
@@ -489,4 +493,138 @@ TEST_CASE("bcpo eval --backend of a mixture run pins its engine feature") {
   const Result other = run_cli("eval '" + dir.string() + "' --backend bullet --episodes 1");
   CHECK(other.exit_code == 1);
   CHECK_THAT(other.output, Contains("trained on the mixture of native, mujoco; pick one"));
+}
+
+TEST_CASE("embedding_stats: a z that carries the context scores near 1, noise near 0") {
+  // 9 contexts x 20 episodes; z0 = kappa + small noise, z1 pure noise.
+  bcpo::Rng rng(3);
+  const int points = 9, episodes = 20, n = points * episodes;
+  Eigen::MatrixXd contexts(n, 1), informative(n, 2), noise(n, 2);
+  std::vector<int> point_of_row;
+  for (int p = 0; p < points; ++p) {
+    for (int e = 0; e < episodes; ++e) {
+      const int i = p * episodes + e;
+      contexts(i, 0) = 0.5 + 0.25 * p;
+      informative(i, 0) = contexts(i, 0) + 0.02 * rng.normal();
+      informative(i, 1) = rng.normal();
+      noise(i, 0) = rng.normal();
+      noise(i, 1) = rng.normal();
+      point_of_row.push_back(p);
+    }
+  }
+  const auto good = bcpo::embedding_stats(contexts, informative, point_of_row, {"kappa"});
+  REQUIRE(good.features.size() == 1);
+  CHECK(good.rows == n);
+  CHECK(good.points == points);
+  CHECK(good.features[0].feature == "kappa");
+  CHECK(good.features[0].probe_r2 > 0.99);
+  // The noise dimension has the larger variance, so z's first component is mostly noise here:
+  // the rank correlation says so, where the probe does not care.
+  CHECK(good.features[0].pc1_rank_correlation < 0.5);
+  // Within-point spread: z1's variance (~1) and z0's (~0.0004) of a total of ~1 + 0.42.
+  CHECK(good.within_fraction() == Approx(1.0 / 1.42).margin(0.1));
+
+  const auto bad = bcpo::embedding_stats(contexts, noise, point_of_row, {"kappa"});
+  CHECK(bad.features[0].probe_r2 < 0.1);
+  CHECK(bad.features[0].pc1_rank_correlation < 0.3);
+  CHECK(bad.within_fraction() > 0.8);
+
+  // Scaled up, the informative dimension becomes z's first component: ordered perfectly.
+  Eigen::MatrixXd ordered = informative;
+  ordered.col(0) *= 100;
+  const auto main_axis = bcpo::embedding_stats(contexts, ordered, point_of_row, {"kappa"});
+  CHECK(main_axis.features[0].pc1_rank_correlation > 0.95);
+  CHECK(main_axis.within_fraction() < 0.05);
+
+  // A constant feature cannot be probed; sizes must agree.
+  const Eigen::MatrixXd constant = Eigen::MatrixXd::Ones(n, 1);
+  CHECK(std::isnan(
+      bcpo::embedding_stats(constant, informative, point_of_row, {"k"}).features[0].probe_r2));
+  CHECK_THROWS_AS(bcpo::embedding_stats(contexts, informative.topRows(5), point_of_row, {"k"}),
+                  bcpo::Error);
+  CHECK_THROWS_AS(bcpo::embedding_stats(contexts, informative, point_of_row, {}), bcpo::Error);
+  const std::string json = bcpo::embedding_stats_json(good, "ood");
+  CHECK_THAT(json, Contains("\"grid\": \"ood\"") && Contains("\"kappa\": {\"probe_r2\": 0.99") &&
+                       Contains("\"within_fraction\": "));
+}
+
+TEST_CASE("rank_correlation: Spearman's rho with average ranks for ties") {
+  Eigen::VectorXd a(5), b(5), c(5), tied(4), other(4);
+  a << 1, 2, 3, 4, 5;
+  b << 10, 20, 30, 40, 1000;  // monotone: rho 1 although not linear
+  c << 5, 4, 3, 2, 1;
+  CHECK(bcpo::rank_correlation(a, b) == Approx(1.0));
+  CHECK(bcpo::rank_correlation(a, c) == Approx(-1.0));
+  tied << 1, 1, 2, 3;
+  other << 1, 2, 3, 4;
+  // Ranks 0.5, 0.5, 2, 3 against 0, 1, 2, 3.
+  CHECK(bcpo::rank_correlation(tied, other) == Approx(0.9486833).epsilon(1e-6));
+  CHECK(std::isnan(bcpo::rank_correlation(Eigen::VectorXd::Ones(4), other)));
+  CHECK_THROWS_AS(bcpo::rank_correlation(a, other), bcpo::Error);
+}
+
+TEST_CASE("bcpo embed scores the oracle's z: linear in the context, no spread within a point") {
+  const fs::path dir = model_dir("embed_stats", "oracle");
+  const Result r = run_cli("embed '" + dir.string() + "' --grid 0.75:1.25:0.25 --episodes 3");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("pole_mass: probe_r2 1.000") &&
+                           Contains("cart_mass: probe_r2 1.000") &&
+                           Contains("within_fraction: 0.000"));
+  const std::string json = read(dir / "embedding_summary.json");
+  CHECK_THAT(json, Contains("\"rows\": 21") && Contains("\"points\": 7") &&
+                       Contains("\"pole_length\": {\"probe_r2\": 1"));
+}
+
+TEST_CASE("a pinned latent replaces the inferred z for acting, not for latent()") {
+  Built b = build("oracle");
+  const auto& info = b.run.eval_env->info();
+  bcpo::ContextualPolicy policy(b.run.agent.get(), b.run.encoder.get(), b.run.context_space,
+                                static_cast<int>(info.observation_space.dim()),
+                                static_cast<int>(info.action_space.dim()));
+  const std::vector<float> wrong_size(2, 0.0f);
+  CHECK_THROWS_AS(policy.pin_latent(wrong_size), bcpo::Error);
+
+  const auto grid = bcpo::make_context_grid(b.run.context_space, "0.75:1.25:0.25");
+  const bcpo::GridSummary inferred = bcpo::evaluate_grid(
+      *b.run.eval_env, *b.run.agent, b.run.encoder.get(), b.run.context_space, grid, 2, 7);
+  // The z of the default context (the oracle's: the context itself, normalized).
+  const bcpo::Context default_context = b.run.context_space.defaults();
+  const std::vector<float> z =
+      bcpo::mean_latent_at(*b.run.eval_env, *b.run.agent, b.run.encoder.get(), b.run.context_space,
+                           default_context, 2, 0);
+  REQUIRE(z.size() == 3);
+  CHECK(z[0] == Approx(-0.6));
+  const bcpo::GridSummary pinned = bcpo::evaluate_grid(
+      *b.run.eval_env, *b.run.agent, b.run.encoder.get(), b.run.context_space, grid, 2, 7, z);
+  REQUIRE(pinned.points.size() == inferred.points.size());
+  bool some_differ = false;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (grid[i].context == default_context)
+      CHECK(pinned.points[i].returns == inferred.points[i].returns);  // the same z there
+    else
+      some_differ = some_differ || pinned.points[i].returns != inferred.points[i].returns;
+  }
+  CHECK(some_differ);
+}
+
+TEST_CASE("bcpo eval --z-from evaluates with z pinned to another context's") {
+  const fs::path dir = model_dir("eval_zfrom", "oracle");
+  const Result r = run_cli("eval '" + dir.string() + "' --grid in --episodes 2 --z-from 1.5");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("z pinned to the mean z at pole_mass=0.15 pole_length=0.75 "
+                                "cart_mass=1.5") &&
+                           Contains("grid in+z_from=1.5"));
+  CHECK(read_csv(dir / "eval_zfrom1.5.csv").size() == 1 + 27);
+  CHECK_THAT(read(dir / "eval_summary.json"), Contains("\"in+z_from=1.5\": {"));
+  CHECK_FALSE(fs::exists(dir / "eval.csv"));
+
+  const Result invalid = run_cli("eval '" + dir.string() + "' --z-from 0");
+  CHECK(invalid.exit_code == 1);
+  CHECK_THAT(invalid.output, Contains("--z-from 0: ") && Contains("pole_mass"));
+  const fs::path dr = model_dir("eval_zfrom_dr", "dr");
+  const Result no_z = run_cli("eval '" + dr.string() + "' --z-from 1.5");
+  CHECK(no_z.exit_code == 1);
+  CHECK_THAT(no_z.output, Contains("no latent z") && Contains("no z to pin"));
 }

@@ -1,6 +1,12 @@
-// The statistics of bcpo report on constructed samples, against values computed by hand.
+// The statistics of bcpo report on constructed samples, against values computed by hand, and
+// the numbers it reads from a run folder.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include "bcpo/report.hpp"
@@ -42,4 +48,32 @@ TEST_CASE("report: the stratified bootstrap interval of known samples") {
   CHECK(a.high == b.high);
   CHECK(a.low <= bcpo::interquartile_mean({1, 4, 2, 8, 5, 7, 3, 9}));
   CHECK(a.high >= bcpo::interquartile_mean({1, 4, 2, 8, 5, 7, 3, 9}));
+}
+
+TEST_CASE("read_run_metrics: summary, evaluations, steps to 80% and what bcpo embed measured") {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("bcpo_report_" + std::to_string(::getpid())) / "run";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto write = [&](const char* name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+  };
+  write("summary.json", R"({"final_eval_return": 100, "ood_return": 40, "evaluations": [)"
+                        R"({"step": 1000, "mean_return": 50}, {"step": 2000, "mean_return": 85},)"
+                        R"({"step": 3000, "mean_return": 100}]})");
+  write("eval_summary.json", R"({"mujoco": {"ood": {"in_dist_return": 90, "ood_return": 41},)"
+                             R"( "ood+z_from=2": {"in_dist_return": 60, "ood_return": null}}})");
+  write("embedding_summary.json", R"({"grid": "ood", "within_fraction": 0.25, "features": {)"
+                                  R"("kappa": {"probe_r2": 0.8, "pc1_rank_correlation": 0.9}}})");
+  const auto m = bcpo::read_run_metrics(dir);
+  CHECK(m.at("final_eval_return") == 100);
+  CHECK(m.at("steps_to_80") == 2000);
+  CHECK(m.at("ood_return@mujoco") == 41);
+  CHECK(m.at("in_dist_return@mujoco/ood+z_from=2") == 60);
+  CHECK(m.count("ood_return@mujoco/ood+z_from=2") == 0);  // null: not a number
+  CHECK(m.at("embed_within_fraction") == 0.25);
+  CHECK(m.at("embed_probe_r2.kappa") == Approx(0.8));
+  CHECK(m.at("embed_rank_correlation.kappa") == Approx(0.9));
+  fs::remove_all(dir.parent_path());
 }

@@ -1,6 +1,9 @@
 // bcpo embed RUN_DIR [--grid in|ood|extreme|A:B:STEP] [--episodes N] [--seed S]: the latent z
 // the trained encoder infers at each grid context, one row per episode, in RUN_DIR/embedding.csv
-// (for plotting the learned embedding against the true context).
+// (for plotting the learned embedding against the true context), and how much z says about the
+// context (a cross-validated linear probe per feature, z's ordering of it, the within-cluster
+// share of its variance: bcpo/embedding_stats.hpp) in RUN_DIR/embedding_summary.json.
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -11,6 +14,7 @@
 #include <fmt/core.h>
 
 #include "bcpo/contextual_policy.hpp"
+#include "bcpo/embedding_stats.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
 #include "bcpo/rng.hpp"
@@ -63,6 +67,10 @@ int run_embed(const GridRunOptions& o) {
 
   PolicyEpisodes runner(env, policy);
   std::size_t rows = 0;
+  const Eigen::Index total_rows = static_cast<Eigen::Index>(grid.size() * episode_seeds.size());
+  Eigen::MatrixXd contexts(total_rows, static_cast<Eigen::Index>(space.size()));
+  Eigen::MatrixXd latents(total_rows, policy.latent_dim());
+  std::vector<int> point_of_row;
   for (const GridPoint& point : grid) {
     for (std::size_t e = 0; e < episode_seeds.size(); ++e) {
       // A window encoder's z is final once its window is full (or the episode ended first);
@@ -75,9 +83,16 @@ int run_embed(const GridRunOptions& o) {
       for (double v : point.context.values)
         text += fmt::format("{:.6g},", v);
       text += fmt::format("{},{}", point.in_train ? 1 : 0, e);
-      for (float z : policy.latent())
-        text += fmt::format(",{:.7g}", z);
+      const auto row = static_cast<Eigen::Index>(rows);
+      for (std::size_t j = 0; j < point.context.values.size(); ++j)
+        contexts(row, static_cast<Eigen::Index>(j)) = point.context.values[j];
+      const std::span<const float> z = policy.latent();
+      for (std::size_t j = 0; j < z.size(); ++j) {
+        text += fmt::format(",{:.7g}", z[j]);
+        latents(row, static_cast<Eigen::Index>(j)) = z[j];
+      }
       text += '\n';
+      point_of_row.push_back(static_cast<int>(&point - grid.data()));
       ++rows;
     }
   }
@@ -85,6 +100,21 @@ int run_embed(const GridRunOptions& o) {
   write_file_atomically(csv, text);
   fmt::print("embedding_csv: {}\nrows: {} ({} points x {} episodes)\nlatent_dim: {}\n",
              csv.string(), rows, grid.size(), o.episodes, policy.latent_dim());
+
+  std::vector<std::string> names;
+  for (const ContextFeature& f : space.features())
+    names.push_back(f.name);
+  const EmbeddingStats stats = embedding_stats(contexts, latents, point_of_row, names);
+  const std::filesystem::path summary = dir / "embedding_summary.json";
+  write_file_atomically(summary, embedding_stats_json(stats, o.grid));
+  const auto number = [](double x) { return std::isfinite(x) ? fmt::format("{:.3f}", x) : "n/a"; };
+  for (const FeatureProbe& f : stats.features) {
+    fmt::print("{}: probe_r2 {} (linear, {}-fold cross-validated), pc1_rank_correlation {}\n",
+               f.feature, number(f.probe_r2), stats.folds, number(f.pc1_rank_correlation));
+  }
+  fmt::print("within_fraction: {} (within-point variance {} of total {})\nembedding_summary: {}\n",
+             number(stats.within_fraction()), number(stats.within_point_variance),
+             number(stats.total_variance), summary.string());
   return 0;
 }
 

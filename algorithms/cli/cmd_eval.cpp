@@ -8,11 +8,17 @@
 // the engine feature instead. The CSV is RUN_DIR/eval.csv on the run's own backend and
 // RUN_DIR/eval_<backend>.csv on another (so engines sit side by side); every evaluation is also
 // recorded in RUN_DIR/eval_summary.json under its backend and grid.
+//
+// --z-from A asks whether the agent uses its latent: every grid point is evaluated with z pinned
+// to the mean z the encoder infers at context A x each feature's default (for kappa, kappa = A;
+// over --episodes windows), instead of the z it infers there. The CSV gets the suffix
+// _zfrom<A> and the summary entry the grid name "<grid>+z_from=<A>".
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,7 +35,22 @@ namespace {
 
 struct EvalOptions : GridRunOptions {
   std::string backend;  // empty: the run's own
+  std::optional<double> z_from;
 };
+
+// The context at scale factor `scale` of every real-valued feature's default (a categorical
+// keeps its default), validated against the features' valid ranges.
+Context scaled_default_context(const ContextSpace& space, double scale) {
+  Context context;
+  for (const ContextFeature& f : space.features())
+    context.values.push_back(f.categorical() ? f.default_value : scale * f.default_value);
+  try {
+    space.validate(context);
+  } catch (const std::exception& e) {
+    throw Error(fmt::format("--z-from {}: {}", scale, e.what()));
+  }
+  return context;
+}
 
 // The run's env section for `backend`: the keys that backend declares, taken from the trained
 // section; `dropped` gets the others.
@@ -116,18 +137,33 @@ int run_eval(const EvalOptions& o) {
   for (GridPoint& p : grid)
     p.in_train = in_train_range(space, p.context);
   GridSummary summary;
+  std::string grid_name = o.grid,
+              csv_stem = backend == trained.backend ? std::string("eval") : "eval_" + backend;
   try {
+    std::vector<float> pinned;
+    if (o.z_from) {
+      const Context source = scaled_default_context(grid_space, *o.z_from);
+      pinned = mean_latent_at(*env, *model.run.agent, model.run.encoder.get(), space, source,
+                              o.episodes, o.seed);
+      const std::string scale = fmt::format("{:g}", *o.z_from);
+      grid_name += "+z_from=" + scale;
+      csv_stem += "_zfrom" + scale;
+      std::string values;
+      for (float z : pinned)
+        values += fmt::format("{}{:.4g}", values.empty() ? "" : ", ", z);
+      fmt::print("z pinned to the mean z at {} (over {} windows): [{}]\n", space.format(source),
+                 o.episodes, values);
+    }
     summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space, grid,
-                            o.episodes, o.seed);
+                            o.episodes, o.seed, pinned);
   } catch (...) {
     rethrow_as_core_error();  // while the plugins that may have thrown are loaded
   }
-  const std::filesystem::path csv =
-      dir / (backend == trained.backend ? std::string("eval.csv") : "eval_" + backend + ".csv");
+  const std::filesystem::path csv = dir / (csv_stem + ".csv");
   write_eval_csv(csv, space, summary, backend);
-  record_eval_summary(dir / "eval_summary.json", backend, o.grid, summary, o.episodes, o.seed);
+  record_eval_summary(dir / "eval_summary.json", backend, grid_name, summary, o.episodes, o.seed);
   fmt::print("backend {}{}, grid {}: {} points x {} episodes (seed {})\n", backend,
-             backend == trained.backend ? "" : " (trained on " + trained.backend + ")", o.grid,
+             backend == trained.backend ? "" : " (trained on " + trained.backend + ")", grid_name,
              grid.size(), o.episodes, o.seed);
   print_grid_table(space, summary);
   fmt::print("eval_csv: {}\n", csv.string());
@@ -146,6 +182,10 @@ const RegisterCommand command{
       app.add_option("--backend", o->backend,
                      "Evaluate on this env backend (default: the run's own); a mixture run pins "
                      "its engine feature to it");
+      app.add_option("--z-from", o->z_from,
+                     "Pin the agent's z to the mean z inferred at this scale factor of each "
+                     "feature's default (for kappa, kappa itself) at every grid point: does the "
+                     "agent use z?");
       return [o]() -> int { return run_eval(*o); };
     }};
 

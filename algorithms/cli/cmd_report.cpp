@@ -222,8 +222,10 @@ const RegisterCommand command{
                      "Group by these keys (config and/or grid axes; default: every axis)")
           ->delimiter(',');
       app.add_option("--metric", a->metrics,
-                     "Metrics: summary.json keys, steps_to_80, or <metric>@<backend>[/<grid>] "
-                     "from eval_summary.json")
+                     "Metrics: summary.json keys, steps_to_80, <metric>@<backend>[/<grid>] "
+                     "from eval_summary.json, or embed_probe_r2.<feature>, "
+                     "embed_rank_correlation.<feature>, embed_within_fraction from "
+                     "embedding_summary.json")
           ->capture_default_str();
       app.add_option("--resamples", a->resamples, "Bootstrap resamples")
           ->check(positive())

@@ -52,9 +52,22 @@ void ContextualPolicy::refresh() {
     latent_.array() += log_std_.col(0).array().exp() * eps_.array();
 }
 
+void ContextualPolicy::pin_latent(std::span<const float> z) {
+  if (static_cast<int>(z.size()) != latent_dim_) {
+    throw Error("ContextualPolicy: a pinned latent of " + std::to_string(z.size()) +
+                " values for a latent_dim of " + std::to_string(latent_dim_));
+  }
+  pinned_latent_ = Eigen::Map<const Eigen::VectorXf>(z.data(), static_cast<Eigen::Index>(z.size()));
+  pinned_ = true;
+}
+
 void ContextualPolicy::act(std::span<const float> observation, bool deterministic, Rng& rng,
                            std::span<float> action) {
-  agent_->act(observation, latent(), deterministic, rng, action);
+  const std::span<const float> z =
+      pinned_ ? std::span<const float>(pinned_latent_.data(),
+                                       static_cast<std::size_t>(pinned_latent_.size()))
+              : latent();
+  agent_->act(observation, z, deterministic, rng, action);
 }
 
 void ContextualPolicy::record(std::span<const float> observation, std::span<const float> action,

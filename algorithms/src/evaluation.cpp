@@ -229,13 +229,16 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
 }
 
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
-                          const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed) {
+                          const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed,
+                          std::span<const float> pinned_latent) {
   if (episodes < 1)
     throw Error(fmt::format("evaluation: episodes must be >= 1, got {}", episodes));
   const EnvInfo& info = env.info();
   const int observation_dim = static_cast<int>(info.observation_space.dim());
   const int action_dim = static_cast<int>(info.action_space.dim());
   ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim);
+  if (!pinned_latent.empty())
+    policy.pin_latent(pinned_latent);
 
   // The same reset seeds at every point (common random numbers): points differ by their context
   // only, and a result is a function of (seed, point, episode index).
@@ -267,6 +270,31 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
   summary.in_dist_return = in_count > 0 ? in_sum / in_count : nan;
   summary.ood_return = ood_count > 0 ? ood_sum / ood_count : nan;
   return summary;
+}
+
+std::vector<float> mean_latent_at(Env& env, Agent& agent, Encoder* encoder,
+                                  const ContextSpace& space, const Context& context, int episodes,
+                                  std::uint64_t seed) {
+  if (episodes < 1)
+    throw Error(fmt::format("mean_latent_at: episodes must be >= 1, got {}", episodes));
+  const EnvInfo& info = env.info();
+  ContextualPolicy policy(&agent, encoder, space, static_cast<int>(info.observation_space.dim()),
+                          static_cast<int>(info.action_space.dim()));
+  if (policy.latent_dim() == 0)
+    throw Error("the run's encoder has no latent z (latent_dim 0): there is no z to pin");
+  Rng rng = Rng::derive(seed, "mean-latent");
+  PolicyEpisodes runner(env, policy);
+  std::vector<double> sum(static_cast<std::size_t>(policy.latent_dim()), 0.0);
+  for (int e = 0; e < episodes; ++e) {
+    runner.run(context, rng.next_u64(), /*until_window_full=*/true);
+    const std::span<const float> z = policy.latent();
+    for (std::size_t i = 0; i < z.size(); ++i)
+      sum[i] += z[i];
+  }
+  std::vector<float> mean(sum.size());
+  for (std::size_t i = 0; i < sum.size(); ++i)
+    mean[i] = static_cast<float>(sum[i] / episodes);
+  return mean;
 }
 
 std::string point_backend(const ContextSpace& space, const Context& context,

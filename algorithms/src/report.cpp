@@ -139,6 +139,30 @@ std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
       }
     }
   }
+  // What `bcpo embed` measured of z: embed_within_fraction, embed_probe_r2.<feature> and
+  // embed_rank_correlation.<feature>.
+  if (const auto embed = read_json_file(run_dir / "embedding_summary.json");
+      embed && embed->is_map()) {
+    if (const ConfigNode* w = embed->find("within_fraction"); w != nullptr && w->is_scalar()) {
+      if (const auto v = parse_number(*w); v && std::isfinite(*v))
+        out["embed_within_fraction"] = *v;
+    }
+    if (const ConfigNode* features = embed->find("features"); features && features->is_map()) {
+      for (const auto& f : features->entries()) {
+        if (!f.value.is_map())
+          continue;
+        for (const auto& [field, metric] :
+             {std::pair{"probe_r2", "embed_probe_r2."},
+              std::pair{"pc1_rank_correlation", "embed_rank_correlation."}}) {
+          const ConfigNode* n = f.value.find(field);
+          if (n == nullptr || !n->is_scalar())
+            continue;
+          if (const auto v = parse_number(*n); v && std::isfinite(*v))
+            out[metric + f.key] = *v;
+        }
+      }
+    }
+  }
   return out;
 }
 

@@ -41,7 +41,14 @@ class ContextualPolicy {
   void record(std::span<const float> observation, std::span<const float> action,
               std::span<const float> next_observation);
 
-  // The z the next act() uses.
+  // Makes act() use `z` instead of the inferred latent until clear_pinned_latent() (the
+  // diagnostic "does the agent use z?": act in one context with the z of another). The window is
+  // still recorded and latent() still reports the inferred z. Throws when the size is not
+  // latent_dim().
+  void pin_latent(std::span<const float> z);
+  void clear_pinned_latent() { pinned_ = false; }
+
+  // The z inferred for the current window (what act() uses unless a latent is pinned).
   std::span<const float> latent() const {
     return {latent_.data(), static_cast<std::size_t>(latent_.size())};
   }
@@ -57,11 +64,11 @@ class ContextualPolicy {
   Encoder* encoder_;
   const ContextSpace* space_;
   int observation_dim_, action_dim_, latent_dim_ = 0, window_ = 0;
-  bool sample_ = false;
+  bool sample_ = false, pinned_ = false;
   int recorded_ = 0;
   WindowBatch window_batch_;  // one column
   Eigen::MatrixXf context_, mean_, log_std_;
-  Eigen::VectorXf latent_, eps_;
+  Eigen::VectorXf latent_, eps_, pinned_latent_;
 };
 
 }  // namespace bcpo

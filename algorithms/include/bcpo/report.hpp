@@ -33,7 +33,9 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata, St
 
 // One run's numbers for a report, from its folder: summary.json (every numeric key, plus
 // steps_to_80: the first evaluation step reaching 80% of the final evaluation return) and
-// eval_summary.json (as <metric>@<backend>, grid "ood", and <metric>@<backend>/<grid>).
+// eval_summary.json (as <metric>@<backend>, grid "ood", and <metric>@<backend>/<grid>) and
+// embedding_summary.json (embed_within_fraction, embed_probe_r2.<feature>,
+// embed_rank_correlation.<feature>).
 std::map<std::string, double> read_run_metrics(const std::filesystem::path& run_dir);
 
 }  // namespace bcpo
