@@ -231,6 +231,47 @@ TEST_CASE("inputs that would take unbounded memory are refused before they are r
                  "episode of cartpole (env time limit 500 steps)"});
   check_message("config check 'agent.actor_hidden=[65536, 65536]'", 1,
                 {"agent plugin 'sac'", "over the limit of 64M"});
+  // Counts that size the trainer's own allocations, against this machine's memory (config check
+  // and train make the same check).
+  for (const char* command : {"config check", "train --quiet --out /nonexistent/never"}) {
+    check_message(std::string(command) + " train.encoder_batch_size=1000000000", 1,
+                  {"key 'train.encoder_batch_size': 1000000000 windows of up to 40 steps per "
+                   "encoder update need",
+                   "more than this machine's memory"});
+    check_message(std::string(command) + " train.eval_episodes=1000000000", 1,
+                  {"key 'train.eval_episodes': 1000000000 evaluation episodes need",
+                   "more than this machine's memory"});
+  }
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+#define BCPO_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BCPO_TEST_UNDER_ASAN 1
+#endif
+#endif
+
+TEST_CASE("an allocation no check foresees fails with the phase and the keys that sized it") {
+#ifdef BCPO_TEST_UNDER_ASAN
+  WARN("skipped under AddressSanitizer (its shadow memory does not fit under ulimit -v)");
+#else
+  // 3 million windows fit the machine as a batch, not as the encoder's activations: the first
+  // encoder update (the pre-training at the end of the warm-up) runs out of the 3 GiB allowed.
+  const fs::path dir = fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid()));
+  const Result r =
+      run("train train.encoder_batch_size=3000000 train.total_steps=1100 "
+          "train.warmup_steps=1000 train.warmup_episodes=0 --quiet --overwrite "
+          "--out '" +
+              (dir / "out_of_memory").string() + "'",
+          "ulimit -v 3000000;");
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("out of memory at step 1000 during an encoder update "
+                                "(train.encoder_batch_size = 3000000 windows of 10 steps"));
+  CHECK_THAT(r.output, !Contains("bad_alloc"));
+  CHECK_FALSE(fs::exists(dir / "out_of_memory" / "summary.json"));
+#endif
 }
 
 TEST_CASE("inputs once accepted silently are refused with what and where") {

@@ -30,8 +30,9 @@ const RegisterCommand command{
         }
         ConfigNode root = load_run_config(path, all);
         const Registry registry(Registry::default_search_path(config_plugin_path(root)));
-        resolve_run(root, registry);
+        const RunComponents run = resolve_run(root, registry);
         TrainOptions::from_config(root);  // the cross-key checks `bcpo train` makes
+        check_run_sizes(root, run);
         fmt::print("{}", to_yaml(root));
         return 0;
       };

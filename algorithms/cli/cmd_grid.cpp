@@ -57,8 +57,9 @@ class GridResolver {
       auto& registry = registries_[key];
       if (!registry)
         registry = std::make_unique<Registry>(search);
-      resolve_run(root, *registry, &memos_[key]);
+      const RunComponents components = resolve_run(root, *registry, &memos_[key]);
       TrainOptions::from_config(root);
+      check_run_sizes(root, components);
       return root;
     } catch (const ConfigError& e) {
       throw ConfigError(fmt::format("{} (grid cell {}, run {})", e.what(), run.cell, run.index));

@@ -7,8 +7,11 @@
 #include <cerrno>
 #include <cstring>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <new>
 #include <numeric>
 #include <sstream>
 
@@ -24,6 +27,15 @@ namespace bcpo {
 namespace fs = std::filesystem;
 
 namespace {
+
+constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
+
+// Physical memory (infinite when the system does not say).
+double machine_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page_size > 0 ? static_cast<double>(pages) * static_cast<double>(page_size)
+                                    : std::numeric_limits<double>::infinity();
+}
 
 std::string format_double(double v) {
   if (!std::isfinite(v))
@@ -158,7 +170,7 @@ RunDirLock::~RunDirLock() {
 }
 
 Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
-                 std::function<void(const std::string&)> log, const Registry* registry)
+                 std::function<void(const std::string&)> log, const Registry* registry) try
     // Plugin folders absolute: the run folder's config.yaml and checkpoint are read back from
     // the run folder (resume), where relative entries would point elsewhere.
     : config_(with_absolute_plugin_path(resolved)),
@@ -186,18 +198,6 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   encoder_rng_ = Rng::derive(seed, "encoder");
   latent_rng_ = Rng::derive(seed, "latents");
   eval_seed_ = Rng::derive(seed, "eval-env").next_u64();
-  Rng eval_contexts = Rng::derive(seed, "eval-contexts");
-  for (int i = 0; i < options_.eval_episodes; ++i) {
-    eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
-  }
-  if (options_.eval_grid_episodes > 0) {
-    try {
-      make_context_grid(run_.context_space, options_.eval_grid);
-    } catch (const Error& e) {
-      ConfigSection(*config_.find("train"), "train").fail("eval_grid", e.what());
-    }
-  }
-  action_.resize(act_dim_);
   if (run_.encoder) {
     latent_dim_ = run_.encoder->latent_dim();
     window_ = run_.encoder->window_length();
@@ -210,6 +210,19 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
     auto_window_ = auto_window && auto_window->text() == "true";
     max_window_ = max_window ? static_cast<int>(*parse_integer(*max_window)) : 0;
   }
+  check_run_sizes(config_, run_);
+  Rng eval_contexts = Rng::derive(seed, "eval-contexts");
+  for (int i = 0; i < options_.eval_episodes; ++i) {
+    eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
+  }
+  if (options_.eval_grid_episodes > 0) {
+    try {
+      make_context_grid(run_.context_space, options_.eval_grid);
+    } catch (const Error& e) {
+      ConfigSection(*config_.find("train"), "train").fail("eval_grid", e.what());
+    }
+  }
+  action_.resize(act_dim_);
   if (auto_window_ && registry_ == nullptr)
     throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
   policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), run_.encoder.get(),
@@ -252,6 +265,10 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   }
   fano_bound_ =
       (1.0 - options_.fano_delta) * std::log(static_cast<double>(num_bins_)) - std::log(2.0);
+} catch (const std::bad_alloc&) {
+  throw Error(
+      "out of memory while setting up the run: its sizes come from train.buffer_capacity, "
+      "train.eval_episodes, train.batch_size and the plugins' network sizes; lower them");
 }
 
 double Trainer::beta_at(std::int64_t step) const {
@@ -515,6 +532,7 @@ void Trainer::build_encoder_batch() {
 void Trainer::update_encoder(int updates, double beta) {
   if (updates <= 0)
     return;
+  phase_ = Phase::encoder_update;
   std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
   double loss_sum = 0, rate_sum = 0, mi_sum = 0;
   collect_recent_episodes();
@@ -775,7 +793,97 @@ void Trainer::report_progress(double now) {
     log_(format_progress(p));
 }
 
+void check_run_sizes(const ConfigNode& resolved, const RunComponents& run) {
+  const TrainOptions options = TrainOptions::from_config(resolved);
+  const ConfigSection train(*resolved.find("train"), "train");
+  const double memory = machine_memory_bytes();
+  const auto refuse_over_memory = [&](const char* key, double bytes, const std::string& what) {
+    if (bytes > memory) {
+      train.fail(key, fmt::format("{} need {:.1f} GiB, more than this machine's memory "
+                                  "({:.1f} GiB)",
+                                  what, bytes / kGiB, memory / kGiB));
+    }
+  };
+  const auto features = static_cast<double>(run.context_space.size());
+  // An evaluation context per episode (a vector of the features' values) and its return.
+  refuse_over_memory("eval_episodes",
+                     static_cast<double>(options.eval_episodes) *
+                         (sizeof(Context) + 8 * features + 32 + sizeof(double)),
+                     fmt::format("{} evaluation episodes", options.eval_episodes));
+  if (run.encoder && run.encoder->trainable() && run.encoder->window_length() > 0 && run.env) {
+    // The encoder's minibatch of windows (with as many positives for InfoNCE) at the longest
+    // window the run may reach: what the trainer itself allocates; the encoder's activations
+    // come on top.
+    int k = run.encoder->window_length();
+    if (const ConfigNode* section = resolved.find("encoder")) {
+      const ConfigNode* auto_window = section->find("auto_window");
+      const ConfigNode* max_window = section->find("max_window");
+      if (auto_window && auto_window->text() == "true" && max_window)
+        k = std::max(k, static_cast<int>(parse_integer(*max_window).value_or(0)));
+    }
+    const EnvInfo& info = run.env->info();
+    const double step_floats = 2.0 * static_cast<double>(info.observation_space.dim()) +
+                               static_cast<double>(info.action_space.dim()) +
+                               1;  // (s, a, s') and the mask
+    const double copies = run.encoder->needs_positives() ? 2 : 1;
+    refuse_over_memory(
+        "encoder_batch_size",
+        static_cast<double>(options.encoder_batch_size) * 4.0 * k * step_floats * copies,
+        fmt::format("{} windows of up to {} steps per encoder update", options.encoder_batch_size,
+                    k));
+  }
+}
+
+std::string Trainer::out_of_memory_message(Phase phase) const {
+  std::string what;
+  switch (phase) {
+    case Phase::collecting:
+      what = fmt::format(
+          "collecting transitions (the replay buffer holds up to "
+          "train.buffer_capacity = {} of them)",
+          options_.buffer_capacity);
+      break;
+    case Phase::agent_update:
+      what = fmt::format(
+          "an agent update (train.batch_size = {}, and the agent's network "
+          "sizes: agent.actor_hidden, agent.critic_hidden)",
+          options_.batch_size);
+      break;
+    case Phase::encoder_update:
+      what = fmt::format(
+          "an encoder update (train.encoder_batch_size = {} windows of {} steps, "
+          "and the encoder's sizes: encoder.hidden)",
+          options_.encoder_batch_size, window_);
+      break;
+    case Phase::evaluation:
+      what = fmt::format("an evaluation (train.eval_episodes = {})", options_.eval_episodes);
+      break;
+    case Phase::grid_evaluation:
+      what = fmt::format(
+          "the final evaluation (train.eval_grid = {}, train.eval_grid_episodes "
+          "= {})",
+          options_.eval_grid, options_.eval_grid_episodes);
+      break;
+    case Phase::saving:
+      what = fmt::format(
+          "writing the checkpoint or the model (the checkpoint holds the replay "
+          "buffer: train.buffer_capacity = {})",
+          options_.buffer_capacity);
+      break;
+  }
+  return fmt::format("out of memory at step {} during {}; lower these sizes", step_, what);
+}
+
 TrainSummary Trainer::run() {
+  try {
+    return run_loop();
+  } catch (const std::bad_alloc&) {
+    // std::bad_alloc's type lives in the C++ runtime, not in the plugin that may have thrown it.
+    throw Error(out_of_memory_message(phase_));
+  }
+}
+
+TrainSummary Trainer::run_loop() {
   if (resumed_) {
     // Rows written after the checkpoint are replayed by this run: cut them off. A checkpoint
     // taken before the first row (the header waits for the first update's metrics) may find
@@ -795,6 +903,7 @@ TrainSummary Trainer::run() {
   if (checkpoint_every_ > 0 && !resumed_)
     next_checkpoint_ = checkpoint_every_;
   while (step_ < options_.total_steps) {
+    phase_ = Phase::collecting;
     if (!episode_open_)
       start_episode();
     collect_step();
@@ -802,12 +911,14 @@ TrainSummary Trainer::run() {
       finish_episode();
     if (!learning_ && !in_warmup())
       end_warmup();
+    phase_ = Phase::agent_update;
     if (learning_)
       update_agent();
     const double now =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (options_.eval_every > 0 && step_ % options_.eval_every == 0 &&
         step_ < options_.total_steps) {
+      phase_ = Phase::evaluation;
       summary_.evaluations.push_back(evaluate());
       if (log_) {
         log_(fmt::format("step {}/{}: evaluation return {:.1f}", step_, options_.total_steps,
@@ -818,6 +929,7 @@ TrainSummary Trainer::run() {
     if ((progress_ || log_) && now - last_log_time_ >= interval)
       report_progress(now);
     if (!episode_open_) {
+      phase_ = Phase::saving;
       if (stop_ != nullptr && stop_->load() != 0) {
         write_checkpoint();
         summary_.interrupted = true;
@@ -844,9 +956,11 @@ TrainSummary Trainer::run() {
     report_progress(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
   }
+  phase_ = Phase::evaluation;
   summary_.evaluations.push_back(evaluate());
   summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
   summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
+  phase_ = Phase::grid_evaluation;
   if (options_.eval_grid_episodes > 0) {
     const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));
     const GridSummary grid =
@@ -866,6 +980,7 @@ TrainSummary Trainer::run() {
   summary_.encoder_window = window_;
   summary_.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  phase_ = Phase::saving;
   save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
   write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
   write_summary();

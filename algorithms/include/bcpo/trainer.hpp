@@ -134,6 +134,18 @@ class Trainer {
   double beta_at(std::int64_t step) const;
 
  private:
+  // What the run is doing, so that an allocation that fails says which keys sized it.
+  enum class Phase {
+    collecting,
+    agent_update,
+    encoder_update,
+    evaluation,
+    grid_evaluation,
+    saving
+  };
+  TrainSummary run_loop();
+  std::string out_of_memory_message(Phase phase) const;
+
   bool in_warmup() const;
   void start_episode();
   void collect_step();
@@ -233,6 +245,7 @@ class Trainer {
   bool warned_window_ = false;
 
   std::vector<std::string> warnings_;
+  Phase phase_ = Phase::collecting;
 
   // metrics.csv: rows wait until the metric names are known (the first updates).
   struct MetricsRow {
@@ -260,6 +273,12 @@ class Trainer {
   std::int64_t progress_step_ = 0, progress_updates_ = 0;
   std::chrono::steady_clock::time_point start_;
 };
+
+// Refuses (ConfigError naming the key) train keys whose allocations would not fit in this
+// machine's memory: train.eval_episodes, train.encoder_batch_size (at the longest window the run
+// may grow to). `bcpo train` and `bcpo config check` both run it; an allocation it does not
+// foresee fails in Trainer::run with an Error naming the phase and the keys that size it.
+void check_run_sizes(const ConfigNode& resolved, const RunComponents& run);
 
 // One line: steps, percent, rates, ETA, the last return and the I(C;Z) estimate.
 std::string format_progress(const TrainProgress& progress);
