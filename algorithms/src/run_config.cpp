@@ -59,9 +59,9 @@ ConfigSchema train_schema() {
   s.integer("recent_episodes", 100, "M: encoder batches come from the newest M episodes")
       .at_least(1);
   s.number("importance_clip", 0.2,
-           "eps: importance weights of encoder samples are clipped to [1 - eps, 1 + eps]")
-      .at_least(0)
-      .at_most(1);
+           "eps: importance weights of encoder samples are clipped to [1 - eps, 1 + eps] (0: "
+           "every weight 1; a large eps such as 1e9: unclipped)")
+      .at_least(0);
   s.number("partial_windows", 0.25,
            "fraction of encoder samples cut to a partial window (the policy acts on those while "
            "t < k)")
