@@ -322,6 +322,13 @@ TEST_CASE("bcpo eval writes eval.csv and prints the table and the returns") {
   REQUIRE(in_only.exit_code == 0);
   CHECK_THAT(in_only.output, Contains("ood_return: n/a"));
   CHECK_THAT(in_only.output, !Contains("in_dist_return: n/a"));
+  // Another grid than the run's own (train.eval_grid, ood) has a file of its own: eval.csv,
+  // what the training wrote, stays.
+  CHECK(read(dir / "eval.csv") == first);
+  CHECK(read_csv(dir / "eval_in.csv").size() == 1 + 27);
+  REQUIRE(run_cli("eval '" + dir.string() + "' --grid 0.75:1:0.25 --episodes 1").exit_code == 0);
+  CHECK(fs::exists(dir / "eval_0.75-1-0.25.csv"));
+  CHECK(read(dir / "eval.csv") == first);
 }
 
 TEST_CASE("bcpo eval refuses a folder without a model, a bad grid and bad counts") {
@@ -616,7 +623,7 @@ TEST_CASE("bcpo eval --z-from evaluates with z pinned to another context's") {
   CHECK_THAT(r.output, Contains("z pinned to the mean z at pole_mass=0.15 pole_length=0.75 "
                                 "cart_mass=1.5") &&
                            Contains("grid in+z_from=1.5"));
-  CHECK(read_csv(dir / "eval_zfrom1.5.csv").size() == 1 + 27);
+  CHECK(read_csv(dir / "eval_in_zfrom1.5.csv").size() == 1 + 27);
   CHECK_THAT(read(dir / "eval_summary.json"), Contains("\"in+z_from=1.5\": {"));
   CHECK_FALSE(fs::exists(dir / "eval.csv"));
 

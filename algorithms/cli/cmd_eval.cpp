@@ -6,7 +6,8 @@
 // section rebuilt for that backend from the keys it also declares (the others, the trained
 // backend's own, are listed and dropped). A run trained on the mixture keeps its env and pins
 // the engine feature instead. The CSV is RUN_DIR/eval.csv on the run's own backend and
-// RUN_DIR/eval_<backend>.csv on another (so engines sit side by side); every evaluation is also
+// RUN_DIR/eval_<backend>.csv on another (so engines sit side by side), with _<grid> added for a
+// grid other than the run's own train.eval_grid (eval_extreme.csv); every evaluation is also
 // recorded in RUN_DIR/eval_summary.json under its backend and grid.
 //
 // --z-from A asks whether the agent uses its latent: every grid point is evaluated with z pinned
@@ -37,6 +38,22 @@ struct EvalOptions : GridRunOptions {
   std::string backend;  // empty: the run's own
   std::optional<double> z_from;
 };
+
+// The grid of the run's final evaluation (train.eval_grid; "ood" when the config does not say).
+std::string run_eval_grid(const ConfigNode& config) {
+  const ConfigNode* train = config.find("train");
+  const ConfigNode* grid = train != nullptr ? train->find("eval_grid") : nullptr;
+  return grid != nullptr && grid->is_scalar() ? grid->text() : std::string("ood");
+}
+
+// `text` with the characters that are awkward in file names (':' of A:B:STEP grids, '/') as '-'.
+std::string file_name_part(std::string text) {
+  for (char& c : text) {
+    if (c == ':' || c == '/' || c == ' ')
+      c = '-';
+  }
+  return text;
+}
 
 // The context at scale factor `scale` of every real-valued feature's default (a categorical
 // keeps its default), validated against the features' valid ranges.
@@ -139,6 +156,10 @@ int run_eval(const EvalOptions& o) {
   GridSummary summary;
   std::string grid_name = o.grid,
               csv_stem = backend == trained.backend ? std::string("eval") : "eval_" + backend;
+  // eval.csv holds the run's own final grid (train.eval_grid): another grid gets a file of its
+  // own, so that evaluating the extreme set does not replace what the training wrote.
+  if (o.grid != run_eval_grid(model.config))
+    csv_stem += "_" + file_name_part(o.grid);
   try {
     std::vector<float> pinned;
     if (o.z_from) {
