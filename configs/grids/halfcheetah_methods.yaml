@@ -5,8 +5,8 @@
 #   for r in runs/grids/halfcheetah_methods/*/; do bcpo eval $r --grid extreme --episodes 3; done
 #   bcpo report runs/grids/halfcheetah_methods --by config
 name: halfcheetah_methods
-configs: [../halfcheetah_bcpo.yaml, ../halfcheetah_dr.yaml, ../halfcheetah_bcpo_infonce.yaml,
-          ../halfcheetah_oracle.yaml]
+configs: [../halfcheetah_bcpo.yaml, ../halfcheetah_dr.yaml, ../halfcheetah_oracle.yaml,
+          ../halfcheetah_bcpo_infonce.yaml]
 seeds: [0, 1, 2]
 overrides: {train.total_steps: 200000, train.checkpoint_every: 50000}
 max_retries: 1

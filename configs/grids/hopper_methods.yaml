@@ -5,8 +5,8 @@
 #   for r in runs/grids/hopper_methods/*/seed*/; do bcpo eval $r --grid extreme --episodes 3; done
 #   bcpo report runs/grids/hopper_methods --by config
 name: hopper_methods
-configs: [../hopper_bcpo.yaml, ../hopper_dr.yaml, ../hopper_bcpo_infonce.yaml,
-          ../hopper_oracle.yaml]
+configs: [../hopper_bcpo.yaml, ../hopper_dr.yaml, ../hopper_oracle.yaml,
+          ../hopper_bcpo_infonce.yaml]
 seeds: [0, 1, 2]
 overrides: {train.total_steps: 150000, train.checkpoint_every: 50000}
 max_retries: 1
