@@ -293,6 +293,10 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
   CHECK_THAT(report.output, Contains("8 runs in 4 groups") &&
                                 Contains("| cartpole_sac, agent.lr=1e-3 | 2 |") &&
                                 Contains("| pendulum_sac, agent.lr=3e-4 | 2 |"));
+  // First one table of every metric's median per group, then a section per metric.
+  CHECK_THAT(report.output, Contains("## Median [95% CI] of each metric\n\n| group | runs | "
+                                     "final_eval_return |\n|---|---|---|\n"));
+  CHECK(report.output.find("## Median [95% CI]") < report.output.find("## final_eval_return"));
   CHECK(fs::exists(out / "report.csv"));
   // Its figures: learning curves and OOD return per cell, performance profiles over runs.
   for (const char* png : {"learning_curves.png", "ood_vs_context.png", "performance_profile.png"}) {

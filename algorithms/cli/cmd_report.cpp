@@ -164,8 +164,13 @@ int report(const ReportArgs& a) {
       dir.string(), a.by.empty() ? "" : fmt::format(" --by {}", fmt::join(a.by, ",")),
       grid.runs.size(), group_order.size(), fmt::format("{}", fmt::join(by, ", ")), a.resamples,
       a.seed);
+  // One table first: the median [95% CI] of every metric per group (runs: the most any metric
+  // had); then a section per metric with the three statistics.
+  std::map<std::string, std::map<std::string, std::string>> medians;  // group -> metric -> cell
+  std::map<std::string, std::size_t> group_runs;
+  std::string sections;
   for (const auto& m : a.metrics) {
-    md += fmt::format(
+    sections += fmt::format(
         "\n## {}\n\n| group | runs | median [95% CI] | IQM [95% CI] | mean [95% CI] |\n"
         "|---|---|---|---|---|\n",
         m);
@@ -186,13 +191,32 @@ int report(const ReportArgs& a) {
       for (Statistic st : {Statistic::median, Statistic::iqm, Statistic::mean}) {
         const double value = statistic(st, pooled);
         const Interval ci = stratified_bootstrap(strata, st, a.resamples, a.seed);
-        row += fmt::format(" {} [{}, {}] |", number(value), number(ci.low), number(ci.high));
+        const std::string cell =
+            fmt::format("{} [{}, {}]", number(value), number(ci.low), number(ci.high));
+        row += " " + cell + " |";
         line += fmt::format(",{:.10g},{:.10g},{:.10g}", value, ci.low, ci.high);
+        if (st == Statistic::median)
+          medians[group][m] = pooled.empty() ? "n/a" : cell;
       }
-      md += row + "\n";
+      group_runs[group] = std::max(group_runs[group], pooled.size());
+      sections += row + "\n";
       csv += line + "\n";
     }
   }
+  md += "\n## Median [95% CI] of each metric\n\n| group | runs |";
+  for (const auto& m : a.metrics)
+    md += " " + m + " |";
+  md += "\n|---|---|";
+  for (std::size_t i = 0; i < a.metrics.size(); ++i)
+    md += "---|";
+  md += "\n";
+  for (const auto& group : group_order) {
+    md += fmt::format("| {} | {} |", group, group_runs[group]);
+    for (const auto& m : a.metrics)
+      md += " " + medians[group][m] + " |";
+    md += "\n";
+  }
+  md += sections;
   if (!excluded.empty()) {
     md += fmt::format("\n## Not included ({} runs: failed or not finished)\n\n", excluded.size());
     for (const auto& e : excluded)
