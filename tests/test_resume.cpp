@@ -176,6 +176,17 @@ TEST_CASE("resume: a finished run is extended with a larger budget") {
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(read(dir / "summary.json"), Contains("\"total_steps\": 1600"));
+  // The thread count changes no result, so a resume may take another one (the checkpoint of a
+  // 1-thread run, continued on 2).
+  const fs::path one_thread = temp_dir("extend_threads");
+  REQUIRE(run(run_with("train.total_steps", "1200") + " train.threads=1 --out '" +
+              one_thread.string() + "'")
+              .exit_code == 0);
+  const Result threads = run("train --resume '" + one_thread.string() +
+                             "' train.total_steps=1600 train.threads=2 --quiet");
+  INFO(threads.output);
+  CHECK(threads.exit_code == 0);
+  CHECK_THAT(read(one_thread / "summary.json"), Contains("\"total_steps\": 1600"));
   const Result none = run("train --resume '" + temp_dir("missing").string() + "' --quiet");
   CHECK(none.exit_code == 1);
   CHECK_THAT(none.output, Contains("not a run folder"));

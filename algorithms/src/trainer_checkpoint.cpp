@@ -117,11 +117,12 @@ void restore(T& component, const std::string& bytes, const std::string& what,
   }
 }
 
-// The config text without the budget, which a resume may extend.
+// The config text without the budget, which a resume may extend, and the thread count, which
+// changes no result (train.total_steps and train.threads: no other section has these keys).
 std::vector<std::string> comparable_config(const std::string& yaml) {
   std::vector<std::string> lines;
   for (auto& line : split(yaml)) {
-    if (line.rfind("  total_steps:", 0) != 0)
+    if (line.rfind("  total_steps:", 0) != 0 && line.rfind("  threads:", 0) != 0)
       lines.push_back(line);
   }
   return lines;
@@ -231,7 +232,7 @@ void Trainer::resume(const fs::path& file) {
     if (a != b) {
       throw Error(file.string() + ": written by another config (line " + std::to_string(i + 1) +
                   " of the resolved config: checkpoint '" + a + "', this run '" + b +
-                  "'); only train.total_steps may change on resume");
+                  "'); only train.total_steps (and train.threads) may change on resume");
     }
   }
   const std::int64_t step = in.integer("step");
