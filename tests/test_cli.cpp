@@ -233,15 +233,19 @@ TEST_CASE("inputs that would take unbounded memory are refused before they are r
                 {"agent plugin 'sac'", "over the limit of 64M"});
   // Counts that size the trainer's own allocations, against this machine's memory (config check
   // and train make the same check).
-  for (const char* command : {"config check", "train --quiet --out /nonexistent/never"}) {
-    check_message(std::string(command) + " train.encoder_batch_size=1000000000", 1,
+  const fs::path never =
+      fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid())) / "never_created";
+  for (const std::string& command :
+       {std::string("config check"), "train --quiet --out '" + never.string() + "'"}) {
+    check_message(command + " train.encoder_batch_size=1000000000", 1,
                   {"key 'train.encoder_batch_size': 1000000000 windows of up to 40 steps per "
                    "encoder update need",
                    "more than this machine's memory"});
-    check_message(std::string(command) + " train.eval_episodes=1000000000", 1,
+    check_message(command + " train.eval_episodes=1000000000", 1,
                   {"key 'train.eval_episodes': 1000000000 evaluation episodes need",
                    "more than this machine's memory"});
   }
+  CHECK_FALSE(fs::exists(never));  // refused before the run folder is made
 }
 
 #if defined(__SANITIZE_ADDRESS__)

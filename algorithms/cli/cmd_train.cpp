@@ -60,6 +60,7 @@ int train(const TrainArgs& a) {
   const Registry registry(Registry::default_search_path(config_plugin_path(root)));
   RunComponents run = resolve_run(root, registry);
   TrainOptions::from_config(root);  // cross-key checks before anything is written
+  check_run_sizes(root, run);
   const fs::path dir =
       resuming
           ? fs::path(a.resume)
