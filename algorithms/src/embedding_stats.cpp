@@ -123,19 +123,20 @@ EmbeddingStats embedding_stats(const Eigen::MatrixXd& contexts, const Eigen::Mat
     sums.row(p) += latents.row(i);
     ++count[static_cast<std::size_t>(p)];
   }
+  // The squared distances of each row to its point's mean, summed per point (one pass).
+  std::vector<double> squares(static_cast<std::size_t>(points), 0.0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto p = static_cast<std::size_t>(point_of_row[static_cast<std::size_t>(i)]);
+    const auto size = static_cast<double>(count[p]);
+    squares[p] += (latents.row(i) - sums.row(static_cast<Eigen::Index>(p)) / size).squaredNorm();
+  }
   double within = 0;
   int occupied = 0;
   for (int p = 0; p < points; ++p) {
     if (count[static_cast<std::size_t>(p)] == 0)
       continue;
-    const Eigen::RowVectorXd point_mean =
-        sums.row(p) / static_cast<double>(count[static_cast<std::size_t>(p)]);
-    double squares = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (point_of_row[static_cast<std::size_t>(i)] == p)
-        squares += (latents.row(i) - point_mean).squaredNorm();
-    }
-    within += squares / static_cast<double>(count[static_cast<std::size_t>(p)]);
+    within += squares[static_cast<std::size_t>(p)] /
+              static_cast<double>(count[static_cast<std::size_t>(p)]);
     ++occupied;
   }
   stats.points = occupied;
