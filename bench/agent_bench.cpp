@@ -1,6 +1,7 @@
 #include <algorithm>
 
 #include "bcpo/error.hpp"
+#include "bcpo/float_mode.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/replay.hpp"
 #include "bench.hpp"
@@ -82,6 +83,7 @@ Figures agent_bench(const AgentBenchOptions& o, const Registry& registry) {
   sample.batch.latents = Eigen::MatrixXf::Zero(o.latent_dim, o.batch);
   const auto one_update = [&] {
     buffer.sample(o.batch, rng, sample);
+    const FlushDenormals flush(o.flush_denormals);  // as the trainer does around an update
     agent->update(sample.batch, rng);
   };
   for (int i = 0; i < 20; ++i)
@@ -99,6 +101,7 @@ Figures agent_bench(const AgentBenchOptions& o, const Registry& registry) {
           {"gflops", flops / seconds * 1e-9},
           {"batch", static_cast<double>(o.batch)},
           {"threads", static_cast<double>(o.threads)},
+          {"flush_denormals", o.flush_denormals ? 1.0 : 0.0},
           {"updates_measured", static_cast<double>(per_repeat * o.repeats)}};
 }
 

@@ -57,6 +57,7 @@ struct AgentBenchOptions {
   int updates = 3000;
   int repeats = 5;
   int threads = 1;
+  bool flush_denormals = true;  // as train.flush_denormals
   std::int64_t buffer_transitions = 100000;
 };
 

@@ -6,6 +6,7 @@ add_library(bcpo_core SHARED
   src/context_config.cpp
   src/env.cpp
   src/error.cpp
+  src/float_mode.cpp
   src/io.cpp
   src/nn/distributions.cpp
   src/nn/gemm.cpp

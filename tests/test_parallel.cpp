@@ -6,12 +6,15 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "bcpo/error.hpp"
+#include "bcpo/float_mode.hpp"
 #include "bcpo/nn/layers.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
@@ -224,5 +227,67 @@ TEST_CASE("Adam's step split over a pool gives the same bits as one thread") {
     CHECK(one.step() == two.step(&pool));
     for (std::size_t i = 0; i < a.size(); ++i)
       REQUIRE(a[i].value == b[i].value);
+  }
+}
+
+namespace {
+// Half of the smallest normal float: a subnormal unless the thread flushes it to zero. Through
+// a volatile, so the compiler cannot fold it at build time.
+float halve_smallest_normal() {
+  volatile float smallest = std::numeric_limits<float>::min();
+  return smallest * 0.5f;
+}
+}  // namespace
+
+TEST_CASE("FlushDenormals flushes subnormals inside its scope and restores the mode after") {
+  if (!bcpo::can_flush_denormals()) {
+    WARN("this build's CPU has no flush-to-zero mode: nothing to test");
+    return;
+  }
+  const std::uint32_t before = bcpo::float_mode();
+  REQUIRE_FALSE(bcpo::flushes_denormals());
+  CHECK(halve_smallest_normal() > 0.0f);
+  {
+    const bcpo::FlushDenormals flush;
+    CHECK(bcpo::flushes_denormals());
+    CHECK(halve_smallest_normal() == 0.0f);
+    {
+      const bcpo::FlushDenormals nested;  // already flushing: leaves the mode alone
+      CHECK(bcpo::flushes_denormals());
+    }
+    CHECK(bcpo::flushes_denormals());
+  }
+  CHECK(bcpo::float_mode() == before);
+  CHECK(halve_smallest_normal() > 0.0f);
+  {
+    const bcpo::FlushDenormals off(false);
+    CHECK_FALSE(bcpo::flushes_denormals());
+  }
+}
+
+TEST_CASE("the pool runs the second piece in the caller's floating-point mode") {
+  if (!bcpo::can_flush_denormals()) {
+    WARN("this build's CPU has no flush-to-zero mode: nothing to test");
+    return;
+  }
+  WorkerPool pool(2);
+  for (const bool flush : {true, false, true}) {
+    const bcpo::FlushDenormals scope(flush);
+    int on_worker = 0, matched = 0;
+    for (int round = 0; round < 20; ++round) {
+      bool second_flushed = !flush;
+      float second_value = -1;
+      std::thread::id second_on;
+      pool.run([] { std::this_thread::sleep_for(std::chrono::microseconds(500)); },
+               [&] {
+                 second_on = std::this_thread::get_id();
+                 second_flushed = bcpo::flushes_denormals();
+                 second_value = halve_smallest_normal();
+               });
+      on_worker += second_on != std::this_thread::get_id() ? 1 : 0;
+      matched += second_flushed == flush && (second_value == 0.0f) == flush ? 1 : 0;
+    }
+    CHECK(on_worker > 0);  // the worker ran some of them (else this tests nothing)
+    CHECK(matched == 20);
   }
 }

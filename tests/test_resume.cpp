@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include "background_run.hpp"
+#include "bcpo/nn/serialize.hpp"
 #include "run_command.hpp"
 
 #include <array>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -65,6 +67,34 @@ std::string run_with(const std::string& key, const std::string& value) {
   const auto end = args.find(' ', at + 1);
   args.replace(at, end - at, " " + key + "=" + value);
   return args;
+}
+
+// Rewrites the checkpoint with its stored config passed through `edit`, every other record
+// copied as it was (what a checkpoint of an older bcpo looks like, for instance).
+void edit_checkpoint_config(const fs::path& file,
+                            const std::function<std::string(std::string)>& edit) {
+  namespace nn = bcpo::nn;
+  const nn::ArchiveReader in = nn::ArchiveReader::read_file(file);
+  nn::ArchiveWriter out;
+  for (const std::string& name : in.names()) {
+    const auto [rows, cols] = in.shape(name);
+    if (name == "config") {
+      out.add_bytes(name, edit(in.bytes(name)));
+    } else if (in.check(name, nn::kBytesRecord, rows, cols).empty()) {
+      out.add_bytes(name, in.bytes(name));
+    } else if (in.check(name, nn::kInt64Record, rows, cols).empty()) {
+      out.add_integer(name, in.integer(name));
+    } else if (in.check(name, nn::kFloat32Record, rows, cols).empty()) {
+      nn::Matrix<float> m(rows, cols);
+      in.get(name, m);
+      out.add(name, m);
+    } else {
+      nn::Matrix<double> m(rows, cols);
+      in.get(name, m);
+      out.add(name, m);
+    }
+  }
+  out.write_file(file);
 }
 
 void check_same_run(const fs::path& a, const fs::path& b) {
@@ -190,4 +220,43 @@ TEST_CASE("resume: a finished run is extended with a larger budget") {
   const Result none = run("train --resume '" + temp_dir("missing").string() + "' --quiet");
   CHECK(none.exit_code == 1);
   CHECK_THAT(none.output, Contains("not a run folder"));
+}
+
+TEST_CASE("resume: a run from before train.flush_denormals continues with IEEE updates") {
+  const fs::path dir = temp_dir("before_flush");
+  REQUIRE(run(run_with("train.total_steps", "1200") + " train.flush_denormals=false --out '" +
+              dir.string() + "'")
+              .exit_code == 0);
+  // What an older bcpo wrote: the same config without the key, in the folder and the checkpoint.
+  const std::string line = "  flush_denormals: false\n";
+  const auto without_key = [&](std::string config) {
+    const auto at = config.find(line);
+    REQUIRE(at != std::string::npos);
+    return config.erase(at, line.size());
+  };
+  edit_checkpoint_config(dir / "checkpoint.bcpo", without_key);
+  {
+    const std::string config = without_key(read(dir / "config.yaml"));
+    std::ofstream(dir / "config.yaml") << config;
+  }
+  const Result r = run("train --resume '" + dir.string() + "' train.total_steps=1600 --quiet");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(read(dir / "summary.json"),
+             Contains("\"total_steps\": 1600") && Contains("\"flush_denormals\": false"));
+  // A run of this version that flushed does not resume without flushing.
+  const fs::path flushed = temp_dir("flushed");
+  REQUIRE(
+      run(run_with("train.total_steps", "1200") + " --out '" + flushed.string() + "'").exit_code ==
+      0);
+  edit_checkpoint_config(flushed / "checkpoint.bcpo", [](std::string config) {
+    const std::string on = "  flush_denormals: true\n";
+    const auto at = config.find(on);
+    REQUIRE(at != std::string::npos);
+    return config.replace(at, on.size(), "  flush_denormals: false\n");
+  });
+  const Result refused =
+      run("train --resume '" + flushed.string() + "' train.total_steps=1600 --quiet");
+  CHECK(refused.exit_code == 1);
+  CHECK_THAT(refused.output, Contains("flush_denormals"));
 }

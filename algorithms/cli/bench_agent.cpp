@@ -20,6 +20,9 @@ Setup agent_bench_setup(const std::string& agent) {
     app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")->check(positive());
     app.add_option("--threads", o->threads, "Threads of each update (1 or 2, as train.threads)")
         ->check(CLI::Range(1, kMaxRunThreads));
+    app.add_option("--flush-denormals", o->flush_denormals,
+                   "Flush subnormal floats to zero in each update (true or false, as "
+                   "train.flush_denormals)");
     app.add_flag("--json", *json, "Print JSON");
     return [=] {
       const Registry registry(Registry::default_search_path());

@@ -84,8 +84,14 @@ void validate(Grid& grid) {
     resolved.erase("seed");  // the runs of a cell differ by their seed only
     // Results do not depend on the thread count: a grid resumed on another machine (whose
     // default differs) or with another count is the same grid.
-    if (ConfigNode* train = resolved.find("train"))
+    // Flushing subnormals is the default since a later version; a grid begun before keeps its
+    // fingerprints (its begun runs resume with IEEE updates, as they started: bcpo train).
+    if (ConfigNode* train = resolved.find("train")) {
       train->erase("threads");
+      if (const ConfigNode* flush = train->find("flush_denormals");
+          flush != nullptr && flush->is_scalar() && flush->text() == "true")
+        train->erase("flush_denormals");
+    }
     const std::string cell = to_yaml(resolved);
     for (std::size_t i = first; i < end; ++i)
       grid.runs[i].config_hash = config_fingerprint(cell, grid.runs[i].seed);

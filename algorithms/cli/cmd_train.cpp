@@ -11,6 +11,7 @@
 #include <fmt/core.h>
 
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
 #include "output.hpp"
@@ -55,6 +56,11 @@ int train(const TrainArgs& a) {
     path = fs::path(a.resume) / "config.yaml";
     if (!fs::exists(*path))
       throw Error(a.resume + ": not a run folder (no config.yaml)");
+    // A run begun before train.flush_denormals existed was trained with IEEE updates and goes
+    // on with them (its config says nothing; the default would change its numerics).
+    const std::optional<std::string> saved = read_text_file(*path);
+    if (saved && saved->find("\n  flush_denormals:") == std::string::npos)
+      all.push_back("train.flush_denormals=false");
   }
   ConfigNode root = load_run_config(path, all);
   const Registry registry(Registry::default_search_path(config_plugin_path(root)));

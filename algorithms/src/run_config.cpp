@@ -38,6 +38,9 @@ ConfigSchema train_schema() {
             "machine has two cores); results are bit-identical for either")
       .at_least(1)
       .at_most(kMaxRunThreads);
+  s.boolean("flush_denormals", true,
+            "the networks' updates flush subnormal floats (< 1.2e-38) to zero, as -Ofast "
+            "builds do: on x86 each operation on one costs ~100 cycles (docs/performance.md)");
   s.number("log_every_seconds", 10.0, "seconds between progress lines").greater_than(0);
   s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
       .at_least(0);

@@ -19,6 +19,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/float_mode.hpp"
 #include "bcpo/io.hpp"
 #include "bcpo/run_model.hpp"
 
@@ -73,6 +74,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.buffer_capacity = train.integer("buffer_capacity");
   o.updates_per_step = static_cast<int>(train.integer("updates_per_step"));
   o.threads = static_cast<int>(train.integer("threads"));
+  o.flush_denormals = train.boolean("flush_denormals");
   o.eval_every = train.integer("eval_every");
   o.checkpoint_every = train.integer("checkpoint_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
@@ -409,6 +411,7 @@ void Trainer::fill_batch_latents() {
 }
 
 void Trainer::update_agent() {
+  const FlushDenormals flush(options_.flush_denormals);
   for (int u = 0; u < options_.updates_per_step; ++u) {
     buffer_.sample(options_.batch_size, replay_rng_, sample_);
     fill_batch_latents();
@@ -533,6 +536,7 @@ void Trainer::update_encoder(int updates, double beta) {
   if (updates <= 0)
     return;
   phase_ = Phase::encoder_update;
+  const FlushDenormals flush(options_.flush_denormals);
   std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
   double loss_sum = 0, rate_sum = 0, mi_sum = 0;
   collect_recent_episodes();
@@ -1014,6 +1018,7 @@ void Trainer::write_summary() const {
   json << "  \"encoder_window\": " << summary_.encoder_window << ",\n";
   json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds) << ",\n";
   json << "  \"threads\": " << options_.threads << ",\n";
+  json << "  \"flush_denormals\": " << (options_.flush_denormals ? "true" : "false") << ",\n";
   json << "  \"steps_per_second\": "
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds) << ",\n";
   json << "  \"final_eval_return\": " << json_number(last.mean()) << ",\n";

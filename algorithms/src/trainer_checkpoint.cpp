@@ -2,6 +2,7 @@
 // checksummed archive (bcpo/nn/serialize.hpp) written atomically. Taken at episode boundaries,
 // so no environment state mid-episode is needed: each episode reseeds its env from a saved
 // stream.
+#include <algorithm>
 #include <sstream>
 
 #include <fmt/core.h>
@@ -225,7 +226,16 @@ void Trainer::resume(const fs::path& file) {
                 ", this bcpo reads format " + std::to_string(kCheckpointFormat) +
                 "): start the run again");
   const auto saved = comparable_config(in.bytes("config"));
-  const auto current = comparable_config(to_yaml(config_));
+  auto current = comparable_config(to_yaml(config_));
+  // A checkpoint from before train.flush_denormals existed was trained with IEEE updates: it
+  // continues with flush_denormals: false (bcpo train --resume sets it), and only with it.
+  const auto has_line = [](const std::vector<std::string>& lines, const std::string& prefix) {
+    return std::any_of(lines.begin(), lines.end(),
+                       [&](const std::string& l) { return l.rfind(prefix, 0) == 0; });
+  };
+  const bool predates_flush = !has_line(saved, "  flush_denormals:");
+  if (predates_flush)
+    std::erase(current, std::string("  flush_denormals: false"));
   for (std::size_t i = 0; i < std::max(saved.size(), current.size()); ++i) {
     const std::string a = i < saved.size() ? saved[i] : "<end>";
     const std::string b = i < current.size() ? current[i] : "<end>";

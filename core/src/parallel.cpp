@@ -4,6 +4,7 @@
 #include <string>
 
 #include "bcpo/error.hpp"
+#include "bcpo/float_mode.hpp"
 
 namespace bcpo {
 
@@ -80,6 +81,7 @@ constexpr std::uint32_t kFree = 0, kWorker = 1, kCaller = 2, kDone = 3;
 void WorkerPool::start(void* task, Trampoline call) {
   task_ = task;
   call_ = call;
+  float_mode_ = float_mode();
   claim_.store(kFree, std::memory_order_release);  // publishes task_ and call_
   posted_.fetch_add(1, std::memory_order_release);
   posted_.notify_one();
@@ -112,6 +114,9 @@ void WorkerPool::work() {
     std::uint32_t expected = kFree;
     if (!claim_.compare_exchange_strong(expected, kWorker, std::memory_order_acq_rel))
       continue;  // the caller ran it
+    // The caller's mode: a piece gives the same bits on either thread.
+    if (float_mode() != float_mode_)
+      set_float_mode(float_mode_);
     try {
       const ScratchScope scope(&scratch_[1]);
       call_(task_);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "bcpo/float_mode.hpp"
 #include "bcpo/nn/optim.hpp"
 
 using MatrixD = bcpo::nn::Matrix<double>;
@@ -72,4 +73,58 @@ TEST_CASE("Polyak averaging is exact") {
   bcpo::nn::Parameter<float> other{"v", bcpo::nn::Matrix<float>::Zero(3, 1), {}};
   CHECK_THROWS_WITH(bcpo::nn::polyak_update<float>({&source}, {&other}, 0.1f),
                     Catch::Contains("shapes"));
+}
+
+TEST_CASE(
+    "Adam gives the same parameters with subnormals flushed, where its moments go subnormal") {
+  if (!bcpo::can_flush_denormals()) {
+    WARN("this build's CPU has no flush-to-zero mode: nothing to test");
+    return;
+  }
+  // A dead unit's story: gradients that were normal, then exactly zero for good, so the first
+  // moment decays through the subnormal range; and a gradient so small that its square (the
+  // second moment's input) is subnormal from the start. The parameters stay bit for bit.
+  using MatrixF = bcpo::nn::Matrix<float>;
+  const auto gradient = [](int row, int col, int step) {
+    switch (row) {
+      case 0:
+        return step < 50 ? 0.01f * static_cast<float>(col + 1) : 0.0f;  // then dead
+      case 1:
+        return 1e-21f * static_cast<float>(col + 1);
+      case 2:
+        return std::sin(0.01f * static_cast<float>(step + col));  // an ordinary one
+      default:
+        return step % 2 == 0 ? 1e-3f : -1e-3f;
+    }
+  };
+  constexpr int kSteps = 3000;
+  const auto train = [&](bool flush) {
+    bcpo::nn::Parameter<float> p{"w", MatrixF::Constant(4, 8, 0.25f), MatrixF::Zero(4, 8)};
+    bcpo::nn::Adam<float> adam({&p}, {.lr = 1e-3});
+    for (int step = 0; step < kSteps; ++step) {
+      const bcpo::FlushDenormals scope(flush);
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 8; ++c)
+          p.grad(r, c) = gradient(r, c, step);
+      }
+      adam.step();
+    }
+    return MatrixF(p.value);
+  };
+  // The regime is real: the dead row's first moment and the tiny row's second moment pass
+  // through subnormal values (the same recurrences, unflushed).
+  float m_dead = 0, v_tiny = 0;
+  bool m_went_subnormal = false, v_went_subnormal = false;
+  for (int step = 0; step < kSteps; ++step) {
+    m_dead = 0.9f * m_dead + 0.1f * gradient(0, 0, step);
+    const float g = gradient(1, 0, step);
+    v_tiny = 0.999f * v_tiny + 0.001f * g * g;
+    m_went_subnormal |= std::fpclassify(m_dead) == FP_SUBNORMAL;
+    v_went_subnormal |= std::fpclassify(v_tiny) == FP_SUBNORMAL;
+  }
+  REQUIRE(m_went_subnormal);
+  REQUIRE(v_went_subnormal);
+  const MatrixF plain = train(false);
+  const MatrixF flushed = train(true);
+  CHECK(plain.cwiseEqual(flushed).all());
 }

@@ -52,7 +52,8 @@ struct TrainOptions {
   int batch_size = 128;
   std::int64_t buffer_capacity = 500000;
   int updates_per_step = 1;
-  int threads = 1;  // the agent's (AgentArgs::threads); results do not depend on it
+  int threads = 1;              // the agent's (AgentArgs::threads); results do not depend on it
+  bool flush_denormals = true;  // during the agent's and the encoder's updates
   std::int64_t eval_every = 5000;
   std::int64_t checkpoint_every = 0;
   int eval_episodes = 10;

@@ -8,7 +8,8 @@
 // pieces of one update come microseconds apart) and then sleeps on a futex, so an idle pool
 // costs no CPU time that a second run on the machine could use. When the worker has not started
 // the second piece by the time the caller is done with the first (its core is busy), the
-// caller runs it itself.
+// caller runs it itself. The second piece runs in the caller's floating-point mode
+// (bcpo/float_mode.hpp: flushing subnormals or not) on either thread.
 #include <atomic>
 #include <cstdint>
 #include <exception>
@@ -97,6 +98,7 @@ class BCPO_API WorkerPool {
 
   void* task_ = nullptr;
   Trampoline call_ = nullptr;
+  std::uint32_t float_mode_ = 0;  // the caller's, for the worker to run the task in
   std::exception_ptr error_;
   // Set by the caller for the span of a parallel run (the worker sees it through posted_).
   bool running_ = false;
