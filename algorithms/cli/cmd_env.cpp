@@ -13,6 +13,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/rng.hpp"
 #include "command.hpp"
@@ -20,11 +21,6 @@
 
 namespace bcpo::cli {
 namespace {
-
-// JSON has no NaN or infinity.
-std::string json_number(double x) {
-  return std::isfinite(x) ? fmt::format("{}", x) : std::string("null");
-}
 
 std::vector<std::pair<std::string, double>> parse_features(const std::vector<std::string>& items) {
   std::vector<std::pair<std::string, double>> out;

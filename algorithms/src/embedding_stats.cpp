@@ -72,10 +72,6 @@ double cross_validated_r2(const Eigen::MatrixXd& z, const Eigen::VectorXd& y, in
   return 1 - sse / sst;
 }
 
-std::string json_number(double x) {
-  return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string("null");
-}
-
 }  // namespace
 
 double EmbeddingStats::within_fraction() const {
@@ -165,15 +161,15 @@ std::string embedding_stats_json(const EmbeddingStats& stats, const std::string&
   for (const FeatureProbe& f : stats.features) {
     features += fmt::format("{}\n    {}: {{\"probe_r2\": {}, \"pc1_rank_correlation\": {}}}",
                             features.empty() ? "" : ",", json_string(f.feature),
-                            json_number(f.probe_r2), json_number(f.pc1_rank_correlation));
+                            json_number(f.probe_r2, 6), json_number(f.pc1_rank_correlation, 6));
   }
   return fmt::format(
       "{{\n  \"grid\": {},\n  \"rows\": {},\n  \"points\": {},\n  \"latent_dim\": {},\n"
       "  \"folds\": {},\n  \"within_point_variance\": {},\n  \"total_variance\": {},\n"
       "  \"within_fraction\": {},\n  \"features\": {{{}\n  }}\n}}\n",
       json_string(grid), stats.rows, stats.points, stats.latent_dim, stats.folds,
-      json_number(stats.within_point_variance), json_number(stats.total_variance),
-      json_number(stats.within_fraction()), features);
+      json_number(stats.within_point_variance, 6), json_number(stats.total_variance, 6),
+      json_number(stats.within_fraction(), 6), features);
 }
 
 }  // namespace bcpo

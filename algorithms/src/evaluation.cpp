@@ -1,4 +1,5 @@
 #include "bcpo/evaluation.hpp"
+#include "bcpo/io.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -327,10 +328,6 @@ struct EvalEntry {
 };
 using EvalTable = std::map<std::string, std::map<std::string, EvalEntry>>;
 
-std::string json_value(double x) {
-  return std::isfinite(x) ? fmt::format("{:.10g}", x) : std::string("null");
-}
-
 EvalTable read_eval_table(const std::filesystem::path& file) {
   EvalTable table;
   std::error_code ec;
@@ -378,7 +375,7 @@ void record_eval_summary(const std::filesystem::path& file, const std::string& b
                          std::uint64_t seed) {
   EvalTable table = read_eval_table(file);
   table[backend][grid] = EvalEntry{
-      json_value(summary.in_dist_return), json_value(summary.ood_return),
+      json_number(summary.in_dist_return, 10), json_number(summary.ood_return, 10),
       std::to_string(summary.points.size()), std::to_string(episodes), std::to_string(seed)};
   std::string text = "{";
   bool first_backend = true;

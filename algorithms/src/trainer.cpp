@@ -56,14 +56,6 @@ std::string format_duration(double seconds) {
   return fmt::format("{}s", s);
 }
 
-namespace {
-
-std::string json_number(double v) {
-  return std::isfinite(v) ? fmt::format("{:.10g}", v) : "null";
-}
-
-}  // namespace
-
 TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   TrainOptions o;
   const ConfigSection train(*root.find("train"), "train");
@@ -1016,24 +1008,25 @@ void Trainer::write_summary() const {
   json << "  \"encoder_updates\": " << summary_.encoder_updates << ",\n";
   json << "  \"warmup_end_step\": " << summary_.warmup_end_step << ",\n";
   json << "  \"encoder_window\": " << summary_.encoder_window << ",\n";
-  json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds) << ",\n";
+  json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds, 10) << ",\n";
   json << "  \"threads\": " << options_.threads << ",\n";
   json << "  \"flush_denormals\": " << (options_.flush_denormals ? "true" : "false") << ",\n";
   json << "  \"steps_per_second\": "
-       << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds) << ",\n";
-  json << "  \"final_eval_return\": " << json_number(last.mean()) << ",\n";
-  json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return) << ",\n";
-  json << "  \"ood_return\": " << json_number(summary_.ood_return) << ",\n";
-  json << "  \"mi_estimate\": " << json_number(mi_estimate_) << ",\n";
-  json << "  \"fano_bound\": " << json_number(fano_bound_) << ",\n";
+       << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds, 10)
+       << ",\n";
+  json << "  \"final_eval_return\": " << json_number(last.mean(), 10) << ",\n";
+  json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return, 10) << ",\n";
+  json << "  \"ood_return\": " << json_number(summary_.ood_return, 10) << ",\n";
+  json << "  \"mi_estimate\": " << json_number(mi_estimate_, 10) << ",\n";
+  json << "  \"fano_bound\": " << json_number(fano_bound_, 10) << ",\n";
   json << "  \"eval_returns\": [";
   for (std::size_t i = 0; i < last.returns.size(); ++i) {
-    json << (i ? ", " : "") << json_number(last.returns[i]);
+    json << (i ? ", " : "") << json_number(last.returns[i], 10);
   }
   json << "],\n  \"evaluations\": [";
   for (std::size_t i = 0; i < summary_.evaluations.size(); ++i) {
     json << (i ? ", " : "") << "{\"step\": " << summary_.evaluations[i].step
-         << ", \"mean_return\": " << json_number(summary_.evaluations[i].mean()) << "}";
+         << ", \"mean_return\": " << json_number(summary_.evaluations[i].mean(), 10) << "}";
   }
   json << "],\n  \"warnings\": [";
   for (std::size_t i = 0; i < warnings_.size(); ++i)

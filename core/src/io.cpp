@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -87,6 +89,17 @@ std::string json_string(std::string_view text) {
     }
   }
   return out + "\"";
+}
+
+std::string json_number(double x, int significant_digits) {
+  if (!std::isfinite(x))
+    return "null";
+  char text[64];
+  const std::to_chars_result written =
+      significant_digits > 0 ? std::to_chars(text, text + sizeof text, x,
+                                             std::chars_format::general, significant_digits)
+                             : std::to_chars(text, text + sizeof text, x);
+  return std::string(text, written.ptr);
 }
 
 }  // namespace bcpo

@@ -29,15 +29,19 @@ std::int64_t ReplayBuffer::begin_episode(const Context& context, double sampler_
   e.observations.resize(observation_dim_, 0);
   e.actions.resize(action_dim_, 0);
   e.next_observations.resize(observation_dim_, 0);
+  firsts_.push_back(e.first);
   episodes_.push_back(std::move(e));
   return episodes_.back().id;
 }
 
 void ReplayBuffer::evict_for_one() {
+  std::size_t evicted = 0;
   while (stored_ >= capacity_ && episodes_.size() > 1) {
     stored_ -= episodes_.front().length;
     episodes_.pop_front();
+    ++evicted;
   }
+  firsts_.erase(firsts_.begin(), firsts_.begin() + static_cast<std::ptrdiff_t>(evicted));
   if (stored_ >= capacity_) {
     throw Error("replay buffer: one episode exceeds the capacity of " + std::to_string(capacity_) +
                 " transitions");
@@ -89,8 +93,10 @@ void ReplayBuffer::end_episode() {
   e.observations.conservativeResize(Eigen::NoChange, e.length);
   e.actions.conservativeResize(Eigen::NoChange, e.length);
   e.next_observations.conservativeResize(Eigen::NoChange, e.length);
-  if (e.length == 0)
+  if (e.length == 0) {
     episodes_.pop_back();  // nothing to keep
+    firsts_.pop_back();
+  }
 }
 
 void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
@@ -108,18 +114,22 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   b.terminated.resize(batch_size);
   out.episode_ids.resize(batch_size);
   out.steps.resize(batch_size);
-  const std::int64_t oldest = episodes_.front().first;
+  const std::int64_t oldest = firsts_.front();
+  const auto copy_column = [](const Eigen::MatrixXf& from, Eigen::Index t, Eigen::MatrixXf& to,
+                              int i) {
+    const Eigen::Index rows = from.rows();
+    std::copy_n(from.data() + t * rows, rows, to.data() + static_cast<Eigen::Index>(i) * rows);
+  };
   for (int i = 0; i < batch_size; ++i) {
     const std::int64_t index = oldest + static_cast<std::int64_t>(rng.below(stored_));
     // The last episode starting at or before `index`.
-    auto it = std::upper_bound(episodes_.begin(), episodes_.end(), index,
-                               [](std::int64_t v, const Episode& e) { return v < e.first; });
-    const Episode& e = *(it - 1);
+    const auto after = std::upper_bound(firsts_.begin(), firsts_.end(), index);
+    const Episode& e = episodes_[static_cast<std::size_t>(after - firsts_.begin() - 1)];
     const auto t = static_cast<Eigen::Index>(index - e.first);
-    b.observations.col(i) = e.observations.col(t);
-    b.actions.col(i) = e.actions.col(t);
+    copy_column(e.observations, t, b.observations, i);
+    copy_column(e.actions, t, b.actions, i);
     b.rewards[i] = e.rewards[t];
-    b.next_observations.col(i) = e.next_observations.col(t);
+    copy_column(e.next_observations, t, b.next_observations, i);
     b.terminated[i] = e.terminated[t];
     out.episode_ids[i] = e.id;
     out.steps[i] = static_cast<int>(t);
@@ -260,6 +270,9 @@ void ReplayBuffer::load(const nn::ArchiveReader& in, const std::string& prefix) 
     episodes.push_back(std::move(e));
   }
   episodes_ = std::move(episodes);
+  firsts_.clear();
+  for (const Episode& e : episodes_)
+    firsts_.push_back(e.first);
   stored_ = stored;
   next_index_ = in.integer(prefix + ".next_index");
   next_id_ = in.integer(prefix + ".next_id");

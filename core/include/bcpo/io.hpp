@@ -21,4 +21,8 @@ BCPO_API std::optional<std::string> read_text_file(const std::filesystem::path& 
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);
 
+// `x` as a JSON number with `significant_digits` (printf's %g), or the shortest text that reads
+// back as the same double when 0; null for NaN and infinities, which JSON cannot hold.
+BCPO_API std::string json_number(double x, int significant_digits = 0);
+
 }  // namespace bcpo

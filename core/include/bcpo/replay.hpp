@@ -106,6 +106,9 @@ class BCPO_API ReplayBuffer {
   std::int64_t next_index_ = 0;  // absolute index of the next transition
   std::int64_t next_id_ = 0;
   std::deque<Episode> episodes_;
+  // episodes_[i].first, contiguous: sample()'s binary search, once per transition drawn, stays
+  // in a few cache lines instead of hopping across the deque's blocks.
+  std::vector<std::int64_t> firsts_;
 };
 
 }  // namespace bcpo

@@ -37,10 +37,12 @@ namespace {
 // of the 32 vector registers, so each loaded left vector feeds 12 FMAs and each broadcast 2.
 constexpr Index kTileRows = 32;
 constexpr Index kTileCols = 12;
-// Below these the tile's wasted lanes cost more than Eigen's product (measured).
+// Below these the tile's wasted lanes cost more than Eigen's product (measured). A short depth
+// costs the tile nothing: at 64 x 3 x 100 (a Pendulum actor's first layer) it ran at 1.7x
+// Eigen, and at a depth of 1 or 2 (a critic's scalar head, backwards) 2x (docs/performance.md).
 constexpr Index kMinRows = 8;
 constexpr Index kMinCols = 8;
-constexpr Index kMinDepth = 8;
+constexpr Index kMinDepth = 1;
 
 // A strided operand: element (i, k) at data[i * row_stride + k * col_stride].
 struct Operand {

@@ -4,9 +4,9 @@
 // Eigen 3.4's float GEMM (a 48 x 4 register tile) reached 140-150 GFLOP/s on the agents' layer
 // shapes (256 x 256 weights, batch 128) on a core whose FMA peak is about 210 GFLOP/s; a 32 x 12
 // tile that reads both operands in place (packing only a transposed left operand) reaches
-// 185-205 (docs/performance.md, `bcpo bench gemm`). Shapes the kernel handles badly (a dimension
-// under about 8: the critics' scalar output, a batch of one) and builds without AVX-512 go to
-// Eigen, so callers never choose. Linear<float> uses these; plugins may too.
+// 185-205 (docs/performance.md, `bcpo bench gemm`). Shapes the kernel handles badly (fewer than
+// 8 output rows or columns: the critics' scalar output, a batch of one) and builds without
+// AVX-512 go to Eigen, so callers never choose. Linear<float> uses these; plugins may too.
 #include <Eigen/Core>
 
 #include "bcpo/export.hpp"
