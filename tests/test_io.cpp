@@ -22,3 +22,9 @@ TEST_CASE("json_number: shortest round trip, fixed significant digits, null wher
 TEST_CASE("json_string escapes quotes, backslashes and control characters") {
   CHECK(bcpo::json_string("a\"b\\c\nd") == "\"a\\\"b\\\\c\\nd\"");
 }
+
+TEST_CASE("file_name_safe keeps letters, digits and . _ + - and turns the rest into '-'") {
+  CHECK(bcpo::file_name_safe("0.5:2.5:0.25") == "0.5-2.5-0.25");
+  CHECK(bcpo::file_name_safe("../up one/x") == "..-up-one-x");
+  CHECK(bcpo::file_name_safe("kl+z_from=2") == "kl+z_from-2");
+}

@@ -31,8 +31,7 @@ const RegisterCommand command{
         ConfigNode root = load_run_config(path, all);
         const Registry registry(Registry::default_search_path(config_plugin_path(root)));
         const RunComponents run = resolve_run(root, registry);
-        TrainOptions::from_config(root);  // the cross-key checks `bcpo train` makes
-        check_run_sizes(root, run);
+        validate_run(root, run);  // every check `bcpo train` makes
         fmt::print("{}", to_yaml(root));
         return 0;
       };

@@ -27,6 +27,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/run_model.hpp"
 #include "command.hpp"
 #include "output.hpp"
@@ -44,15 +45,6 @@ std::string run_eval_grid(const ConfigNode& config) {
   const ConfigNode* train = config.find("train");
   const ConfigNode* grid = train != nullptr ? train->find("eval_grid") : nullptr;
   return grid != nullptr && grid->is_scalar() ? grid->text() : std::string("ood");
-}
-
-// `text` with the characters that are awkward in file names (':' of A:B:STEP grids, '/') as '-'.
-std::string file_name_part(std::string text) {
-  for (char& c : text) {
-    if (c == ':' || c == '/' || c == ' ')
-      c = '-';
-  }
-  return text;
 }
 
 // The context at scale factor `scale` of every real-valued feature's default (a categorical
@@ -159,7 +151,7 @@ int run_eval(const EvalOptions& o) {
   // eval.csv holds the run's own final grid (train.eval_grid): another grid gets a file of its
   // own, so that evaluating the extreme set does not replace what the training wrote.
   if (o.grid != run_eval_grid(model.config))
-    csv_stem += "_" + file_name_part(o.grid);
+    csv_stem += "_" + file_name_safe(o.grid);
   try {
     std::vector<float> pinned;
     if (o.z_from) {

@@ -58,8 +58,7 @@ class GridResolver {
       if (!registry)
         registry = std::make_unique<Registry>(search);
       const RunComponents components = resolve_run(root, *registry, &memos_[key]);
-      TrainOptions::from_config(root);
-      check_run_sizes(root, components);
+      validate_run(root, components);
       return root;
     } catch (const ConfigError& e) {
       throw ConfigError(fmt::format("{} (grid cell {}, run {})", e.what(), run.cell, run.index));

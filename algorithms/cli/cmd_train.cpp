@@ -65,8 +65,7 @@ int train(const TrainArgs& a) {
   ConfigNode root = load_run_config(path, all);
   const Registry registry(Registry::default_search_path(config_plugin_path(root)));
   RunComponents run = resolve_run(root, registry);
-  TrainOptions::from_config(root);  // cross-key checks before anything is written
-  check_run_sizes(root, run);
+  const TrainOptions options = validate_run(root, run);  // before anything is written
   const fs::path dir =
       resuming
           ? fs::path(a.resume)
@@ -122,7 +121,7 @@ int train(const TrainArgs& a) {
   }
   if (!summary.grid.points.empty()) {
     fmt::print("evaluation over the context grid ({} episodes per point):\n",
-               TrainOptions::from_config(root).eval_grid_episodes);
+               options.eval_grid_episodes);
     print_grid_table(run.context_space, summary.grid);
   }
   fmt::print("run folder: {}\nfinal_eval_return: {:.2f}\n", dir.string(),

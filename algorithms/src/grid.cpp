@@ -77,13 +77,7 @@ std::string value_slug(const ConfigNode& n) {
   } else {
     raw = "null";
   }
-  for (char& c : raw) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '.' || c == '_' || c == '+' || c == '-';
-    if (!ok)
-      c = '-';
-  }
-  return raw.empty() ? "empty" : raw;
+  return raw.empty() ? "empty" : file_name_safe(raw);
 }
 
 struct Axis {

@@ -204,7 +204,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
     auto_window_ = auto_window && auto_window->text() == "true";
     max_window_ = max_window ? static_cast<int>(*parse_integer(*max_window)) : 0;
   }
-  check_run_sizes(config_, run_);
+  validate_run(config_, run_);
   Rng eval_contexts = Rng::derive(seed, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i) {
     eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
@@ -789,8 +789,8 @@ void Trainer::report_progress(double now) {
     log_(format_progress(p));
 }
 
-void check_run_sizes(const ConfigNode& resolved, const RunComponents& run) {
-  const TrainOptions options = TrainOptions::from_config(resolved);
+TrainOptions validate_run(const ConfigNode& resolved, const RunComponents& run) {
+  TrainOptions options = TrainOptions::from_config(resolved);
   const ConfigSection train(*resolved.find("train"), "train");
   const double memory = machine_memory_bytes();
   const auto refuse_over_memory = [&](const char* key, double bytes, const std::string& what) {
@@ -828,6 +828,7 @@ void check_run_sizes(const ConfigNode& resolved, const RunComponents& run) {
         fmt::format("{} windows of up to {} steps per encoder update", options.encoder_batch_size,
                     k));
   }
+  return options;
 }
 
 std::string Trainer::out_of_memory_message(Phase phase) const {

@@ -102,4 +102,14 @@ std::string json_number(double x, int significant_digits) {
   return std::string(text, written.ptr);
 }
 
+std::string file_name_safe(std::string text) {
+  for (char& c : text) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '+' || c == '-';
+    if (!ok)
+      c = '-';
+  }
+  return text;
+}
+
 }  // namespace bcpo

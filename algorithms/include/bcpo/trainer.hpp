@@ -275,11 +275,13 @@ class Trainer {
   std::chrono::steady_clock::time_point start_;
 };
 
-// Refuses (ConfigError naming the key) train keys whose allocations would not fit in this
-// machine's memory: train.eval_episodes, train.encoder_batch_size (at the longest window the run
-// may grow to). `bcpo train` and `bcpo config check` both run it; an allocation it does not
-// foresee fails in Trainer::run with an Error naming the phase and the keys that size it.
-void check_run_sizes(const ConfigNode& resolved, const RunComponents& run);
+// Every check `bcpo train` makes of a resolved run before it writes anything, and its train
+// options: the cross-key checks of TrainOptions::from_config, and train keys whose allocations
+// would not fit in this machine's memory (train.eval_episodes, train.encoder_batch_size at the
+// longest window the run may grow to). Throws ConfigError naming the key. `bcpo train`,
+// `bcpo config check`, `bcpo grid` and the Trainer run it; an allocation it does not foresee
+// fails in Trainer::run with an Error naming the phase and the keys that size it.
+TrainOptions validate_run(const ConfigNode& resolved, const RunComponents& run);
 
 // One line: steps, percent, rates, ETA, the last return and the I(C;Z) estimate.
 std::string format_progress(const TrainProgress& progress);

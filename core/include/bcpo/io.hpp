@@ -21,6 +21,10 @@ BCPO_API std::optional<std::string> read_text_file(const std::filesystem::path& 
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);
 
+// `text` with every character other than letters, digits and . _ + - replaced by '-': a part of
+// a file or folder name that cannot leave its folder or need quoting in a shell.
+BCPO_API std::string file_name_safe(std::string text);
+
 // `x` as a JSON number with `significant_digits` (printf's %g), or the shortest text that reads
 // back as the same double when 0; null for NaN and infinities, which JSON cannot hold.
 BCPO_API std::string json_number(double x, int significant_digits = 0);
