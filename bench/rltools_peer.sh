@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# Whole training runs, bcpo against RLtools (github:rl-tools/rl-tools), one thread each, on the
+# same Pendulum task, alternating the two in one loop so that both see the same machine.
+#
+#   bench/rltools_peer.sh [--prefix DIR] [--baseline DIR] [--repeats N] [--steps N]
+#                         [--shape small|paper] [--algorithms "sac td3"] [--variants "ofast o3"]
+#
+# --prefix   an installed bcpo (cmake --install build --prefix DIR); default: build/ here
+# --baseline another installed bcpo (an earlier commit), run in the same loop: before/after
+# --shape    small: actor and critics [64, 64], batch 100 (RLtools' own Pendulum examples);
+#            paper: [256, 256], batch 256 (the locomotion configs' sizes)
+# --variants RLtools builds to run: ofast (-Ofast, its recommended flags), o3 (-O3)
+# Environment: RLTOOLS_SRC (a clone; default /tmp/rltools), RLTOOLS_MIRROR (a git directory to
+# clone it from, e.g. what the tool library's `fetch github:rl-tools/rl-tools` returns),
+# PEER_WORK (builds and runs; default /tmp/bcpo_rltools_peer).
+#
+# Matched: SAC or TD3, two hidden ReLU layers, one update per env step after 100 (paper shapes:
+# 256) uniform-random warm-up steps, a replay buffer holding every step, Adam at lr 1e-3, gamma 0.99, tau 0.005;
+# SAC: learned entropy weight from 0.5 (target -|A|), log-std in [-20, 2]; TD3: policy delay 2,
+# target noise 0.2 clipped at 0.5, exploration noise 0.1. RLtools multiplies through OpenBLAS
+# (one thread); bcpo uses its own kernel, train.threads=1. Not matched (cannot be): RLtools'
+# Pendulum is float, bcpo's (the native plugin) double; RLtools' sizes are compile-time.
+# Timed: RLtools' training loop (its driver's clock); bcpo's summary.json wall_seconds (the
+# training loop plus the 10-episode final evaluation, a few ms). Steps/s = env steps / seconds.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+prefix="" baseline="" repeats=5 steps=20000 shape=small algorithms="sac td3" variants="ofast o3"
+while [ $# -gt 0 ]; do
+  case $1 in
+    --prefix) prefix=$2; shift 2 ;;
+    --baseline) baseline=$2; shift 2 ;;
+    --repeats) repeats=$2; shift 2 ;;
+    --steps) steps=$2; shift 2 ;;
+    --shape) shape=$2; shift 2 ;;
+    --algorithms) algorithms=$2; shift 2 ;;
+    --variants) variants=$2; shift 2 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
+    *) echo "rltools_peer: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+case $shape in
+  small) hidden=64 batch=100 warmup=100 ;;
+  paper) hidden=256 batch=256 warmup=256 ;;  # bcpo wants a first batch without repeats
+  *) echo "rltools_peer: --shape must be small or paper, got '$shape'" >&2; exit 2 ;;
+esac
+bcpo=${prefix:+$prefix/bin/bcpo}
+bcpo=${bcpo:-$root/build/bin/bcpo}
+[ -x "$bcpo" ] || { echo "rltools_peer: no bcpo at $bcpo (build it, or give --prefix)" >&2; exit 2; }
+if [ -n "$baseline" ] && [ ! -x "$baseline/bin/bcpo" ]; then
+  echo "rltools_peer: no bcpo at $baseline/bin/bcpo (--baseline)" >&2; exit 2
+fi
+src=${RLTOOLS_SRC:-/tmp/rltools}
+work=${PEER_WORK:-/tmp/bcpo_rltools_peer}
+mkdir -p "$work/bin" "$work/runs"
+say() { echo "[rltools_peer] $*" >&2; }
+
+if [ ! -f "$src/include/rl_tools/version.h" ]; then
+  [ -n "${RLTOOLS_MIRROR:-}" ] ||
+    { echo "rltools_peer: no RLtools clone at $src; set RLTOOLS_SRC to one, or RLTOOLS_MIRROR to a git directory to clone" >&2; exit 2; }
+  say "cloning RLtools from $RLTOOLS_MIRROR into $src"
+  rm -rf "$src" && git clone -q "$RLTOOLS_MIRROR" "$src"
+fi
+commit=$(git -C "$src" rev-parse --short=10 HEAD 2>/dev/null || echo unknown)
+# RLtools declares the cblas functions itself: linking libopenblas is all it needs.
+if ! echo 'int main(){}' | g++ -x c++ - -lopenblas -o /dev/null 2>/dev/null; then
+  sudo_=""; [ "$(id -u)" = 0 ] || sudo_=sudo
+  say "installing libopenblas-dev"
+  $sudo_ apt-get install -y -qq libopenblas-dev >/dev/null
+fi
+
+driver=$root/bench/peers/rltools_pendulum.cpp
+build_peer() {  # algorithm variant -> path of the executable
+  local algorithm=$1 variant=$2 flag=-O3
+  [ "$variant" = ofast ] && flag=-Ofast
+  local exe=$work/bin/rltools_${algorithm}_${variant}_${hidden}x${batch}_${steps}
+  local cmd=(g++ -std=c++17 "$flag" -march=native -DNDEBUG -I "$src/include"
+    -DRL_TOOLS_BACKEND_ENABLE_OPENBLAS "-DPEER_${algorithm^^}" "-DPEER_HIDDEN=$hidden"
+    "-DPEER_BATCH=$batch" "-DPEER_STEPS=$steps" "-DPEER_WARMUP=$warmup" "$driver" -o "$exe" -lopenblas)
+  local stamp="$commit $(sha1sum "$driver" | cut -c1-12) ${cmd[*]}"
+  if [ ! -x "$exe" ] || [ "$(cat "$exe.stamp" 2>/dev/null)" != "$stamp" ]; then
+    say "building ${cmd[*]}"
+    "${cmd[@]}" && echo "$stamp" >"$exe.stamp"
+  fi
+  echo "$exe"
+}
+json_field() { sed -n "s/.*\"$2\": *\([-0-9.eE+]*\).*/\1/p" "$1" | head -1; }
+one_thread=(env OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1)
+
+bcpo_args() {  # algorithm
+  printf '%s\n' "$root/configs/pendulum_$1.yaml" "agent.actor_hidden=[$hidden,$hidden]" \
+    "agent.critic_hidden=[$hidden,$hidden]" "train.batch_size=$batch" "train.warmup_steps=$warmup" \
+    train.updates_per_step=1 "train.total_steps=$steps" train.eval_every=0 \
+    train.eval_grid_episodes=0 train.eval_episodes=10 "train.buffer_capacity=$((steps + 1))" \
+    agent.lr=1e-3 train.threads=1
+  [ "$1" = sac ] && printf '%s\n' agent.tune_alpha=true agent.alpha=0.5 agent.log_std_min=-20 \
+    agent.log_std_max=2
+  return 0
+}
+
+results=$work/results_${shape}.tsv
+printf 'algorithm\tengine\trepeat\tsteps_per_second\tfinal_eval_return\n' >"$results"
+say "RLtools $commit, bcpo $("$bcpo" --version | head -1) at $bcpo; $shape shapes ([$hidden, $hidden], batch $batch), $steps steps, $repeats repeats"
+for algorithm in $algorithms; do
+  declare -A exe=()
+  for v in $variants; do exe[$v]=$(build_peer "$algorithm" "$v"); done
+  mapfile -t args < <(bcpo_args "$algorithm")
+  for r in $(seq 1 "$repeats"); do
+    seed=$((r - 1))
+    for v in $variants; do
+      out=$work/runs/rltools_${algorithm}_${v}_$r.json
+      "${one_thread[@]}" "${exe[$v]}" "$seed" | grep '^{' >"$out"
+      printf '%s\trltools_%s\t%s\t%s\t%s\n' "$algorithm" "$v" "$r" "$(json_field "$out" steps_per_second)" \
+        "$(json_field "$out" final_eval_return)" | tee -a "$results" >&2
+    done
+    for engine in bcpo ${baseline:+bcpo_baseline}; do
+      program=$bcpo; [ "$engine" = bcpo_baseline ] && program=$baseline/bin/bcpo
+      dir=$work/runs/${engine}_${algorithm}_$r
+      "${one_thread[@]}" "$program" train "${args[@]}" "seed=$seed" --out "$dir" --overwrite --quiet >/dev/null
+      printf '%s\t%s\t%s\t%s\t%s\n' "$algorithm" "$engine" "$r" "$(json_field "$dir/summary.json" steps_per_second)" \
+        "$(json_field "$dir/summary.json" final_eval_return)" | tee -a "$results" >&2
+    done
+  done
+  unset exe
+done
+
+# Medians over the repeats, and the median of the per-repeat ratios (each pair ran back to back).
+/usr/bin/env python3 - "$results" "$shape" "$hidden" "$batch" "$steps" "$commit" <<'PY'
+import csv, statistics, sys
+path, shape, hidden, batch, steps, commit = sys.argv[1:]
+rows = list(csv.DictReader(open(path), delimiter="\t"))
+print(f"# bcpo vs RLtools {commit}, Pendulum, [{hidden}, {hidden}] batch {batch}, {steps} steps, one thread; medians over repeats ({path})")
+for algorithm in dict.fromkeys(r["algorithm"] for r in rows):
+    mine = {r["repeat"]: r for r in rows if r["algorithm"] == algorithm and r["engine"] == "bcpo"}
+    speed = statistics.median(float(r["steps_per_second"]) for r in mine.values())
+    ret = statistics.median(float(r["final_eval_return"]) for r in mine.values())
+    for engine in dict.fromkeys(r["engine"] for r in rows if r["engine"] != "bcpo"):
+        peer = {r["repeat"]: r for r in rows if r["algorithm"] == algorithm and r["engine"] == engine}
+        ratios = [float(mine[k]["steps_per_second"]) / float(peer[k]["steps_per_second"]) for k in mine if k in peer]
+        peer_speed = statistics.median(float(r["steps_per_second"]) for r in peer.values())
+        peer_ret = statistics.median(float(r["final_eval_return"]) for r in peer.values())
+        print(f"{algorithm} vs {engine}: bcpo {speed:.0f} steps/s, {engine} {peer_speed:.0f}; ratio {statistics.median(ratios):.2f} "
+              f"[{min(ratios):.2f}-{max(ratios):.2f}] (final return: bcpo {ret:.1f}, {engine} {peer_ret:.1f})")
+PY
