@@ -117,12 +117,13 @@ int main(int argc, char** argv) {
   const auto steps = static_cast<long>(state.step);
 
   // The trained actor at a batch of kEvalEpisodes, forward only, evaluated deterministically.
-  using EvalSpec = rlt::rl::utils::evaluation::Specification<
-      Policy, Index, Env, kEvalEpisodes, Config::CORE_PARAMETERS::EPISODE_STEP_LIMIT>;
+  using EvalSpec =
+      rlt::rl::utils::evaluation::Specification<Policy, Index, Env, kEvalEpisodes,
+                                                Config::CORE_PARAMETERS::EPISODE_STEP_LIMIT>;
   rlt::rl::utils::evaluation::Result<EvalSpec> result;
-  using EvalActor = typename Config::NN::ACTOR_TYPE::template CHANGE_BATCH_SIZE<
-      Index, kEvalEpisodes>::template CHANGE_CAPABILITY<
-      rlt::nn::capability::Forward<Config::DYNAMIC_ALLOCATION>>;
+  using EvalActor =
+      typename Config::NN::ACTOR_TYPE::template CHANGE_BATCH_SIZE<Index, kEvalEpisodes>::
+          template CHANGE_CAPABILITY<rlt::nn::capability::Forward<Config::DYNAMIC_ALLOCATION>>;
   EvalActor actor;
   rlt::malloc(device, actor);
   rlt::copy(device, device, rlt::get_actor(state), actor);
