@@ -61,6 +61,11 @@ target_compile_options(bcpo_warnings INTERFACE -Wall -Wextra)
 # 13): a false positive in a system header that no code of ours can silence otherwise.
 if(BCPO_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(bcpo_warnings INTERFACE -Wno-maybe-uninitialized)
+  # The sanitizer build inlines differently and the same bug shows as -Wuninitialized (Eigen's
+  # pmin/pexp and unpack intrinsics, /usr/lib/gcc/.../avx512fintrin.h).
+  if(BCPO_SANITIZE)
+    target_compile_options(bcpo_warnings INTERFACE -Wno-uninitialized)
+  endif()
 endif()
 
 # Sanitizers apply to every target, so that the libraries a fuzz target or a test calls are
