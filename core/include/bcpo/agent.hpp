@@ -31,7 +31,9 @@ struct AgentArgs {
   BoxSpace action_space;
   std::uint64_t seed = 0;  // initial parameters only, via Rng::derive(seed, "<plugin>-...")
   // Threads an update may use (train.threads: 1 or 2). An agent that uses more than one must
-  // give bit-identical results for every count (bcpo/parallel.hpp says how).
+  // give bit-identical results for every count (bcpo/parallel.hpp says how). update() runs in
+  // the trainer's floating-point mode (train.flush_denormals); WorkerPool passes it on, threads
+  // of the agent's own must take it too (bcpo/float_mode.hpp: set_float_mode(float_mode())).
   int threads = 1;
   // The updates the run plans ((train.total_steps - train.warmup_steps) x
   // train.updates_per_step), the horizon of a learning-rate schedule; 0 when the caller does not

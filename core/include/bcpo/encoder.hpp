@@ -43,7 +43,8 @@ struct EncoderArgs {
   // Rng::derive(seed, "<plugin>-<purpose>"); update() draws from the Rng it is given.
   std::uint64_t seed = 0;
   // Threads an update may use (train.threads: 1 or 2); results must not depend on it
-  // (bcpo/parallel.hpp says how).
+  // (bcpo/parallel.hpp says how). update() runs in the trainer's floating-point mode, as an
+  // agent's does (AgentArgs::threads).
   int threads = 1;
 };
 
