@@ -172,7 +172,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
       dir_(std::move(run_dir)),
       log_(std::move(log)),
       registry_(registry),
-      options_(TrainOptions::from_config(config_)),
+      options_(validate_run(config_, run_)),  // before the replay buffer is allocated
       buffer_(static_cast<int>(run_.env->info().observation_space.dim()),
               static_cast<int>(run_.env->info().action_space.dim()), options_.buffer_capacity),
       obs_dim_(static_cast<int>(run_.env->info().observation_space.dim())),
@@ -204,7 +204,6 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
     auto_window_ = auto_window && auto_window->text() == "true";
     max_window_ = max_window ? static_cast<int>(*parse_integer(*max_window)) : 0;
   }
-  validate_run(config_, run_);
   Rng eval_contexts = Rng::derive(seed, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i) {
     eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
