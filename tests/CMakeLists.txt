@@ -94,7 +94,7 @@ add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and reje
 set_tests_properties("plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
   PROPERTIES LABELS "unit;integration" TIMEOUT 120)
 
-bcpo_add_test(test_resume SOURCES test_resume.cpp)
+bcpo_add_test(test_resume SOURCES test_resume.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
   bcpo_plugin_kl)

@@ -4,7 +4,9 @@
 #include <catch2/catch.hpp>
 
 #include "background_run.hpp"
+#include "bcpo/config.hpp"
 #include "bcpo/nn/serialize.hpp"
+#include "bcpo/run_config.hpp"
 #include "run_command.hpp"
 
 #include <array>
@@ -220,6 +222,27 @@ TEST_CASE("resume: a finished run is extended with a larger budget") {
   const Result none = run("train --resume '" + temp_dir("missing").string() + "' --quiet");
   CHECK(none.exit_code == 1);
   CHECK_THAT(none.output, Contains("not a run folder"));
+}
+
+TEST_CASE("resume: every later train key is in the resolved config at its declared default") {
+  // What the resume and the grid fingerprint rely on: the key has a line of its own in the
+  // resolved text, at the default the table says.
+  const bcpo::ConfigNode root = bcpo::load_run_config(std::nullopt, {});
+  const std::string yaml = bcpo::to_yaml(root);
+  REQUIRE_FALSE(bcpo::later_train_keys().empty());
+  for (const bcpo::LaterTrainKey& later : bcpo::later_train_keys()) {
+    INFO(later.key);
+    const bcpo::ConfigNode* value = root.find("train")->find(later.key);
+    REQUIRE(value != nullptr);
+    CHECK(value->text() == later.default_value);
+    CHECK(std::string(later.value_before) != later.default_value);
+    CHECK(bcpo::resolved_config_has_train_key(yaml, later.key));
+    const std::string line = "  " + std::string(later.key) + ": " + later.default_value + "\n";
+    std::string without = yaml;
+    REQUIRE(without.find(line) != std::string::npos);
+    without.erase(without.find(line), line.size());
+    CHECK_FALSE(bcpo::resolved_config_has_train_key(without, later.key));
+  }
 }
 
 TEST_CASE("resume: a run from before train.flush_denormals continues with IEEE updates") {

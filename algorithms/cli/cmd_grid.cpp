@@ -83,13 +83,15 @@ void validate(Grid& grid) {
     resolved.erase("seed");  // the runs of a cell differ by their seed only
     // Results do not depend on the thread count: a grid resumed on another machine (whose
     // default differs) or with another count is the same grid.
-    // Flushing subnormals is the default since a later version; a grid begun before keeps its
-    // fingerprints (its begun runs resume with IEEE updates, as they started: bcpo train).
+    // Keys added later leave the fingerprint at their default: a grid begun before they existed
+    // keeps its fingerprints (its begun runs resume with the value they started with).
     if (ConfigNode* train = resolved.find("train")) {
       train->erase("threads");
-      if (const ConfigNode* flush = train->find("flush_denormals");
-          flush != nullptr && flush->is_scalar() && flush->text() == "true")
-        train->erase("flush_denormals");
+      for (const LaterTrainKey& later : later_train_keys()) {
+        if (const ConfigNode* value = train->find(later.key);
+            value != nullptr && value->is_scalar() && value->text() == later.default_value)
+          train->erase(later.key);
+      }
     }
     const std::string cell = to_yaml(resolved);
     for (std::size_t i = first; i < end; ++i)

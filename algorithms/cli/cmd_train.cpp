@@ -56,11 +56,14 @@ int train(const TrainArgs& a) {
     path = fs::path(a.resume) / "config.yaml";
     if (!fs::exists(*path))
       throw Error(a.resume + ": not a run folder (no config.yaml)");
-    // A run begun before train.flush_denormals existed was trained with IEEE updates and goes
-    // on with them (its config says nothing; the default would change its numerics).
-    const std::optional<std::string> saved = read_text_file(*path);
-    if (saved && saved->find("\n  flush_denormals:") == std::string::npos)
-      all.push_back("train.flush_denormals=false");
+    // A run begun before a train key existed goes on with the value it was trained with, not
+    // the key's default (which could change its numerics).
+    if (const std::optional<std::string> saved = read_text_file(*path)) {
+      for (const LaterTrainKey& later : later_train_keys()) {
+        if (!resolved_config_has_train_key(*saved, later.key))
+          all.push_back(fmt::format("train.{}={}", later.key, later.value_before));
+      }
+    }
   }
   ConfigNode root = load_run_config(path, all);
   const Registry registry(Registry::default_search_path(config_plugin_path(root)));

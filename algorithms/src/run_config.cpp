@@ -26,6 +26,19 @@ ConfigSchema top_level_schema() {
   return s;
 }
 
+const std::vector<LaterTrainKey>& later_train_keys() {
+  // flush_denormals: before it, updates ran with IEEE subnormals.
+  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"}};
+  return keys;
+}
+
+bool resolved_config_has_train_key(const std::string& yaml, const std::string& key) {
+  // The resolved config is our own to_yaml text: train's keys are at an indent of two, and no
+  // other section has these keys.
+  const std::string line = "  " + key + ":";
+  return yaml.rfind(line, 0) == 0 || yaml.find("\n" + line) != std::string::npos;
+}
+
 ConfigSchema train_schema() {
   ConfigSchema s;
   s.integer("total_steps", 20000, "environment steps of the whole run").at_least(1);

@@ -225,17 +225,15 @@ void Trainer::resume(const fs::path& file) {
                                   : std::string("no format record")) +
                 ", this bcpo reads format " + std::to_string(kCheckpointFormat) +
                 "): start the run again");
-  const auto saved = comparable_config(in.bytes("config"));
+  const std::string saved_text = in.bytes("config");
+  const auto saved = comparable_config(saved_text);
   auto current = comparable_config(to_yaml(config_));
-  // A checkpoint from before train.flush_denormals existed was trained with IEEE updates: it
-  // continues with flush_denormals: false (bcpo train --resume sets it), and only with it.
-  const auto has_line = [](const std::vector<std::string>& lines, const std::string& prefix) {
-    return std::any_of(lines.begin(), lines.end(),
-                       [&](const std::string& l) { return l.rfind(prefix, 0) == 0; });
-  };
-  const bool predates_flush = !has_line(saved, "  flush_denormals:");
-  if (predates_flush)
-    std::erase(current, std::string("  flush_denormals: false"));
+  // A checkpoint from before a train key existed matches this run where the run holds the key
+  // at the value the checkpoint was trained with (bcpo train --resume sets it), and only there.
+  for (const LaterTrainKey& later : later_train_keys()) {
+    if (!resolved_config_has_train_key(saved_text, later.key))
+      std::erase(current, fmt::format("  {}: {}", later.key, later.value_before));
+  }
   for (std::size_t i = 0; i < std::max(saved.size(), current.size()); ++i) {
     const std::string a = i < saved.size() ? saved[i] : "<end>";
     const std::string b = i < current.size() ? current[i] : "<end>";
