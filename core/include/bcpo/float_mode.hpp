@@ -9,9 +9,11 @@
 // -Ofast sets the same mode for a whole program; here it is scoped to the networks' updates
 // (train.flush_denormals), so the physics and everything else keep IEEE arithmetic.
 //
-// What flushing can change: a value below 1.18e-38 becomes 0. In Adam such a moment moves a
-// parameter by at most lr x 1e-38 / eps (about 1e-33 at lr 1e-3, eps 1e-8), which changes no
-// float parameter larger than about 1e-26 in magnitude.
+// What flushing can change: a value below 1.18e-38 becomes 0 where it is made or read. Added
+// to a normal float it would vanish in the rounding anyway unless that float is itself below
+// about 2e-31 (2^24 times as large); an Adam moment that small moves a parameter by at most
+// lr x 1e-38 / eps (about 1e-33 at lr 1e-3, eps 1e-8). So a result changes only through
+// values of that size; no result of the main job or the benchmarks did (docs/performance.md).
 #include <cstdint>
 
 #include "bcpo/export.hpp"
