@@ -4,6 +4,10 @@
 
 #include <Eigen/Core>
 
+#if defined(__AVX512F__) || defined(__FMA__)
+#include <immintrin.h>
+#endif
+
 #include "bcpo/nn/gemm.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
@@ -91,6 +95,55 @@ Figures mlp_bench(const MlpBenchOptions& o) {
           {"gflop_per_update", flops * 1e-9}};
 }
 
+namespace {
+// GFLOP/s of independent FMAs on one core, the kernel's ceiling: 24 vector accumulators, enough
+// to cover the FMA units' latency. 0 where the build has neither AVX-512 nor FMA.
+double fma_peak_gflops(int repeats) {
+#if defined(__AVX512F__) || defined(__FMA__)
+#if defined(__AVX512F__)
+  using Vector = __m512;
+  constexpr int kLanes = 16;
+  const auto broadcast = [](float v) { return _mm512_set1_ps(v); };
+  const auto fma = [](Vector a, Vector b, Vector c) { return _mm512_fmadd_ps(a, b, c); };
+  const auto store = [](float* to, Vector a) { _mm512_storeu_ps(to, a); };
+#else
+  using Vector = __m256;
+  constexpr int kLanes = 8;
+  const auto broadcast = [](float v) { return _mm256_set1_ps(v); };
+  const auto fma = [](Vector a, Vector b, Vector c) { return _mm256_fmadd_ps(a, b, c); };
+  const auto store = [](float* to, Vector a) { _mm256_storeu_ps(to, a); };
+#endif
+  constexpr int kAccumulators = 24;
+  constexpr long kRounds = 2000000;
+  volatile float sink = 0;
+  const auto body = [&] {
+    Vector acc[kAccumulators];
+    for (int i = 0; i < kAccumulators; ++i)
+      acc[i] = broadcast(1.0f + 1e-7f * static_cast<float>(i));
+    const Vector scale = broadcast(0.9999999f), shift = broadcast(1e-7f);
+    for (long r = 0; r < kRounds; ++r) {
+#pragma GCC unroll 24
+      for (int i = 0; i < kAccumulators; ++i)
+        acc[i] = fma(acc[i], scale, shift);
+    }
+    // Read every accumulator, so that none of the work can be dropped.
+    float lanes[kLanes], total = 0;
+    for (int i = 0; i < kAccumulators; ++i) {
+      store(lanes, acc[i]);
+      for (float v : lanes)
+        total += v;
+    }
+    sink = sink + total;
+  };
+  const double seconds = median_seconds_per_iteration(body, 1, repeats);
+  return 2.0 * kLanes * kAccumulators * static_cast<double>(kRounds) / seconds * 1e-9;
+#else
+  (void)repeats;
+  return 0;
+#endif
+}
+}  // namespace
+
 Figures gemm_bench(const GemmBenchOptions& o) {
   using MatrixF = nn::Matrix<float>;
   const MatrixF w = MatrixF::Random(o.rows, o.depth);
@@ -131,6 +184,11 @@ Figures gemm_bench(const GemmBenchOptions& o) {
     figures.emplace_back(std::string(peer.product) + "_eigen_gflops", flops / eigen_seconds * 1e-9);
   }
   figures.emplace_back("kernel_to_eigen_speed", eigen_total / kernel_total);
+  // The three products together on the kernel against the core's FMA ceiling.
+  const double peak = fma_peak_gflops(o.repeats);
+  figures.emplace_back("fma_peak_gflops", peak);
+  figures.emplace_back("kernel_share_of_peak",
+                       peak > 0 ? 3 * flops / kernel_total * 1e-9 / peak : 0.0);
   figures.emplace_back("kernel_built", nn::fast_gemm::available() ? 1.0 : 0.0);
   figures.emplace_back("rows", static_cast<double>(o.rows));
   figures.emplace_back("depth", static_cast<double>(o.depth));
