@@ -107,7 +107,9 @@ class BCPO_API ReplayBuffer {
   std::int64_t next_id_ = 0;
   std::deque<Episode> episodes_;
   // episodes_[i].first, contiguous: sample()'s binary search, once per transition drawn, stays
-  // in a few cache lines instead of hopping across the deque's blocks.
+  // in a few cache lines instead of hopping across the deque's blocks (with the raw column
+  // copies: a batch of 100 from 100 episodes in 7.5 us instead of 8.4, `bcpo bench sac`'s
+  // sampling_milliseconds).
   std::vector<std::int64_t> firsts_;
 };
 
