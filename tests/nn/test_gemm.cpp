@@ -109,3 +109,61 @@ TEST_CASE("the kernel is built where the instruction set allows", "[nn][gemm]") 
   CHECK_FALSE(fast_gemm::available());
 #endif
 }
+
+// The promise the layers' two-thread split rests on (gemm.hpp, uses_kernel): a block of columns,
+// or of 8 or more rows, of a product the kernel takes is the same bits as that part of the whole.
+TEST_CASE("fast float products give the same bits in blocks as whole", "[nn][gemm]") {
+  bcpo::Rng rng(11);
+  for (Eigen::Index rows : {2, 3, 7, 8, 33, 64})
+    for (Eigen::Index depth : {1, 4, 17, 64})
+      for (Eigen::Index cols : {16, 37, 100}) {
+        INFO("rows " << rows << ", depth " << depth << ", cols " << cols);
+        const MatrixF w = random_matrix(rows, depth, rng);
+        const MatrixF x = random_matrix(depth, cols, rng);
+        const MatrixF g = random_matrix(rows, cols, rng);
+        const MatrixF start = random_matrix(rows, depth, rng);
+        MatrixF y(rows, cols), y_blocks(rows, cols), back(depth, cols), back_blocks(depth, cols);
+        fast_gemm::multiply(w, x, y);
+        fast_gemm::multiply_transposed_lhs(w, g, back);
+        const Eigen::Index half = 16 * std::max<Eigen::Index>(1, cols / 32);
+        for (const auto& [begin, count] :
+             {std::pair{Eigen::Index{0}, half}, std::pair{half, cols - half}}) {
+          if (count == 0)
+            continue;
+          fast_gemm::multiply(w, x.middleCols(begin, count), y_blocks.middleCols(begin, count));
+          fast_gemm::multiply_transposed_lhs(w, g.middleCols(begin, count),
+                                             back_blocks.middleCols(begin, count));
+        }
+        CHECK((y.array() == y_blocks.array()).all());
+        CHECK((back.array() == back_blocks.array()).all());
+        if (rows >= 16) {
+          // dW += g x^T by blocks of 8 or more rows
+          MatrixF sum = start, sum_blocks = start;
+          fast_gemm::add_multiply_transposed_rhs(g, x, sum);
+          const Eigen::Index top = rows / 2;
+          fast_gemm::add_multiply_transposed_rhs(g.topRows(top), x, sum_blocks.topRows(top));
+          fast_gemm::add_multiply_transposed_rhs(g.bottomRows(rows - top), x,
+                                                 sum_blocks.bottomRows(rows - top));
+          CHECK((sum.array() == sum_blocks.array()).all());
+        }
+      }
+}
+
+// With fewer than 8 rows, dW += g x^T runs transposed on the tiles: each element must be the
+// same FMA chain as the direct path computes it, so the rows of a few-row product equal those
+// rows of a product with more.
+TEST_CASE("a few-row weight gradient equals those rows of a taller one", "[nn][gemm]") {
+  bcpo::Rng rng(12);
+  for (Eigen::Index rows : {2, 5, 7})
+    for (Eigen::Index batch : {9, 100}) {
+      INFO("rows " << rows << ", batch " << batch);
+      const MatrixF g_tall = random_matrix(40, batch, rng);
+      const MatrixF x = random_matrix(64, batch, rng);
+      MatrixF sum_tall = random_matrix(40, 64, rng);
+      MatrixF sum_few = sum_tall.topRows(rows);
+      REQUIRE(fast_gemm::uses_kernel(rows, 64, batch));
+      fast_gemm::add_multiply_transposed_rhs(g_tall, x, sum_tall);
+      fast_gemm::add_multiply_transposed_rhs(g_tall.topRows(rows), x, sum_few);
+      CHECK((sum_few.array() == sum_tall.topRows(rows).array()).all());
+    }
+}

@@ -1,7 +1,9 @@
 #include "bcpo/nn/gemm.hpp"
 
 #include <algorithm>
+#include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bcpo/error.hpp"
@@ -33,16 +35,15 @@ void check_shape(const FloatView& out, Index rows, Index cols, const char* produ
 #if defined(__AVX512F__)
 namespace {
 
-// One register tile: 32 output rows (two 16-float vectors) by 12 output columns, 24 accumulators
-// of the 32 vector registers, so each loaded left vector feeds 12 FMAs and each broadcast 2.
+// One register tile: 32 output rows (two 16-float vectors) by up to 12 output columns, 24
+// accumulators of the 32 vector registers, so each loaded left vector feeds 12 FMAs and each
+// broadcast 2. A product's last column tile (and a product of fewer than 12 columns) uses a
+// narrower tile of exactly the columns left, so no FMA is spent on a dropped column.
 constexpr Index kTileRows = 32;
 constexpr Index kTileCols = 12;
-// Below these the tile's wasted lanes cost more than Eigen's product (measured). A short depth
-// costs the tile nothing: at 64 x 3 x 100 (a Pendulum actor's first layer) it ran at 1.7x
-// Eigen, and at a depth of 1 or 2 (a critic's scalar head, backwards) 2x (docs/performance.md).
+// A product with fewer output rows than this takes another path (gemm below) so that its many
+// columns fill the vector lanes; with both sides below it, Eigen's product is faster.
 constexpr Index kMinRows = 8;
-constexpr Index kMinCols = 8;
-constexpr Index kMinDepth = 1;
 
 // A strided operand: element (i, k) at data[i * row_stride + k * col_stride].
 struct Operand {
@@ -57,55 +58,73 @@ __mmask16 first_lanes(Index count) {
   return count <= 0 ? 0 : static_cast<__mmask16>((1u << count) - 1);
 }
 
-// out(0:rows, 0:cols) (+)= lhs_tile * rhs_tile over `depth`. lhs: 32 contiguous rows per depth
-// step, `lhs_step` floats apart; masked loads, so a partial tile never reads past the rows.
-// rhs: element (k, j) at rhs[k + j * rhs_stride] when kRhsColumnsContiguous, else at
+// out(0:rows, 0:kCols) (+)= lhs_tile * rhs_tile over `depth`, for 16 * kVectors rows. lhs: the
+// rows of each 32-row half contiguous per depth step, `lhs_step` floats apart, the first half at
+// lhs_low, the second (kVectors 4) at lhs_high; masked loads, so a partial tile never reads past
+// the rows. rhs: element (k, j) at rhs[k + j * rhs_stride] when kRhsColumnsContiguous, else at
 // rhs[k * rhs_stride + j]. Broadcasting from the operand in place needs no packing of it.
-template <bool kRhsColumnsContiguous>
-void multiply_tile(Index depth, const float* lhs, Index lhs_step, const float* rhs,
-                   Index rhs_stride, float* out, Index out_stride, Index rows, Index cols,
+// Every output element is one FMA chain over k = 0, 1, ... from zero (plus the old value at the
+// end when accumulating), whichever tile, path or block of the product computes it.
+template <Index kCols, Index kVectors, bool kRhsColumnsContiguous>
+void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Index lhs_step,
+                   const float* rhs, Index rhs_stride, float* out, Index out_stride, Index rows,
                    bool accumulate) {
-  const __mmask16 low_rows = first_lanes(rows);
-  const __mmask16 high_rows = first_lanes(rows - 16);
-  __m512 low[kTileCols];
-  __m512 high[kTileCols];
+  __mmask16 lanes[kVectors];
+  for (Index v = 0; v < kVectors; ++v)
+    lanes[v] = first_lanes(rows - 16 * v);
+  __m512 acc[kVectors][kCols];
 #pragma GCC unroll 12
-  for (Index j = 0; j < kTileCols; ++j) {
-    low[j] = _mm512_setzero_ps();
-    high[j] = _mm512_setzero_ps();
-  }
-  // Columns past `cols` would read past the operand: point them at column 0 (results dropped).
-  const float* rhs_column[kTileCols];
-  for (Index j = 0; j < kTileCols; ++j) {
-    const Index column = j < cols ? j : 0;
-    rhs_column[j] = kRhsColumnsContiguous ? rhs + column * rhs_stride : rhs + column;
+  for (Index j = 0; j < kCols; ++j) {
+#pragma GCC unroll 4
+    for (Index v = 0; v < kVectors; ++v)
+      acc[v][j] = _mm512_setzero_ps();
   }
   for (Index k = 0; k < depth; ++k) {
-    const float* lhs_k = lhs + k * lhs_step;
-    const __m512 a_low = _mm512_maskz_loadu_ps(low_rows, lhs_k);
-    const __m512 a_high = _mm512_maskz_loadu_ps(high_rows, lhs_k + 16);
-    const Index rhs_offset = kRhsColumnsContiguous ? k : k * rhs_stride;
+    __m512 a[kVectors];
+    a[0] = _mm512_maskz_loadu_ps(lanes[0], lhs_low + k * lhs_step);
+    a[1] = _mm512_maskz_loadu_ps(lanes[1], lhs_low + k * lhs_step + 16);
+    if constexpr (kVectors == 4) {
+      a[2] = _mm512_maskz_loadu_ps(lanes[2], lhs_high + k * lhs_step);
+      a[3] = _mm512_maskz_loadu_ps(lanes[3], lhs_high + k * lhs_step + 16);
+    }
+    const float* rhs_k = kRhsColumnsContiguous ? rhs + k : rhs + k * rhs_stride;
 #pragma GCC unroll 12
-    for (Index j = 0; j < kTileCols; ++j) {
-      const __m512 b = _mm512_set1_ps(rhs_column[j][rhs_offset]);
-      low[j] = _mm512_fmadd_ps(a_low, b, low[j]);
-      high[j] = _mm512_fmadd_ps(a_high, b, high[j]);
+    for (Index j = 0; j < kCols; ++j) {
+      const __m512 b = _mm512_set1_ps(rhs_k[kRhsColumnsContiguous ? j * rhs_stride : j]);
+#pragma GCC unroll 4
+      for (Index v = 0; v < kVectors; ++v)
+        acc[v][j] = _mm512_fmadd_ps(a[v], b, acc[v][j]);
     }
   }
-  // A constant trip count, so the accumulators stay registers (a variable one spills them).
+  // Constant trip counts, so the accumulators stay registers (a variable one spills them).
 #pragma GCC unroll 12
-  for (Index j = 0; j < kTileCols; ++j) {
-    if (j >= cols)
-      break;
+  for (Index j = 0; j < kCols; ++j) {
     float* out_j = out + j * out_stride;
-    if (accumulate) {
-      low[j] = _mm512_add_ps(low[j], _mm512_maskz_loadu_ps(low_rows, out_j));
-      high[j] = _mm512_add_ps(high[j], _mm512_maskz_loadu_ps(high_rows, out_j + 16));
+#pragma GCC unroll 4
+    for (Index v = 0; v < kVectors; ++v) {
+      if (accumulate)
+        acc[v][j] = _mm512_add_ps(acc[v][j], _mm512_maskz_loadu_ps(lanes[v], out_j + 16 * v));
+      _mm512_mask_storeu_ps(out_j + 16 * v, lanes[v], acc[v][j]);
     }
-    _mm512_mask_storeu_ps(out_j, low_rows, low[j]);
-    _mm512_mask_storeu_ps(out_j + 16, high_rows, high[j]);
   }
 }
+
+// Tiles up to this many columns wide cover 64 rows (4 vectors): with 2 vectors, so few FMA
+// chains would wait on the FMA latency; wider tiles cover 32 rows (24 accumulators at 12).
+constexpr Index kTallTileMaxCols = 6;
+
+using Tile = void (*)(Index, const float*, const float*, Index, const float*, Index, float*, Index,
+                      Index, bool);
+
+// The tile for each width 1 to kTileCols.
+template <bool kRhsColumnsContiguous, std::size_t... kWidth>
+constexpr std::array<Tile, sizeof...(kWidth)> tiles_by_width(std::index_sequence<kWidth...>) {
+  return {&multiply_tile < static_cast<Index>(kWidth) + 1,
+          static_cast<Index>(kWidth) + 1 <= kTallTileMaxCols ? 4 : 2, kRhsColumnsContiguous > ...};
+}
+template <bool kRhsColumnsContiguous>
+constexpr auto kTiles =
+    tiles_by_width<kRhsColumnsContiguous>(std::make_index_sequence<kTileCols>{});
 
 // 16 x 16 block transpose: dst row c (dst + c * dst_stride) = src column c, where src row r is
 // src + r * src_stride. The unpack/shuffle network below leaves 128-bit lanes 1 and 2 swapped
@@ -162,26 +181,27 @@ void pack_lhs_tile(const Operand& lhs, Index first, Index rows, Index depth, flo
   }
 }
 
-// out (rows x cols, column-major, out_stride) (+)= lhs (rows x depth) * rhs (depth x cols).
-// rhs must have a unit stride on one axis (every product of the layers does).
-void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs, float* out,
-          Index out_stride, bool accumulate) {
+// Floats the packed copy of lhs takes: rows whose elements are not contiguous (w^T) are packed.
+Index packed_lhs_floats(Index rows, Index depth, const Operand& lhs) {
+  const Index row_tiles = (rows + kTileRows - 1) / kTileRows;
+  return lhs.row_stride == 1 ? 0 : row_tiles * kTileRows * depth;
+}
+
+// out (rows x cols, column-major, out_stride) (+)= lhs (rows x depth) * rhs (depth x cols), on
+// the tiles. rhs must have a unit stride on one axis (every product of the layers does). `pack`
+// holds packed_lhs_floats(rows, depth, lhs) floats.
+void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs,
+                float* out, Index out_stride, bool accumulate, float* pack) {
   const Index row_tiles = (rows + kTileRows - 1) / kTileRows;
   const float* lhs_base = lhs.data;
   Index lhs_step = lhs.col_stride;
   Index lhs_tile_stride = kTileRows;  // floats from one row tile to the next
   if (lhs.row_stride != 1) {
-    // Grows once (per thread, or per piece of a WorkerPool run) to the largest operand, then
-    // the hot path allocates nothing.
-    std::vector<float>& packed = piece_scratch();
-    const auto needed = static_cast<std::size_t>(row_tiles * kTileRows * depth);
-    if (packed.size() < needed)
-      packed.resize(needed);
     for (Index tile = 0; tile < row_tiles; ++tile) {
       pack_lhs_tile(lhs, tile * kTileRows, rows - tile * kTileRows, depth,
-                    packed.data() + tile * kTileRows * depth);
+                    pack + tile * kTileRows * depth);
     }
-    lhs_base = packed.data();
+    lhs_base = pack;
     lhs_step = kTileRows;
     lhs_tile_stride = kTileRows * depth;
   }
@@ -189,24 +209,117 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
   const Index rhs_stride = rhs_columns_contiguous ? rhs.col_stride : rhs.row_stride;
   // Column tiles outside: a 12-column slice of rhs stays in L1 while every row tile passes.
   for (Index col = 0; col < cols; col += kTileCols) {
+    const Index tile_cols = std::min(kTileCols, cols - col);
+    const Tile multiply_tile_here = rhs_columns_contiguous
+                                        ? kTiles<true>[static_cast<std::size_t>(tile_cols - 1)]
+                                        : kTiles<false>[static_cast<std::size_t>(tile_cols - 1)];
+    const Index tiles_per_step = tile_cols <= kTallTileMaxCols ? 2 : 1;
     const float* rhs_tile = rhs.data + col * (rhs_columns_contiguous ? rhs.col_stride : 1);
-    for (Index tile = 0; tile < row_tiles; ++tile) {
-      const float* lhs_tile = lhs_base + tile * lhs_tile_stride;
-      float* out_tile = out + col * out_stride + tile * kTileRows;
-      const Index tile_rows = rows - tile * kTileRows;
-      if (rhs_columns_contiguous) {
-        multiply_tile<true>(depth, lhs_tile, lhs_step, rhs_tile, rhs_stride, out_tile, out_stride,
-                            tile_rows, cols - col, accumulate);
-      } else {
-        multiply_tile<false>(depth, lhs_tile, lhs_step, rhs_tile, rhs_stride, out_tile, out_stride,
-                             tile_rows, cols - col, accumulate);
-      }
+    for (Index tile = 0; tile < row_tiles; tile += tiles_per_step) {
+      const float* lhs_low = lhs_base + tile * lhs_tile_stride;
+      // A tall tile's second half; its lanes are all masked off past the last row tile.
+      const float* lhs_high = tile + 1 < row_tiles ? lhs_low + lhs_tile_stride : lhs_low;
+      multiply_tile_here(depth, lhs_low, lhs_high, lhs_step, rhs_tile, rhs_stride,
+                         out + col * out_stride + tile * kTileRows, out_stride,
+                         rows - tile * kTileRows, accumulate);
     }
   }
 }
 
-bool worth_the_kernel(Index rows, Index cols, Index depth) {
-  return rows >= kMinRows && cols >= kMinCols && depth >= kMinDepth;
+// out(i, j) (+)= a_i . b_j for kRows rows i (each a_i `depth` contiguous floats, a_stride
+// apart) and `cols` columns j (b_j contiguous, b_stride apart): lanes run along the depth, then
+// a fixed reduction tree sums them, so each element is the same arithmetic in any block of
+// columns.
+template <Index kRows>
+void dot_products(Index cols, Index depth, const float* a, Index a_stride, const float* b,
+                  Index b_stride, float* out, Index out_stride, bool accumulate) {
+  const __mmask16 tail = first_lanes(depth % 16);
+  for (Index j = 0; j < cols; ++j) {
+    const float* b_j = b + j * b_stride;
+    __m512 acc[kRows];
+#pragma GCC unroll 8
+    for (Index i = 0; i < kRows; ++i)
+      acc[i] = _mm512_setzero_ps();
+    for (Index k = 0; k < depth; k += 16) {
+      const __mmask16 lanes = k + 16 <= depth ? __mmask16{0xFFFF} : tail;
+      const __m512 b_k = _mm512_maskz_loadu_ps(lanes, b_j + k);
+#pragma GCC unroll 8
+      for (Index i = 0; i < kRows; ++i)
+        acc[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(lanes, a + i * a_stride + k), b_k, acc[i]);
+    }
+    float* out_j = out + j * out_stride;
+#pragma GCC unroll 8
+    for (Index i = 0; i < kRows; ++i) {
+      const float value = _mm512_reduce_add_ps(acc[i]);
+      out_j[i] = accumulate ? value + out_j[i] : value;
+    }
+  }
+}
+
+using DotProducts = void (*)(Index, Index, const float*, Index, const float*, Index, float*, Index,
+                             bool);
+template <std::size_t... kRows>
+constexpr std::array<DotProducts, sizeof...(kRows)> dot_products_by_rows(
+    std::index_sequence<kRows...>) {
+  return {&dot_products<static_cast<Index>(kRows) + 1>...};
+}
+constexpr auto kDotProducts = dot_products_by_rows(std::make_index_sequence<kMinRows - 1>{});
+
+// The same product, any shape the kernel takes. With fewer than kMinRows rows (a head's one or
+// two outputs, a critic's input gradient for its few inputs) the tiles would waste most lanes:
+// - when the columns of B are contiguous (y = w x, y = w^T g), dot products along the depth;
+// - else (dW += g x^T: x's columns hold the output's columns) C^T = B^T A^T on the tiles, into
+//   scratch, written back transposed: fma(a, b, c) = fma(b, a, c), so every element is the same
+//   FMA chain as on the direct path, bit for bit.
+void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs, float* out,
+          Index out_stride, bool accumulate) {
+  // Grows once (per thread, or per piece of a WorkerPool run) to the largest product, then the
+  // hot path allocates nothing.
+  std::vector<float>& scratch = piece_scratch();
+  const auto reserve = [&](Index floats) {
+    if (scratch.size() < static_cast<std::size_t>(floats))
+      scratch.resize(static_cast<std::size_t>(floats));
+    return scratch.data();
+  };
+  if (rows >= kMinRows) {
+    float* const pack = reserve(packed_lhs_floats(rows, depth, lhs));
+    tiled_gemm(rows, cols, depth, lhs, rhs, out, out_stride, accumulate, pack);
+    return;
+  }
+  if (rhs.row_stride == 1) {
+    // Rows of A with a unit stride along the depth are read in place (w^T); w's rows are copied.
+    const float* a = lhs.data;
+    Index a_stride = lhs.row_stride;
+    if (lhs.col_stride != 1) {
+      float* const copy = reserve(rows * depth);
+      for (Index i = 0; i < rows; ++i)
+        for (Index k = 0; k < depth; ++k)
+          copy[i * depth + k] = lhs.data[i * lhs.row_stride + k * lhs.col_stride];
+      a = copy;
+      a_stride = depth;
+    }
+    kDotProducts[static_cast<std::size_t>(rows - 1)](cols, depth, a, a_stride, rhs.data,
+                                                     rhs.col_stride, out, out_stride, accumulate);
+    return;
+  }
+  const Operand lhs_t{rhs.data, rhs.col_stride, rhs.row_stride};  // B^T: unit row stride
+  const Operand rhs_t{lhs.data, lhs.col_stride, lhs.row_stride};  // A^T
+  float* const transposed = reserve(cols * rows);                 // C^T, cols x rows, column-major
+  tiled_gemm(cols, rows, depth, lhs_t, rhs_t, transposed, cols, false, nullptr);
+  for (Index j = 0; j < cols; ++j) {
+    float* out_j = out + j * out_stride;
+    for (Index i = 0; i < rows; ++i) {
+      const float value = transposed[j + i * cols];
+      out_j[i] = accumulate ? value + out_j[i] : value;
+    }
+  }
+}
+
+// A single row or column (acting on one observation, a scalar head's weights) is a matrix-vector
+// product: one FMA chain per output vector waits on the FMA latency, where Eigen's gemv splits
+// the depth (it ran 1.4-2.8x the tiles there, `bcpo bench gemm`).
+bool worth_the_kernel(Index rows, Index cols, Index /*depth*/) {
+  return std::min(rows, cols) >= 2 && std::max(rows, cols) >= kMinRows;
 }
 
 }  // namespace

@@ -77,9 +77,9 @@ void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<
     y.noalias() = w.transpose() * g;
 }
 
-// A product is split in two only when each half keeps at least this many rows or columns: the
-// kernel takes both halves if it takes the whole (it wants 8 or more, gemm.cpp), so the split
-// changes no result.
+// A product is split in two only when each half keeps at least this many rows or columns and the
+// kernel takes both halves: its blocks of columns, or of 8 or more rows, keep every bit
+// (fast_gemm::uses_kernel), so the split changes no result.
 constexpr Eigen::Index kSplitMin = 16;
 // Where to split n rows or columns: a multiple of 16 near the middle, so that both halves start
 // where the whole would have a vector boundary.
