@@ -3,6 +3,8 @@
 // depths that are not a multiple of the 16 x 16 transpose.
 #include <catch2/catch.hpp>
 
+#include <cstring>
+#include <limits>
 #include <vector>
 
 #include "bcpo/nn/gemm.hpp"
@@ -166,4 +168,33 @@ TEST_CASE("a few-row weight gradient equals those rows of a taller one", "[nn][g
       fast_gemm::add_multiply_transposed_rhs(g_tall.topRows(rows), x, sum_few);
       CHECK((sum_few.array() == sum_tall.topRows(rows).array()).all());
     }
+}
+
+// The fused forward pass must be the bits of the product followed by Eigen's bias and ReLU, the
+// two steps Linear took before: NaN and zeros of either sign pass through as Eigen passes them.
+TEST_CASE("the fused bias and ReLU give the bits of the separate steps", "[nn][gemm]") {
+  bcpo::Rng rng(13);
+  for (Eigen::Index rows : {1, 2, 7, 8, 33, 64})
+    for (Eigen::Index cols : {1, 2, 9, 100})
+      for (bool relu : {false, true}) {
+        INFO("rows " << rows << ", cols " << cols << ", relu " << relu);
+        const MatrixF w = random_matrix(rows, 17, rng);
+        MatrixF x = random_matrix(17, cols, rng);
+        MatrixF bias = random_matrix(rows, 1, rng);
+        x(0, 0) = std::numeric_limits<float>::quiet_NaN();  // a NaN column
+        bias(0, 0) = -0.0f;
+        if (cols > 1)
+          x.col(1).setZero();  // +0 products: -0 + (+0) and the bias alone
+        MatrixF expected(rows, cols), fused(rows, cols);
+        fast_gemm::multiply(w, x, expected);
+        expected.colwise() += bias.col(0);
+        if (relu)
+          expected = expected.array().max(0.0f).matrix();
+        fast_gemm::multiply_add_bias(w, x, bias, relu, fused);
+        CHECK(std::memcmp(fused.data(), expected.data(), sizeof(float) * expected.size()) == 0);
+      }
+  MatrixF y(4, 3);
+  CHECK_THROWS_WITH(fast_gemm::multiply_add_bias(MatrixF::Ones(4, 2), MatrixF::Ones(2, 3),
+                                                 MatrixF::Ones(3, 1), false, y),
+                    Catch::Contains("the bias of w x + b is 3x1, the product has 4 rows"));
 }

@@ -30,6 +30,23 @@ void check_shape(const FloatView& out, Index rows, Index cols, const char* produ
                 ", the product is " + std::to_string(rows) + "x" + std::to_string(cols));
   }
 }
+
+void check_bias(const ConstFloatView& bias, Index rows) {
+  if (bias.rows() != rows || bias.cols() != 1) {
+    throw Error("fast_gemm: the bias of w x + b is " + std::to_string(bias.rows()) + "x" +
+                std::to_string(bias.cols()) + ", the product has " + std::to_string(rows) +
+                " rows");
+  }
+}
+
+// The product, then the bias and ReLU as Linear applies them after Eigen's product.
+void eigen_multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x,
+                             const ConstFloatView& bias, bool relu, FloatView y) {
+  y.noalias() = w * x;
+  y.colwise() += bias.col(0);
+  if (relu)
+    y = y.array().max(0.0f).matrix();
+}
 }  // namespace
 
 #if defined(__AVX512F__)
@@ -44,6 +61,29 @@ constexpr Index kTileCols = 12;
 // A product with fewer output rows than this takes another path (gemm below) so that its many
 // columns fill the vector lanes; with both sides below it, Eigen's product is faster.
 constexpr Index kMinRows = 8;
+
+// What the kernel does with each finished element of row i: out = acc, or acc + out
+// (accumulate), or acc + bias[i], then max(0, .) when relu (a dense layer's forward pass, fused
+// so that the output is written once: the same float operations, in the same order, as Eigen's
+// y.colwise() += bias and y.max(0) after the product, so the same bits).
+struct Store {
+  bool accumulate = false;
+  const float* bias = nullptr;
+  bool relu = false;
+};
+
+// Eigen's max(x, 0) keeps x when it is NaN or a zero of either sign: so does this.
+float relu_like_eigen(float x) {
+  return x < 0.0f ? 0.0f : x;
+}
+float finish(const Store& store, float value, float old, Index row) {
+  if (store.accumulate)
+    return value + old;
+  if (store.bias == nullptr)
+    return value;
+  value = value + store.bias[row];
+  return store.relu ? relu_like_eigen(value) : value;
+}
 
 // A strided operand: element (i, k) at data[i * row_stride + k * col_stride].
 struct Operand {
@@ -63,12 +103,12 @@ __mmask16 first_lanes(Index count) {
 // lhs_low, the second (kVectors 4) at lhs_high; masked loads, so a partial tile never reads past
 // the rows. rhs: element (k, j) at rhs[k + j * rhs_stride] when kRhsColumnsContiguous, else at
 // rhs[k * rhs_stride + j]. Broadcasting from the operand in place needs no packing of it.
-// Every output element is one FMA chain over k = 0, 1, ... from zero (plus the old value at the
-// end when accumulating), whichever tile, path or block of the product computes it.
+// Every output element is one FMA chain over k = 0, 1, ... from zero (then `store`'s step),
+// whichever tile, path or block of the product computes it. store.bias starts at the tile's row.
 template <Index kCols, Index kVectors, bool kRhsColumnsContiguous>
 void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Index lhs_step,
                    const float* rhs, Index rhs_stride, float* out, Index out_stride, Index rows,
-                   bool accumulate) {
+                   const Store& store) {
   __mmask16 lanes[kVectors];
   for (Index v = 0; v < kVectors; ++v)
     lanes[v] = first_lanes(rows - 16 * v);
@@ -96,14 +136,25 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
         acc[v][j] = _mm512_fmadd_ps(a[v], b, acc[v][j]);
     }
   }
+  __m512 bias[kVectors];
+  if (store.bias != nullptr) {
+    for (Index v = 0; v < kVectors; ++v)
+      bias[v] = _mm512_maskz_loadu_ps(lanes[v], store.bias + 16 * v);
+  }
+  const __m512 zero = _mm512_setzero_ps();
   // Constant trip counts, so the accumulators stay registers (a variable one spills them).
 #pragma GCC unroll 12
   for (Index j = 0; j < kCols; ++j) {
     float* out_j = out + j * out_stride;
 #pragma GCC unroll 4
     for (Index v = 0; v < kVectors; ++v) {
-      if (accumulate)
+      if (store.accumulate) {
         acc[v][j] = _mm512_add_ps(acc[v][j], _mm512_maskz_loadu_ps(lanes[v], out_j + 16 * v));
+      } else if (store.bias != nullptr) {
+        acc[v][j] = _mm512_add_ps(acc[v][j], bias[v]);
+        if (store.relu)
+          acc[v][j] = _mm512_max_ps(zero, acc[v][j]);  // Eigen's operand order: x if NaN or 0
+      }
       _mm512_mask_storeu_ps(out_j + 16 * v, lanes[v], acc[v][j]);
     }
   }
@@ -114,7 +165,7 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
 constexpr Index kTallTileMaxCols = 6;
 
 using Tile = void (*)(Index, const float*, const float*, Index, const float*, Index, float*, Index,
-                      Index, bool);
+                      Index, const Store&);
 
 // The tile for each width 1 to kTileCols.
 template <bool kRhsColumnsContiguous, std::size_t... kWidth>
@@ -191,7 +242,7 @@ Index packed_lhs_floats(Index rows, Index depth, const Operand& lhs) {
 // the tiles. rhs must have a unit stride on one axis (every product of the layers does). `pack`
 // holds packed_lhs_floats(rows, depth, lhs) floats.
 void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs,
-                float* out, Index out_stride, bool accumulate, float* pack) {
+                float* out, Index out_stride, const Store& store, float* pack) {
   const Index row_tiles = (rows + kTileRows - 1) / kTileRows;
   const float* lhs_base = lhs.data;
   Index lhs_step = lhs.col_stride;
@@ -219,9 +270,12 @@ void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const O
       const float* lhs_low = lhs_base + tile * lhs_tile_stride;
       // A tall tile's second half; its lanes are all masked off past the last row tile.
       const float* lhs_high = tile + 1 < row_tiles ? lhs_low + lhs_tile_stride : lhs_low;
+      Store tile_store = store;
+      if (store.bias != nullptr)
+        tile_store.bias = store.bias + tile * kTileRows;
       multiply_tile_here(depth, lhs_low, lhs_high, lhs_step, rhs_tile, rhs_stride,
                          out + col * out_stride + tile * kTileRows, out_stride,
-                         rows - tile * kTileRows, accumulate);
+                         rows - tile * kTileRows, tile_store);
     }
   }
 }
@@ -232,7 +286,7 @@ void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const O
 // columns.
 template <Index kRows>
 void dot_products(Index cols, Index depth, const float* a, Index a_stride, const float* b,
-                  Index b_stride, float* out, Index out_stride, bool accumulate) {
+                  Index b_stride, float* out, Index out_stride, const Store& store) {
   const __mmask16 tail = first_lanes(depth % 16);
   for (Index j = 0; j < cols; ++j) {
     const float* b_j = b + j * b_stride;
@@ -250,14 +304,13 @@ void dot_products(Index cols, Index depth, const float* a, Index a_stride, const
     float* out_j = out + j * out_stride;
 #pragma GCC unroll 8
     for (Index i = 0; i < kRows; ++i) {
-      const float value = _mm512_reduce_add_ps(acc[i]);
-      out_j[i] = accumulate ? value + out_j[i] : value;
+      out_j[i] = finish(store, _mm512_reduce_add_ps(acc[i]), out_j[i], i);
     }
   }
 }
 
 using DotProducts = void (*)(Index, Index, const float*, Index, const float*, Index, float*, Index,
-                             bool);
+                             const Store&);
 template <std::size_t... kRows>
 constexpr std::array<DotProducts, sizeof...(kRows)> dot_products_by_rows(
     std::index_sequence<kRows...>) {
@@ -272,7 +325,7 @@ constexpr auto kDotProducts = dot_products_by_rows(std::make_index_sequence<kMin
 //   scratch, written back transposed: fma(a, b, c) = fma(b, a, c), so every element is the same
 //   FMA chain as on the direct path, bit for bit.
 void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs, float* out,
-          Index out_stride, bool accumulate) {
+          Index out_stride, const Store& store) {
   // Grows once (per thread, or per piece of a WorkerPool run) to the largest product, then the
   // hot path allocates nothing.
   std::vector<float>& scratch = piece_scratch();
@@ -283,7 +336,7 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
   };
   if (rows >= kMinRows) {
     float* const pack = reserve(packed_lhs_floats(rows, depth, lhs));
-    tiled_gemm(rows, cols, depth, lhs, rhs, out, out_stride, accumulate, pack);
+    tiled_gemm(rows, cols, depth, lhs, rhs, out, out_stride, store, pack);
     return;
   }
   if (rhs.row_stride == 1) {
@@ -299,19 +352,17 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
       a_stride = depth;
     }
     kDotProducts[static_cast<std::size_t>(rows - 1)](cols, depth, a, a_stride, rhs.data,
-                                                     rhs.col_stride, out, out_stride, accumulate);
+                                                     rhs.col_stride, out, out_stride, store);
     return;
   }
   const Operand lhs_t{rhs.data, rhs.col_stride, rhs.row_stride};  // B^T: unit row stride
   const Operand rhs_t{lhs.data, lhs.col_stride, lhs.row_stride};  // A^T
   float* const transposed = reserve(cols * rows);                 // C^T, cols x rows, column-major
-  tiled_gemm(cols, rows, depth, lhs_t, rhs_t, transposed, cols, false, nullptr);
+  tiled_gemm(cols, rows, depth, lhs_t, rhs_t, transposed, cols, Store{}, nullptr);
   for (Index j = 0; j < cols; ++j) {
     float* out_j = out + j * out_stride;
-    for (Index i = 0; i < rows; ++i) {
-      const float value = transposed[j + i * cols];
-      out_j[i] = accumulate ? value + out_j[i] : value;
-    }
+    for (Index i = 0; i < rows; ++i)
+      out_j[i] = finish(store, transposed[j + i * cols], out_j[i], i);
   }
 }
 
@@ -339,7 +390,19 @@ void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y) {
     return;
   }
   gemm(w.rows(), x.cols(), w.cols(), {w.data(), 1, w.outerStride()}, {x.data(), 1, x.outerStride()},
-       y.data(), y.outerStride(), false);
+       y.data(), y.outerStride(), Store{});
+}
+
+void multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x, const ConstFloatView& bias,
+                       bool relu, FloatView y) {
+  check_shape(y, w.rows(), x.cols(), "w x");
+  check_bias(bias, w.rows());
+  if (!worth_the_kernel(w.rows(), x.cols(), w.cols())) {
+    eigen_multiply_add_bias(w, x, bias, relu, y);
+    return;
+  }
+  gemm(w.rows(), x.cols(), w.cols(), {w.data(), 1, w.outerStride()}, {x.data(), 1, x.outerStride()},
+       y.data(), y.outerStride(), Store{.bias = bias.data(), .relu = relu});
 }
 
 void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& x, FloatView sum) {
@@ -350,7 +413,7 @@ void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& 
   }
   // x^T(k, j) = x(j, k)
   gemm(g.rows(), x.rows(), g.cols(), {g.data(), 1, g.outerStride()}, {x.data(), x.outerStride(), 1},
-       sum.data(), sum.outerStride(), true);
+       sum.data(), sum.outerStride(), Store{.accumulate = true});
 }
 
 void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, FloatView y) {
@@ -361,7 +424,7 @@ void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, F
   }
   // w^T(i, k) = w(k, i)
   gemm(w.cols(), g.cols(), w.rows(), {w.data(), w.outerStride(), 1}, {g.data(), 1, g.outerStride()},
-       y.data(), y.outerStride(), false);
+       y.data(), y.outerStride(), Store{});
 }
 
 #else  // no AVX-512: Eigen throughout
@@ -377,6 +440,13 @@ bool uses_kernel(Index, Index, Index) {
 void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y) {
   check_shape(y, w.rows(), x.cols(), "w x");
   y.noalias() = w * x;
+}
+
+void multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x, const ConstFloatView& bias,
+                       bool relu, FloatView y) {
+  check_shape(y, w.rows(), x.cols(), "w x");
+  check_bias(bias, w.rows());
+  eigen_multiply_add_bias(w, x, bias, relu, y);
 }
 
 void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& x, FloatView sum) {

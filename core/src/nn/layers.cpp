@@ -77,6 +77,20 @@ void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<
     y.noalias() = w.transpose() * g;
 }
 
+// y = act(w x + b) where the kernel applies the bias and activation as it stores (float; the
+// identity or ReLU): true when done, false when the caller must (double, tanh, GeLU).
+template <typename T, typename Out>
+bool multiply_add_bias_fused(Activation kind, const ConstMatrixView<T>& w,
+                             const ConstMatrixView<T>& x, const Matrix<T>& bias, Out&& y) {
+  if constexpr (std::is_same_v<T, float>) {
+    if (kind == Activation::identity || kind == Activation::relu) {
+      fast_gemm::multiply_add_bias(w, x, bias, kind == Activation::relu, y);
+      return true;
+    }
+  }
+  return false;
+}
+
 // A product is split in two only when each half keeps at least this many rows or columns and the
 // kernel takes both halves: its blocks of columns, or of 8 or more rows, keep every bit
 // (fast_gemm::uses_kernel), so the split changes no result.
@@ -170,6 +184,8 @@ template <typename T>
 void Linear<T>::forward_columns(const Matrix<T>& x, Eigen::Index begin, Eigen::Index end) {
   const Eigen::Index n = end - begin;
   auto out = output_.middleCols(begin, n);
+  if (multiply_add_bias_fused<T>(fused_, weight_.value, x.middleCols(begin, n), bias_.value, out))
+    return;
   multiply<T>(weight_.value, x.middleCols(begin, n), out);
   if (fused_ == Activation::gelu) {
     auto pre = pre_activation_.middleCols(begin, n);
@@ -286,6 +302,9 @@ void Linear<T>::infer(const Matrix<T>& x, Matrix<T>& y) const {
   const Eigen::Index batch = x.cols();
   y.resize(out_dim(), batch);
   const auto columns = [&](Eigen::Index begin, Eigen::Index end) {
+    if (multiply_add_bias_fused<T>(fused_, weight_.value, x.middleCols(begin, end - begin),
+                                   bias_.value, y.middleCols(begin, end - begin)))
+      return;
     multiply<T>(weight_.value, x.middleCols(begin, end - begin), y.middleCols(begin, end - begin));
     for (Eigen::Index b = begin; b < end; ++b) {
       auto column = y.col(b).array();

@@ -23,6 +23,11 @@ using FloatView = Eigen::Ref<FloatMatrix>;
 // The output has the product's shape already (bcpo::Error otherwise) and aliases no input.
 // y = w x
 BCPO_API void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y);
+// y = w x + bias (a column, one entry per row), then max(0, y) when `relu`: a dense layer's
+// forward pass, the bias and ReLU applied as the kernel stores each tile instead of in two more
+// passes over y. The same bits as multiply() followed by y.colwise() += bias and y.max(0).
+BCPO_API void multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x,
+                                const ConstFloatView& bias, bool relu, FloatView y);
 // sum += g x^T
 BCPO_API void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& x,
                                           FloatView sum);
