@@ -1,9 +1,16 @@
+// GCC 12 warns inside its own AVX-512 intrinsics (their "undefined" pass-through operand; GCC bug
+// 105593, fixed in 13) where Eigen's vectorized exp and log1p inline them, in double. Before any
+// include: the pragma covers only the lines after it.
+#if defined(__AVX512F__) && defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
 #include "bcpo/nn/distributions.hpp"
 
 #include <numbers>
 #include <string>
 
 #include "bcpo/error.hpp"
+
 
 namespace bcpo::nn {
 
@@ -206,20 +213,21 @@ void TanhGaussian<T>::forward(const Matrix<T>& mean, const Matrix<T>& log_std, c
   std_.array() = log_std.array().exp();
   u_.array() = mean.array() + std_.array() * eps_.array();
   action_.array() = u_.array().tanh();
+  // Whole-matrix expressions, so that a one-dimensional action (d = 1) is still a vector over the
+  // batch for Eigen; `action` holds each term's elements until it takes the sample.
   action.resize(d, n);
-  action = action_;
   log_prob.resize(n);
   const T constant = static_cast<T>(d) * kHalfLog2Pi<T>;
-  for (Eigen::Index b = 0; b < n; ++b) {
-    const auto u = u_.col(b).array();
-    // log N(u | mean, std) with (u - mean) / std = eps exactly.
-    const T log_normal = -(T(0.5) * eps_.col(b).array().square() + log_std.col(b).array()).sum();
-    // sum log(1 - tanh(u)^2) = sum 2 (log 2 - u - softplus(-2u)),
-    // softplus(x) = log1p(exp(-|x|)) + max(x, 0).
-    const auto softplus_m2u = (T(-2) * u.abs()).exp().log1p() + (T(-2) * u).max(T(0));
-    const T log_det = T(2) * (kLog2<T> - u - softplus_m2u).sum();
-    log_prob(b) = log_normal - constant - log_det;
-  }
+  // log N(u | mean, std) with (u - mean) / std = eps exactly: -sum (0.5 eps^2 + log_std).
+  action.array() = T(0.5) * eps_.array().square() + log_std.array();
+  log_prob.transpose() = action.colwise().sum();
+  log_prob.array() = -log_prob.array() - constant;
+  // sum log(1 - tanh(u)^2) = sum 2 (log 2 - u - softplus(-2u)),
+  // softplus(x) = log1p(exp(-|x|)) + max(x, 0).
+  action.array() = kLog2<T> - u_.array() -
+                   ((T(-2) * u_.array().abs()).exp().log1p() + (T(-2) * u_.array()).max(T(0)));
+  log_prob.array() -= T(2) * action.colwise().sum().transpose().array();
+  action = action_;
 }
 
 // dL/du = grad_action (1 - tanh(u)^2) + grad_log_prob * d(-log(1 - tanh(u)^2))/du, the latter
@@ -235,14 +243,13 @@ void TanhGaussian<T>::backward(const Matrix<T>& grad_action, const Vector<T>& gr
   const Eigen::Index d = u_.rows(), n = u_.cols();
   grad_mean.resize(d, n);
   grad_log_std.resize(d, n);
-  for (Eigen::Index b = 0; b < n; ++b) {
-    const T glp = grad_log_prob(b);
-    auto g_u = grad_mean.col(b).array();  // dL/du, which is also dL/dmean
-    g_u = (T(-2) * u_.col(b).array().abs()).exp();
-    g_u = grad_action.col(b).array() * (T(4) * g_u / (T(1) + g_u).square()) +
-          (T(2) * glp) * action_.col(b).array();
-    grad_log_std.col(b).array() = g_u * std_.col(b).array() * eps_.col(b).array() - glp;
-  }
+  // Whole-matrix expressions (see forward); grad_mean holds t, then dL/du = dL/dmean.
+  const auto glp = grad_log_prob.transpose().array();
+  grad_mean.array() = (T(-2) * u_.array().abs()).exp();
+  grad_mean.array() =
+      grad_action.array() * (T(4) * grad_mean.array() / (T(1) + grad_mean.array()).square()) +
+      action_.array().rowwise() * (T(2) * glp);
+  grad_log_std.array() = (grad_mean.array() * std_.array() * eps_.array()).rowwise() - glp;
 }
 
 // Explicit instantiations: float for training, double for the reference checks.

@@ -59,7 +59,7 @@ void kl_gaussians_backward(const Matrix<T>& mean_p, const Matrix<T>& log_std_p,
 template <typename T>
 class TanhGaussian {
  public:
-  // mean, log_std, eps: d x B. Writes action (d x B) and log_prob (B).
+  // mean, log_std, eps: d x B. Writes action (d x B, none of the inputs) and log_prob (B).
   void forward(const Matrix<T>& mean, const Matrix<T>& log_std, const Matrix<T>& eps,
                Matrix<T>& action, Vector<T>& log_prob);
   // Given dL/d(action) (d x B) and dL/d(log_prob) (B), writes dL/d(mean) and dL/d(log_std)
