@@ -10,6 +10,7 @@ add_library(bcpo_core SHARED
   src/io.cpp
   src/nn/distributions.cpp
   src/nn/gemm.cpp
+  src/nn/tensor.cpp
   src/nn/layers.cpp
   src/nn/mlp.cpp
   src/nn/optim.cpp

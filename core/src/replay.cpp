@@ -115,8 +115,7 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   out.episode_ids.resize(batch_size);
   out.steps.resize(batch_size);
   const std::int64_t oldest = firsts_.front();
-  // Columns of a few floats, copied by Eigen inline (std::copy_n called memmove per column, 2.4%
-  // of a small Pendulum run).
+  // Columns of a few floats: std::copy_n called memmove for each (2.4% of a small Pendulum run).
   const auto copy_column = [](const Eigen::MatrixXf& from, Eigen::Index t, Eigen::MatrixXf& to,
                               int i) { to.col(i) = from.col(t); };
   for (int i = 0; i < batch_size; ++i) {

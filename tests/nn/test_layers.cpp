@@ -269,3 +269,23 @@ TEST_CASE("backward through a subset of columns equals the full backward there")
     }
   }
 }
+
+TEST_CASE("copy_rows_into writes exactly its rows, on either side of the vector width", "[nn]") {
+  bcpo::Rng rng(3);
+  for (Eigen::Index rows : {0, 1, 3, 15, 16, 17, 40})
+    for (Eigen::Index first : {0, 2}) {
+      INFO("rows " << rows << ", first row " << first);
+      Eigen::MatrixXf src(rows + 1, 9);
+      for (Eigen::Index i = 0; i < src.size(); ++i)
+        src.data()[i] = static_cast<float>(rng.normal());
+      Eigen::MatrixXf dst = Eigen::MatrixXf::Constant(first + rows + 3, 9, 7.0f);
+      Eigen::MatrixXf expected = dst;
+      expected.middleRows(first, rows) = src.topRows(rows);
+      bcpo::nn::copy_rows_into(src.topRows(rows), dst, first);  // a block: outer stride rows + 1
+      CHECK((dst.array() == expected.array()).all());
+    }
+  Eigen::MatrixXf dst(4, 3);
+  CHECK_THROWS_WITH(bcpo::nn::copy_rows_into(Eigen::MatrixXf::Ones(3, 3), dst, 2),
+                    Catch::Contains("a 3x3 block does not fit rows 2.. of a 4x3 matrix"));
+  CHECK_THROWS(bcpo::nn::copy_rows_into(Eigen::MatrixXf::Ones(2, 2), dst, 0));
+}

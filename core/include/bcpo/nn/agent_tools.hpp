@@ -52,9 +52,9 @@ class ActionScaler {
 template <typename A, typename B>
 void stack_rows(const A& top, const B& bottom, Matrix<float>& out) {
   out.resize(top.rows() + bottom.rows(), top.cols());
-  out.topRows(top.rows()) = top;
+  copy_rows_into(top, out, 0);
   if (bottom.rows() > 0)
-    out.bottomRows(bottom.rows()) = bottom;
+    copy_rows_into(bottom, out, top.rows());
 }
 
 // Checks every named group before loading any, so a mismatch changes nothing.

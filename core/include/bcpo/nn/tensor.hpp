@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include "bcpo/export.hpp"
+
 namespace bcpo::nn {
 
 template <typename T>
@@ -33,6 +35,12 @@ using ParameterList = std::vector<Parameter<T>*>;
 // Read-only access, e.g. from a const save().
 template <typename T>
 using ConstParameterList = std::vector<const Parameter<T>*>;
+
+// dst's rows [first_row, first_row + src.rows()) = src (the same number of columns), for the
+// few-row blocks agents stack into network inputs ([s; z], [s; a]): a masked vector copy per
+// column where the build has AVX-512. Throws bcpo::Error when the block does not fit.
+BCPO_API void copy_rows_into(const Eigen::Ref<const Matrix<float>>& src, Matrix<float>& dst,
+                             Eigen::Index first_row);
 
 template <typename T>
 void zero_grad(const ParameterList<T>& params) {
