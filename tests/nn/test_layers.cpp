@@ -2,8 +2,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <vector>
 
+#include "bcpo/nn/gemm.hpp"
 #include "bcpo/nn/layers.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "gradcheck.hpp"
@@ -288,4 +291,52 @@ TEST_CASE("copy_rows_into writes exactly its rows, on either side of the vector 
   CHECK_THROWS_WITH(bcpo::nn::copy_rows_into(Eigen::MatrixXf::Ones(3, 3), dst, 2),
                     Catch::Contains("a 3x3 block does not fit rows 2.. of a 4x3 matrix"));
   CHECK_THROWS(bcpo::nn::copy_rows_into(Eigen::MatrixXf::Ones(2, 2), dst, 0));
+}
+
+// The ReLU layer's backward pass in float has its own vector loop: it must give the bits of
+// Eigen's select() (y > 0 ? grad : +0; a NaN or infinite gradient where the unit is off is
+// dropped, not multiplied by zero), whole and by columns, with a batch that leaves a tail.
+TEST_CASE("a float ReLU layer's backward pass matches select() bit for bit", "[nn]") {
+  bcpo::Rng rng(21);
+  bcpo::nn::Linear<float> layer(5, 7, rng, "relu", bcpo::nn::Activation::relu);
+  Eigen::MatrixXf x(5, 13);
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    x.data()[i] = static_cast<float>(rng.normal());
+  const Eigen::MatrixXf y = layer.forward(x);
+  REQUIRE((y.array() == 0.0f).any());
+  REQUIRE((y.array() > 0.0f).any());
+  Eigen::MatrixXf grad(7, 13);
+  for (Eigen::Index i = 0; i < grad.size(); ++i)
+    grad.data()[i] = static_cast<float>(rng.normal());
+  for (Eigen::Index i = 0; i < grad.size(); ++i) {
+    if (y.data()[i] <= 0.0f) {
+      grad.data()[i] = std::numeric_limits<float>::quiet_NaN();  // must not reach anything
+      break;
+    }
+  }
+  const Eigen::MatrixXf masked = (y.array() > 0.0f).select(grad, 0.0f);
+  Eigen::MatrixXf expected_input(5, 13);
+  bcpo::nn::fast_gemm::multiply_transposed_lhs(layer.weight().value, masked, expected_input);
+  Eigen::MatrixXf expected_weight = Eigen::MatrixXf::Zero(7, 5);
+  bcpo::nn::fast_gemm::add_multiply_transposed_rhs(masked, x, expected_weight);
+
+  layer.weight().grad.setZero();
+  layer.bias().grad.setZero();
+  const Eigen::MatrixXf input_grad = layer.backward(grad, {});
+  CHECK(std::memcmp(input_grad.data(), expected_input.data(), sizeof(float) * 65) == 0);
+  CHECK(std::memcmp(layer.weight().grad.data(), expected_weight.data(), sizeof(float) * 35) == 0);
+  const Eigen::VectorXf expected_bias = masked.rowwise().sum();
+  CHECK(std::memcmp(layer.bias().grad.data(), expected_bias.data(), sizeof(float) * 7) == 0);
+
+  const std::vector<Eigen::Index> columns{12, 0, 5};
+  Eigen::MatrixXf column_grads(7, 3), column_masked(7, 3);
+  for (int c = 0; c < 3; ++c) {
+    column_grads.col(c) = grad.col(columns[c]);
+    column_masked.col(c) = masked.col(columns[c]);
+  }
+  const Eigen::MatrixXf by_columns = layer.backward_columns(column_grads, columns);
+  Eigen::MatrixXf expected_columns(5, 3);
+  bcpo::nn::fast_gemm::multiply_transposed_lhs(layer.weight().value, column_masked,
+                                               expected_columns);
+  CHECK(std::memcmp(by_columns.data(), expected_columns.data(), sizeof(float) * 15) == 0);
 }

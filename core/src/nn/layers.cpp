@@ -11,6 +11,10 @@
 #include "bcpo/nn/gemm.hpp"
 #include "bcpo/parallel.hpp"
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 namespace bcpo::nn {
 
 const char* to_string(Activation a) {
@@ -139,6 +143,35 @@ void apply_activation(Activation kind, const In& x, Out&& y) {
   }
 }
 
+// dst[i] = y[i] > 0 ? grad[i] : +0 over n floats: Eigen 3.4's select() has no vector path, and
+// GCC vectorized its scalar loop at 256 bits (most of Linear::backward's own time in a small
+// run). The same comparison (false for NaN) and the same +0, so the same bits.
+void relu_backward(const float* y, const float* grad, float* dst, Eigen::Index n) {
+#if defined(__AVX512F__)
+  const __m512 zero = _mm512_setzero_ps();
+  for (Eigen::Index i = 0; i < n; i += 16) {
+    const __mmask16 lanes =
+        n - i >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1u << (n - i)) - 1);
+    const __mmask16 on =
+        _mm512_mask_cmp_ps_mask(lanes, _mm512_maskz_loadu_ps(lanes, y + i), zero, _CMP_GT_OQ);
+    _mm512_mask_storeu_ps(dst + i, lanes, _mm512_maskz_loadu_ps(on, grad + i));
+  }
+#else
+  for (Eigen::Index i = 0; i < n; ++i)
+    dst[i] = y[i] > 0.0f ? grad[i] : 0.0f;
+#endif
+}
+
+// Whether three same-shaped array expressions are each one contiguous run of floats.
+template <typename A, typename B, typename C>
+bool contiguous_alike(const A& a, const B& b, const C& c) {
+  const auto dense = [](const auto& e) {
+    return e.innerStride() == 1 && (e.cols() == 1 || e.outerStride() == e.rows());
+  };
+  return a.rows() == c.rows() && a.cols() == c.cols() && b.rows() == c.rows() &&
+         b.cols() == c.cols() && dense(a) && dense(b) && dense(c);
+}
+
 // dst = grad * act'(.), from the activation's output y (relu, tanh) or its input x (gelu).
 template <typename T, typename Y, typename X, typename G, typename Dst>
 void activation_backward(Activation kind, const Y& y, const X& x, const G& grad, Dst&& dst) {
@@ -147,6 +180,12 @@ void activation_backward(Activation kind, const Y& y, const X& x, const G& grad,
       dst = grad;
       break;
     case Activation::relu:
+      if constexpr (std::is_same_v<T, float>) {
+        if (contiguous_alike(y, grad, dst)) {
+          relu_backward(y.data(), grad.data(), dst.data(), dst.size());
+          break;
+        }
+      }
       dst = (y > T(0)).select(grad, T(0));
       break;
     case Activation::tanh:
