@@ -11,7 +11,6 @@
 
 #include "bcpo/error.hpp"
 
-
 namespace bcpo::nn {
 
 namespace {
