@@ -18,6 +18,8 @@ void copy_rows_into(const Eigen::Ref<const Matrix<float>>& src, Matrix<float>& d
                 " block does not fit rows " + std::to_string(first_row) + ".. of a " +
                 std::to_string(dst.rows()) + "x" + std::to_string(dst.cols()) + " matrix");
   }
+  if (rows == 0 || cols == 0)
+    return;  // an empty block may have no storage to point into
   const float* from = src.data();
   float* to = dst.data() + first_row;
 #if defined(__AVX512F__)
