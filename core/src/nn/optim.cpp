@@ -73,24 +73,13 @@ void Adam<T>::update(std::size_t begin, std::size_t end, T step_size, T inv_sqrt
   const T b1 = static_cast<T>(options_.beta1);
   const T b2 = static_cast<T>(options_.beta2);
   const T eps = static_cast<T>(options_.eps);
-  // The three statements run chunk by chunk, so that a large parameter (an encoder's 512 x 512
-  // weights: 4 MB of gradient, moments and values) passes through memory once instead of three
-  // times. Chunks are whole vectors from aligned starts: each element sees the same operations
-  // as over the whole array.
-  constexpr Eigen::Index kChunk = 1024;
-  using Chunk = Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>, Eigen::Aligned64>;
   for (std::size_t i = begin; i < end; ++i) {
-    const Eigen::Index size = params_[i]->grad.size();
-    for (Eigen::Index start = 0; start < size; start += kChunk) {
-      const Eigen::Index count = std::min(kChunk, size - start);
-      const Chunk g(params_[i]->grad.data() + start, count);
-      Chunk m(m_[i].data() + start, count);
-      Chunk v(v_[i].data() + start, count);
-      Chunk value(params_[i]->value.data() + start, count);
-      m = b1 * m + (T(1) - b1) * g;
-      v = b2 * v + (T(1) - b2) * g.square();
-      value -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
-    }
+    auto g = params_[i]->grad.array();
+    auto m = m_[i].array();
+    auto v = v_[i].array();
+    m = b1 * m + (T(1) - b1) * g;
+    v = b2 * v + (T(1) - b2) * g.square();
+    params_[i]->value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
   }
 }
 
