@@ -115,19 +115,18 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   out.episode_ids.resize(batch_size);
   out.steps.resize(batch_size);
   const std::int64_t oldest = firsts_.front();
-  // Columns of a few floats: std::copy_n called memmove for each (2.4% of a small Pendulum run).
-  const auto copy_column = [](const Eigen::MatrixXf& from, Eigen::Index t, Eigen::MatrixXf& to,
-                              int i) { to.col(i) = from.col(t); };
   for (int i = 0; i < batch_size; ++i) {
     const std::int64_t index = oldest + static_cast<std::int64_t>(rng.below(stored_));
     // The last episode starting at or before `index`.
     const auto after = std::upper_bound(firsts_.begin(), firsts_.end(), index);
     const Episode& e = episodes_[static_cast<std::size_t>(after - firsts_.begin() - 1)];
     const auto t = static_cast<Eigen::Index>(index - e.first);
-    copy_column(e.observations, t, b.observations, i);
-    copy_column(e.actions, t, b.actions, i);
+    // Eigen's column copies, inline (std::copy_n called memmove for each; the sampling took as
+    // long either way in a profile of a small Pendulum run: 3.3% against 3.7% of the run).
+    b.observations.col(i) = e.observations.col(t);
+    b.actions.col(i) = e.actions.col(t);
     b.rewards[i] = e.rewards[t];
-    copy_column(e.next_observations, t, b.next_observations, i);
+    b.next_observations.col(i) = e.next_observations.col(t);
     b.terminated[i] = e.terminated[t];
     out.episode_ids[i] = e.id;
     out.steps[i] = static_cast<int>(t);

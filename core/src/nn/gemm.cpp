@@ -8,9 +8,9 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/parallel.hpp"
+#include "simd.hpp"
 
 #if defined(__AVX512F__)
-#include <immintrin.h>
 // GCC 12 warns inside its own AVX-512 shuffle intrinsics (their "undefined" pass-through
 // operand; GCC bug 105593, fixed in 13). Nothing in this file reads an uninitialised value.
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
@@ -92,11 +92,7 @@ struct Operand {
   Index col_stride;
 };
 
-__mmask16 first_lanes(Index count) {
-  if (count >= 16)
-    return 0xFFFF;
-  return count <= 0 ? 0 : static_cast<__mmask16>((1u << count) - 1);
-}
+using simd::first_lanes;
 
 // out(0:rows, 0:kCols) (+)= lhs_tile * rhs_tile over `depth`, for 16 * kVectors rows. lhs: the
 // rows of each 32-row half contiguous per depth step, `lhs_step` floats apart, the first half at

@@ -11,9 +11,7 @@
 #include "bcpo/nn/gemm.hpp"
 #include "bcpo/parallel.hpp"
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
+#include "simd.hpp"
 
 namespace bcpo::nn {
 
@@ -150,8 +148,7 @@ void relu_backward(const float* y, const float* grad, float* dst, Eigen::Index n
 #if defined(__AVX512F__)
   const __m512 zero = _mm512_setzero_ps();
   for (Eigen::Index i = 0; i < n; i += 16) {
-    const __mmask16 lanes =
-        n - i >= 16 ? __mmask16{0xFFFF} : static_cast<__mmask16>((1u << (n - i)) - 1);
+    const __mmask16 lanes = simd::first_lanes(n - i);
     const __mmask16 on =
         _mm512_mask_cmp_ps_mask(lanes, _mm512_maskz_loadu_ps(lanes, y + i), zero, _CMP_GT_OQ);
     _mm512_mask_storeu_ps(dst + i, lanes, _mm512_maskz_loadu_ps(on, grad + i));

@@ -4,9 +4,7 @@
 
 #include "bcpo/error.hpp"
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
+#include "simd.hpp"
 
 namespace bcpo::nn {
 
@@ -25,7 +23,7 @@ void copy_rows_into(const Eigen::Ref<const Matrix<float>>& src, Matrix<float>& d
 #if defined(__AVX512F__)
   if (rows <= 16) {
     // One masked load and store per column: Eigen's block copy runs a scalar loop of `rows`.
-    const auto lanes = static_cast<__mmask16>((1u << rows) - 1);
+    const __mmask16 lanes = simd::first_lanes(rows);
     for (Eigen::Index j = 0; j < cols; ++j) {
       _mm512_mask_storeu_ps(to + j * dst.rows(), lanes,
                             _mm512_maskz_loadu_ps(lanes, from + j * src.outerStride()));
