@@ -7,5 +7,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${BUILD_DIR:-"$root/build"}
 # Slurm and munge for the slurm launcher's test (label `slurm`: it starts its own cluster).
 bash "$root/scripts/install-deps.sh" --slurm
+# Which machine ran the tests: the kernel's results (and Eigen's) depend on the instruction set.
+echo "test machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'), $(nproc) cores, AVX-512F: $(grep -qw avx512f /proc/cpuinfo && echo yes || echo no)"
 bash "$root/scripts/build.sh"
 ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" -LE slow "$@"

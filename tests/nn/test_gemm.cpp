@@ -116,6 +116,7 @@ TEST_CASE("the kernel is built where the instruction set allows", "[nn][gemm]") 
 // or of 8 or more rows, of a product the kernel takes is the same bits as that part of the whole.
 TEST_CASE("fast float products give the same bits in blocks as whole", "[nn][gemm]") {
   bcpo::Rng rng(11);
+  int kernel_cases = 0;
   for (Eigen::Index rows : {2, 3, 7, 8, 33, 64})
     for (Eigen::Index depth : {1, 4, 17, 64})
       for (Eigen::Index cols : {16, 37, 100}) {
@@ -136,9 +137,25 @@ TEST_CASE("fast float products give the same bits in blocks as whole", "[nn][gem
           fast_gemm::multiply_transposed_lhs(w, g.middleCols(begin, count),
                                              back_blocks.middleCols(begin, count));
         }
-        CHECK((y.array() == y_blocks.array()).all());
-        CHECK((back.array() == back_blocks.array()).all());
-        if (rows >= 16) {
+        // Only what the kernel computes carries the promise: Eigen's products (single output
+        // rows or columns, tiny products, builds without AVX-512) may round a block's columns
+        // differently, as a CI machine's Eigen did for a 1 x 37 w^T g.
+        const auto kernel_takes = [&](Eigen::Index out_rows, Eigen::Index inner) {
+          return fast_gemm::uses_kernel(out_rows, cols, inner) &&
+                 fast_gemm::uses_kernel(out_rows, half, inner) &&
+                 (cols == half || fast_gemm::uses_kernel(out_rows, cols - half, inner));
+        };
+        if (kernel_takes(rows, depth)) {
+          ++kernel_cases;
+          CHECK((y.array() == y_blocks.array()).all());
+        }
+        if (kernel_takes(depth, rows)) {
+          ++kernel_cases;
+          CHECK((back.array() == back_blocks.array()).all());
+        }
+        if (rows >= 16 && fast_gemm::uses_kernel(rows, depth, cols) &&
+            fast_gemm::uses_kernel(rows / 2, depth, cols) &&
+            fast_gemm::uses_kernel(rows - rows / 2, depth, cols)) {
           // dW += g x^T by blocks of 8 or more rows
           MatrixF sum = start, sum_blocks = start;
           fast_gemm::add_multiply_transposed_rhs(g, x, sum);
@@ -149,6 +166,9 @@ TEST_CASE("fast float products give the same bits in blocks as whole", "[nn][gem
           CHECK((sum.array() == sum_blocks.array()).all());
         }
       }
+  // On an AVX-512 build most of the shapes above are the kernel's: the check must not pass empty.
+  if (fast_gemm::available())
+    CHECK(kernel_cases >= 40);
 }
 
 // With fewer than 8 rows, dW += g x^T runs transposed on the tiles: each element must be the
@@ -163,7 +183,10 @@ TEST_CASE("a few-row weight gradient equals those rows of a taller one", "[nn][g
       const MatrixF x = random_matrix(64, batch, rng);
       MatrixF sum_tall = random_matrix(40, 64, rng);
       MatrixF sum_few = sum_tall.topRows(rows);
-      REQUIRE(fast_gemm::uses_kernel(rows, 64, batch));
+      // Without AVX-512 these are Eigen's products, which promise nothing of the kind.
+      REQUIRE(fast_gemm::uses_kernel(rows, 64, batch) == fast_gemm::available());
+      if (!fast_gemm::available())
+        continue;
       fast_gemm::add_multiply_transposed_rhs(g_tall, x, sum_tall);
       fast_gemm::add_multiply_transposed_rhs(g_tall.topRows(rows), x, sum_few);
       CHECK((sum_few.array() == sum_tall.topRows(rows).array()).all());
