@@ -16,3 +16,6 @@ train:
   updates_per_step: 2
   eval_every: 10000
   eval_episodes: 10
+  # The policy of the best evaluation, as for every CartPole config: on Bullet, seed 0 scored
+  # 500 at 10000 and 20000 steps and 453 at 30000 (docs/results.md).
+  final_policy: best

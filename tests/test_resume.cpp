@@ -152,6 +152,33 @@ TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exa
   check_same_run(whole, cut);
 }
 
+TEST_CASE("resume: the policy kept for train.final_policy best travels in the checkpoint") {
+  // Evaluations from step 200 on: the first checkpoint (after step 400) already holds a kept
+  // policy, which the resumed run must restore at its end exactly as the uninterrupted one does.
+  const std::string keep_best = run_with("train.eval_every", "200") + " train.final_policy=best";
+  const fs::path whole = temp_dir("best_whole"), cut = temp_dir("best_cut");
+  const Result reference = run(keep_best + " --out '" + whole.string() + "'");
+  INFO(reference.output);
+  REQUIRE(reference.exit_code == 0);
+  fs::create_directories(cut);
+  const pid_t pid = start(keep_best + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  ::kill(pid, SIGTERM);
+  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+  const auto final_policy = [](const fs::path& dir) {
+    const std::string summary = read(dir / "summary.json");
+    const auto at = summary.find("\"final_policy_step\"");
+    REQUIRE(at != std::string::npos);
+    return summary.substr(at, summary.find(',', at) - at);
+  };
+  CHECK(final_policy(whole) == final_policy(cut));
+  CHECK_THAT(read(whole / "summary.json"), Contains("\"final_policy\": \"best\""));
+}
+
 TEST_CASE("resume: damaged checkpoints and checkpoints of another config are refused") {
   const fs::path dir = temp_dir("damaged");
   const std::string short_run = run_with("train.total_steps", "1200");
@@ -235,7 +262,10 @@ TEST_CASE("resume: every later train key is in the resolved config at its declar
     const bcpo::ConfigNode* value = root.find("train")->find(later.key);
     REQUIRE(value != nullptr);
     CHECK(value->text() == later.default_value);
-    CHECK(std::string(later.value_before) != later.default_value);
+    // value_before may equal the default (train.final_policy: its default is what runs did
+    // before the key), but it must be a value the key accepts.
+    CHECK_NOTHROW(bcpo::load_run_config(
+        std::nullopt, {"train." + std::string(later.key) + "=" + later.value_before}));
     CHECK(bcpo::resolved_config_has_train_key(yaml, later.key));
     const std::string line = "  " + std::string(later.key) + ": " + later.default_value + "\n";
     std::string without = yaml;

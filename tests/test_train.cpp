@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -59,6 +60,80 @@ TEST_CASE("bcpo train writes the resolved config, a metrics row per episode and 
   CHECK_THAT(summary, Contains("\"total_steps\": 700") && Contains("\"wall_seconds\"") &&
                           Contains("\"final_eval_return\"") && Contains("\"eval_returns\": ["));
   CHECK_THAT(summary, Contains("\"updates\": 501"));
+  // train.final_policy's default: the last policy is the result.
+  CHECK_THAT(summary,
+             Contains("\"final_policy\": \"last\"") && Contains("\"final_policy_step\": 700"));
+}
+
+namespace {
+
+struct Evaluation {
+  long long step;
+  double mean_return;
+};
+
+std::vector<Evaluation> evaluations_of(const std::string& summary) {
+  std::vector<Evaluation> out;
+  const std::regex entry(R"re(\{"step": (\d+), "mean_return": ([-0-9.eE+]+)\})re");
+  for (std::sregex_iterator it(summary.begin(), summary.end(), entry), end; it != end; ++it)
+    out.push_back({std::stoll((*it)[1]), std::stod((*it)[2])});
+  return out;
+}
+
+double summary_number(const std::string& summary, const std::string& key) {
+  std::smatch m;
+  REQUIRE(std::regex_search(summary, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)")));
+  return std::stod(m[1]);
+}
+
+std::string output_line(const std::string& output, const std::string& key) {
+  const auto at = output.find(key + ": ");
+  REQUIRE(at != std::string::npos);
+  return output.substr(at, output.find('\n', at) - at);
+}
+
+}  // namespace
+
+TEST_CASE("train.final_policy best gives the policy of the best evaluation, model and grid too") {
+  // Early pendulum policies score unevenly from one evaluation to the next: over three seeds
+  // some evaluation beats the last one (a pick to check), and the rule is checked on each.
+  int picked_earlier = 0;
+  for (int seed : {0, 1, 2}) {
+    const fs::path dir = temp_dir("final_policy_" + std::to_string(seed));
+    const Result r = run("train " BCPO_SOURCE_DIR
+                         "/configs/pendulum_sac.yaml train.total_steps=700 train.warmup_steps=200"
+                         " train.batch_size=64 train.eval_every=100 train.eval_episodes=2"
+                         " train.final_policy=best seed=" +
+                         std::to_string(seed) + " --out '" + dir.string() + "'");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const std::string summary = read(dir / "summary.json");
+    const std::vector<Evaluation> evals = evaluations_of(summary);
+    REQUIRE(evals.size() == 7);  // steps 100 ... 600 and the last policy's at 700
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < evals.size(); ++i) {
+      if (evals[i].mean_return >= evals[best].mean_return)
+        best = i;  // the latest among equals
+    }
+    CHECK(summary_number(summary, "final_policy_step") == evals[best].step);
+    // The kept policy evaluated again on the same contexts and resets: the same return.
+    CHECK(summary_number(summary, "final_eval_return") ==
+          Approx(evals[best].mean_return).epsilon(1e-8));
+    CHECK(summary_number(summary, "last_policy_eval_return") ==
+          Approx(evals.back().mean_return).epsilon(1e-8));
+    if (best + 1 == evals.size())
+      continue;
+    ++picked_earlier;
+    CHECK_THAT(r.output, Contains("final_policy_step: " + std::to_string(evals[best].step)));
+    // model/ holds the kept policy: bcpo eval of the folder gives the training's grid figures.
+    const Result again =
+        run("eval '" + dir.string() + "' --episodes 3 --seed " + std::to_string(seed));
+    INFO(again.output);
+    REQUIRE(again.exit_code == 0);
+    CHECK(output_line(again.output, "in_dist_return") == output_line(r.output, "in_dist_return"));
+    CHECK(output_line(again.output, "ood_return") == output_line(r.output, "ood_return"));
+  }
+  CHECK(picked_earlier >= 1);
 }
 
 TEST_CASE("a linear learning-rate schedule ends at the run's planned updates") {

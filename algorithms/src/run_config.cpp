@@ -28,7 +28,9 @@ ConfigSchema top_level_schema() {
 
 const std::vector<LaterTrainKey>& later_train_keys() {
   // flush_denormals: before it, updates ran with IEEE subnormals.
-  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"}};
+  // final_policy: before it, the run's last policy was its result.
+  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
+                                               {"final_policy", "last", "last"}};
   return keys;
 }
 
@@ -58,6 +60,11 @@ ConfigSchema train_schema() {
   s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
       .at_least(0);
   s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
+  s.string("final_policy", "last",
+           "the run's result (final evaluation, grid evaluation, model/): its last policy, or "
+           "the best one of its evaluations (the latest among equals; the last policy when none "
+           "beats it)")
+      .one_of({"last", "best"});
   s.integer("checkpoint_every", 0, "environment steps between checkpoints (0: only at the end)")
       .at_least(0);
   s.integer("warmup_episodes", 0,

@@ -70,6 +70,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.eval_every = train.integer("eval_every");
   o.checkpoint_every = train.integer("checkpoint_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
+  o.keep_best_policy = train.string("final_policy") == "best";
   o.eval_grid = train.string("eval_grid");
   o.eval_grid_episodes = static_cast<int>(train.integer("eval_grid_episodes"));
   o.log_every_seconds = train.number("log_every_seconds");
@@ -636,6 +637,13 @@ void Trainer::grow_window() {
   ++encoder_version_;
   below_bound_ = 0;
   warned_window_ = false;
+  if (best_policy_.step >= 0 && log_) {
+    log_(
+        fmt::format("step {}: the kept policy of step {} is dropped (its encoder had the smaller "
+                    "window)",
+                    step_, best_policy_.step));
+  }
+  best_policy_ = KeptPolicy{};
   // The run's config records the window its encoder now has (a resume rebuilds it so).
   write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
   if (log_)
@@ -916,6 +924,7 @@ TrainSummary Trainer::run_loop() {
         step_ < options_.total_steps) {
       phase_ = Phase::evaluation;
       summary_.evaluations.push_back(evaluate());
+      consider_for_final_policy(summary_.evaluations.back());
       if (log_) {
         log_(fmt::format("step {}/{}: evaluation return {:.1f}", step_, options_.total_steps,
                          summary_.evaluations.back().mean()));
@@ -954,6 +963,22 @@ TrainSummary Trainer::run_loop() {
   }
   phase_ = Phase::evaluation;
   summary_.evaluations.push_back(evaluate());
+  consider_for_final_policy(summary_.evaluations.back());
+  const auto last_states = restore_final_policy();
+  if (last_states) {
+    summary_.final_policy_step = best_policy_.step;
+    summary_.final_evaluation = evaluate();
+    summary_.final_evaluation.step = best_policy_.step;
+    if (log_) {
+      log_(fmt::format(
+          "final policy: the one of step {} (evaluation return {:.1f}; the last "
+          "policy's {:.1f})",
+          best_policy_.step, summary_.final_evaluation.mean(), summary_.evaluations.back().mean()));
+    }
+  } else {
+    summary_.final_policy_step = step_;
+    summary_.final_evaluation = summary_.evaluations.back();
+  }
   summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
   summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
   phase_ = Phase::grid_evaluation;
@@ -978,12 +1003,14 @@ TrainSummary Trainer::run_loop() {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   phase_ = Phase::saving;
   save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
+  if (last_states)  // the checkpoint trains on from the last state
+    load_policy_states(last_states->first, last_states->second, "the last policy");
   write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
   write_summary();
   if (log_) {
     log_(fmt::format("done: {} steps in {:.1f} s; final evaluation return {:.1f} over {} episodes",
-                     step_, summary_.wall_seconds, summary_.evaluations.back().mean(),
-                     summary_.evaluations.back().returns.size()));
+                     step_, summary_.wall_seconds, summary_.final_evaluation.mean(),
+                     summary_.final_evaluation.returns.size()));
   }
   return summary_;
 }
@@ -997,7 +1024,7 @@ void Trainer::maybe_checkpoint() {
 }
 
 void Trainer::write_summary() const {
-  const EvalResult& last = summary_.evaluations.back();
+  const EvalResult& last = summary_.final_evaluation;
   std::ostringstream json;
   json << "{\n";
   json << "  \"backend\": " << json_string(run_.env->info().backend) << ",\n";
@@ -1015,6 +1042,11 @@ void Trainer::write_summary() const {
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds, 10)
        << ",\n";
   json << "  \"final_eval_return\": " << json_number(last.mean(), 10) << ",\n";
+  json << "  \"final_policy\": " << json_string(options_.keep_best_policy ? "best" : "last")
+       << ",\n";
+  json << "  \"final_policy_step\": " << summary_.final_policy_step << ",\n";
+  json << "  \"last_policy_eval_return\": " << json_number(summary_.evaluations.back().mean(), 10)
+       << ",\n";
   json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return, 10) << ",\n";
   json << "  \"ood_return\": " << json_number(summary_.ood_return, 10) << ",\n";
   json << "  \"mi_estimate\": " << json_number(mi_estimate_, 10) << ",\n";

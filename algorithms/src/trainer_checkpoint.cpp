@@ -186,6 +186,12 @@ void Trainer::write_checkpoint() {
     evaluations.insert(evaluations.end(), e.returns.begin(), e.returns.end());
   }
   out.add("evaluations", column(evaluations));
+  if (best_policy_.step >= 0) {
+    out.add_integer("best.step", best_policy_.step);
+    out.add_number("best.mean_return", best_policy_.mean_return);
+    out.add_bytes("best.agent", best_policy_.agent);
+    out.add_bytes("best.encoder", best_policy_.encoder);
+  }
   // The cached encodings, so that a resumed run uses the very numbers the uninterrupted one does.
   out.add_integer("cache.first_id", cache_first_id_);
   std::vector<double> versions, steps;
@@ -326,6 +332,13 @@ void Trainer::resume(const fs::path& file) {
                      evaluations.begin() + static_cast<std::ptrdiff_t>(i + per));
     summary_.evaluations.push_back(std::move(e));
   }
+  best_policy_ = KeptPolicy{};
+  if (in.has("best.step")) {
+    best_policy_.step = in.integer("best.step");
+    best_policy_.mean_return = in.number("best.mean_return");
+    best_policy_.agent = in.bytes("best.agent");
+    best_policy_.encoder = in.bytes("best.encoder");
+  }
   cache_first_id_ = in.integer("cache.first_id");
   cache_.clear();
   for (std::size_t i = 0; i < versions.size(); ++i) {
@@ -342,6 +355,37 @@ void Trainer::resume(const fs::path& file) {
   episode_open_ = false;
   resumed_ = true;
   summary_.resumed_from_step = step_;
+}
+
+void Trainer::consider_for_final_policy(const EvalResult& result) {
+  if (!options_.keep_best_policy)
+    return;
+  const double mean = result.mean();
+  // NaN never matches; ties go to the later policy, trained longer on the same return.
+  if (best_policy_.step >= 0 && !(mean >= best_policy_.mean_return))
+    return;
+  best_policy_.step = result.step;
+  best_policy_.mean_return = mean;
+  best_policy_.agent = state_of(*run_.agent);
+  best_policy_.encoder = run_.encoder ? state_of(*run_.encoder) : std::string();
+}
+
+std::optional<std::pair<std::string, std::string>> Trainer::restore_final_policy() {
+  if (!options_.keep_best_policy || best_policy_.step < 0 || best_policy_.step == step_)
+    return std::nullopt;
+  std::pair<std::string, std::string> last{state_of(*run_.agent),
+                                           run_.encoder ? state_of(*run_.encoder) : ""};
+  load_policy_states(best_policy_.agent, best_policy_.encoder,
+                     fmt::format("the kept policy of step {}", best_policy_.step));
+  return last;
+}
+
+void Trainer::load_policy_states(const std::string& agent, const std::string& encoder,
+                                 const std::string& what) {
+  const fs::path where = dir_ / ("(" + what + ")");
+  restore(*run_.agent, agent, "agent", where);
+  if (run_.encoder)
+    restore(*run_.encoder, encoder, "encoder", where);
 }
 
 }  // namespace bcpo

@@ -38,3 +38,7 @@ train:
   eval_every: 2500
   eval_episodes: 10
   eval_grid_episodes: 3
+  # The run's result is the policy of its best evaluation (the latest among equals), not its
+  # last: SAC on CartPole held 500 for thousands of steps and then came apart in the last fifth
+  # of the run on 3 of 10 seeds (docs/results.md, "The main job, over seeds").
+  final_policy: best

@@ -23,7 +23,13 @@
 //
 // Evaluations every `eval_every` steps on `eval_episodes` contexts drawn once from the training
 // distribution (deterministic policy, z = the encoder mean); at the end, also over the context
-// grid `eval_grid` (in_dist_return and ood_return in summary.json, eval.csv).
+// grid `eval_grid` (in_dist_return and ood_return in summary.json, eval.csv). With
+// `final_policy: best` the run's result (the final and grid evaluations, model/) is the policy of
+// its best evaluation instead of its last (the latest among equals, the last one unless another
+// scored strictly more): the agent's and encoder's states are kept in memory (and in checkpoints)
+// at each evaluation that matches the best so far. A window growth restarts the choice: a policy
+// of the smaller window does not fit the rebuilt encoder. The checkpoint at the end holds the
+// last state, so that an extended run trains on from where this one stopped.
 //
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
 // episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv.
@@ -57,6 +63,7 @@ struct TrainOptions {
   std::int64_t eval_every = 5000;
   std::int64_t checkpoint_every = 0;
   int eval_episodes = 10;
+  bool keep_best_policy = false;  // final_policy: best
   std::string eval_grid = "ood";
   int eval_grid_episodes = 3;
   double log_every_seconds = 10.0;
@@ -98,8 +105,12 @@ struct TrainSummary {
   double ood_return = 0;
   bool interrupted = false;             // stopped by the stop flag, after a checkpoint
   std::int64_t resumed_from_step = -1;  // -1 when the run started fresh
-  std::vector<EvalResult> evaluations;  // the last one is the final evaluation
-  GridSummary grid;                     // the final grid evaluation (empty when off)
+  std::vector<EvalResult> evaluations;  // the last one is the last policy's evaluation
+  // The policy the run gives (train.final_policy): the step it was trained to and its
+  // evaluation, on the evaluations' contexts and resets (the last policy's with `last`).
+  std::int64_t final_policy_step = 0;
+  EvalResult final_evaluation;
+  GridSummary grid;  // the final grid evaluation (empty when off)
 };
 
 // What a progress report carries (rates over the interval since the previous report).
@@ -165,6 +176,13 @@ class Trainer {
   void check_sufficiency();
   void grow_window();
   EvalResult evaluate();
+  // Keeps the current policy as the best one when `result` matches or beats the best so far.
+  void consider_for_final_policy(const EvalResult& result);
+  // Restores the best policy when final_policy is best and it beats the last one; returns the
+  // last states to put back (empty when nothing was restored).
+  std::optional<std::pair<std::string, std::string>> restore_final_policy();
+  void load_policy_states(const std::string& agent, const std::string& encoder,
+                          const std::string& what);
   void write_metrics_row();
   void flush_rows(bool final);
   void write_summary() const;
@@ -247,6 +265,14 @@ class Trainer {
 
   std::vector<std::string> warnings_;
   Phase phase_ = Phase::collecting;
+
+  // final_policy: best. step -1: none kept yet (or the window grew since).
+  struct KeptPolicy {
+    std::int64_t step = -1;
+    double mean_return = 0;
+    std::string agent, encoder;  // their save() bytes
+  };
+  KeptPolicy best_policy_;
 
   // metrics.csv: rows wait until the metric names are known (the first updates).
   struct MetricsRow {
