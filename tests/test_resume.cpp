@@ -253,8 +253,10 @@ TEST_CASE("resume: a finished run is extended with a larger budget") {
 
 TEST_CASE("resume: every later train key is in the resolved config at its declared default") {
   // What the resume and the grid fingerprint rely on: the key has a line of its own in the
-  // resolved text, at the default the table says.
-  const bcpo::ConfigNode root = bcpo::load_run_config(std::nullopt, {});
+  // resolved text, at the default the table says (a config that sets none of them: the
+  // embedded default sets train.final_policy).
+  const bcpo::ConfigNode root =
+      bcpo::load_run_config(fs::path(BCPO_SOURCE_DIR "/configs/pendulum_sac.yaml"), {});
   const std::string yaml = bcpo::to_yaml(root);
   REQUIRE_FALSE(bcpo::later_train_keys().empty());
   for (const bcpo::LaterTrainKey& later : bcpo::later_train_keys()) {
