@@ -116,9 +116,11 @@ TEST_CASE("train.final_policy best gives the policy of the best evaluation, mode
         best = i;  // the latest among equals
     }
     CHECK(summary_number(summary, "final_policy_step") == evals[best].step);
-    // The kept policy evaluated again on the same contexts and resets: the same return.
+    // The kept policy evaluated again on the same contexts and resets: the same return, and
+    // no warning that SAC's load() missed some state.
     CHECK(summary_number(summary, "final_eval_return") ==
           Approx(evals[best].mean_return).epsilon(1e-8));
+    CHECK_THAT(summary, !Contains("does not restore everything"));
     CHECK(summary_number(summary, "last_policy_eval_return") ==
           Approx(evals.back().mean_return).epsilon(1e-8));
     if (best + 1 == evals.size())

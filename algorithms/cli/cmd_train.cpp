@@ -129,11 +129,11 @@ int train(const TrainArgs& a) {
   }
   fmt::print("run folder: {}\nfinal_eval_return: {:.2f}\n", dir.string(),
              summary.final_evaluation.mean());
-  if (summary.final_policy_step != summary.total_steps) {
+  if (summary.final_evaluation.step != summary.total_steps) {
     fmt::print(
         "final_policy_step: {} (train.final_policy: best; the last policy's evaluation "
         "return: {:.2f})\n",
-        summary.final_policy_step, summary.evaluations.back().mean());
+        summary.final_evaluation.step, summary.evaluations.back().mean());
   }
   if (!summary.grid.points.empty()) {
     fmt::print("in_dist_return: {}\nood_return: {}\n", format_return(summary.in_dist_return),

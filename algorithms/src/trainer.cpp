@@ -963,22 +963,7 @@ TrainSummary Trainer::run_loop() {
   }
   phase_ = Phase::evaluation;
   summary_.evaluations.push_back(evaluate());
-  consider_for_final_policy(summary_.evaluations.back());
-  const auto last_states = restore_final_policy();
-  if (last_states) {
-    summary_.final_policy_step = best_policy_.step;
-    summary_.final_evaluation = evaluate();
-    summary_.final_evaluation.step = best_policy_.step;
-    if (log_) {
-      log_(fmt::format(
-          "final policy: the one of step {} (evaluation return {:.1f}; the last "
-          "policy's {:.1f})",
-          best_policy_.step, summary_.final_evaluation.mean(), summary_.evaluations.back().mean()));
-    }
-  } else {
-    summary_.final_policy_step = step_;
-    summary_.final_evaluation = summary_.evaluations.back();
-  }
+  const std::optional<KeptPolicy> last_policy = settle_final_policy();
   summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
   summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
   phase_ = Phase::grid_evaluation;
@@ -1003,8 +988,8 @@ TrainSummary Trainer::run_loop() {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   phase_ = Phase::saving;
   save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
-  if (last_states)  // the checkpoint trains on from the last state
-    load_policy_states(last_states->first, last_states->second, "the last policy");
+  if (last_policy)  // the checkpoint trains on from the last state
+    load_policy(*last_policy, "the last policy");
   write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
   write_summary();
   if (log_) {
@@ -1024,7 +1009,7 @@ void Trainer::maybe_checkpoint() {
 }
 
 void Trainer::write_summary() const {
-  const EvalResult& last = summary_.final_evaluation;
+  const EvalResult& chosen = summary_.final_evaluation;
   std::ostringstream json;
   json << "{\n";
   json << "  \"backend\": " << json_string(run_.env->info().backend) << ",\n";
@@ -1041,10 +1026,10 @@ void Trainer::write_summary() const {
   json << "  \"steps_per_second\": "
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds, 10)
        << ",\n";
-  json << "  \"final_eval_return\": " << json_number(last.mean(), 10) << ",\n";
+  json << "  \"final_eval_return\": " << json_number(chosen.mean(), 10) << ",\n";
   json << "  \"final_policy\": " << json_string(options_.keep_best_policy ? "best" : "last")
        << ",\n";
-  json << "  \"final_policy_step\": " << summary_.final_policy_step << ",\n";
+  json << "  \"final_policy_step\": " << chosen.step << ",\n";
   json << "  \"last_policy_eval_return\": " << json_number(summary_.evaluations.back().mean(), 10)
        << ",\n";
   json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return, 10) << ",\n";
@@ -1052,8 +1037,8 @@ void Trainer::write_summary() const {
   json << "  \"mi_estimate\": " << json_number(mi_estimate_, 10) << ",\n";
   json << "  \"fano_bound\": " << json_number(fano_bound_, 10) << ",\n";
   json << "  \"eval_returns\": [";
-  for (std::size_t i = 0; i < last.returns.size(); ++i) {
-    json << (i ? ", " : "") << json_number(last.returns[i], 10);
+  for (std::size_t i = 0; i < chosen.returns.size(); ++i) {
+    json << (i ? ", " : "") << json_number(chosen.returns[i], 10);
   }
   json << "],\n  \"evaluations\": [";
   for (std::size_t i = 0; i < summary_.evaluations.size(); ++i) {

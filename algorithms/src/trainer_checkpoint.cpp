@@ -357,35 +357,54 @@ void Trainer::resume(const fs::path& file) {
   summary_.resumed_from_step = step_;
 }
 
-void Trainer::consider_for_final_policy(const EvalResult& result) {
-  if (!options_.keep_best_policy)
-    return;
-  const double mean = result.mean();
-  // NaN never matches; ties go to the later policy, trained longer on the same return.
-  if (best_policy_.step >= 0 && !(mean >= best_policy_.mean_return))
-    return;
-  best_policy_.step = result.step;
-  best_policy_.mean_return = mean;
-  best_policy_.agent = state_of(*run_.agent);
-  best_policy_.encoder = run_.encoder ? state_of(*run_.encoder) : std::string();
+Trainer::KeptPolicy Trainer::current_policy(const EvalResult& result) const {
+  return KeptPolicy{result.step, result.mean(), state_of(*run_.agent),
+                    run_.encoder ? state_of(*run_.encoder) : std::string()};
 }
 
-std::optional<std::pair<std::string, std::string>> Trainer::restore_final_policy() {
-  if (!options_.keep_best_policy || best_policy_.step < 0 || best_policy_.step == step_)
-    return std::nullopt;
-  std::pair<std::string, std::string> last{state_of(*run_.agent),
-                                           run_.encoder ? state_of(*run_.encoder) : ""};
-  load_policy_states(best_policy_.agent, best_policy_.encoder,
-                     fmt::format("the kept policy of step {}", best_policy_.step));
-  return last;
-}
-
-void Trainer::load_policy_states(const std::string& agent, const std::string& encoder,
-                                 const std::string& what) {
+void Trainer::load_policy(const KeptPolicy& policy, const std::string& what) {
   const fs::path where = dir_ / ("(" + what + ")");
-  restore(*run_.agent, agent, "agent", where);
+  restore(*run_.agent, policy.agent, "agent", where);
   if (run_.encoder)
-    restore(*run_.encoder, encoder, "encoder", where);
+    restore(*run_.encoder, policy.encoder, "encoder", where);
+}
+
+void Trainer::consider_for_final_policy(const EvalResult& result) {
+  // NaN never matches; ties go to the later policy, trained longer on the same return.
+  if (options_.keep_best_policy &&
+      (best_policy_.step < 0 || result.mean() >= best_policy_.mean_return))
+    best_policy_ = current_policy(result);
+}
+
+std::optional<Trainer::KeptPolicy> Trainer::settle_final_policy() {
+  const EvalResult& last = summary_.evaluations.back();
+  consider_for_final_policy(last);
+  summary_.final_evaluation = last;
+  if (!options_.keep_best_policy || best_policy_.step == last.step)
+    return std::nullopt;
+  KeptPolicy last_policy = current_policy(last);
+  load_policy(best_policy_, fmt::format("the kept policy of step {}", best_policy_.step));
+  // Evaluated again rather than copied: the same contexts and resets give the same return
+  // unless the plugins' load() left out state that act() or encode() reads.
+  summary_.final_evaluation = evaluate();
+  summary_.final_evaluation.step = best_policy_.step;
+  if (summary_.final_evaluation.mean() != best_policy_.mean_return) {
+    const std::string message = fmt::format(
+        "warning: the kept policy of step {} scored {} when evaluated there and {} after "
+        "load(): the agent's or the encoder's save()/load() does not restore everything its "
+        "policy reads (docs/plugins.md)",
+        best_policy_.step, best_policy_.mean_return, summary_.final_evaluation.mean());
+    warnings_.push_back(message);
+    if (log_)
+      log_(message);
+  }
+  if (log_) {
+    log_(
+        fmt::format("final policy: the one of step {} (evaluation return {:.1f}; the last "
+                    "policy's {:.1f})",
+                    best_policy_.step, summary_.final_evaluation.mean(), last.mean()));
+  }
+  return last_policy;
 }
 
 }  // namespace bcpo

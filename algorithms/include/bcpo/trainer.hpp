@@ -106,9 +106,8 @@ struct TrainSummary {
   bool interrupted = false;             // stopped by the stop flag, after a checkpoint
   std::int64_t resumed_from_step = -1;  // -1 when the run started fresh
   std::vector<EvalResult> evaluations;  // the last one is the last policy's evaluation
-  // The policy the run gives (train.final_policy): the step it was trained to and its
-  // evaluation, on the evaluations' contexts and resets (the last policy's with `last`).
-  std::int64_t final_policy_step = 0;
+  // The evaluation of the policy the run gives (train.final_policy), on the evaluations'
+  // contexts and resets; its `step` is the step that policy was trained to.
   EvalResult final_evaluation;
   GridSummary grid;  // the final grid evaluation (empty when off)
 };
@@ -176,13 +175,15 @@ class Trainer {
   void check_sufficiency();
   void grow_window();
   EvalResult evaluate();
+  struct KeptPolicy;
+  // The agent's and encoder's states now, as evaluated at `result`.
+  KeptPolicy current_policy(const EvalResult& result) const;
+  void load_policy(const KeptPolicy& policy, const std::string& what);
   // Keeps the current policy as the best one when `result` matches or beats the best so far.
   void consider_for_final_policy(const EvalResult& result);
-  // Restores the best policy when final_policy is best and it beats the last one; returns the
-  // last states to put back (empty when nothing was restored).
-  std::optional<std::pair<std::string, std::string>> restore_final_policy();
-  void load_policy_states(const std::string& agent, const std::string& encoder,
-                          const std::string& what);
+  // After the last policy's evaluation: sets summary_.final_evaluation and, when an earlier
+  // policy scored more (final_policy: best), loads it and returns the last one to put back.
+  std::optional<KeptPolicy> settle_final_policy();
   void write_metrics_row();
   void flush_rows(bool final);
   void write_summary() const;
@@ -269,8 +270,8 @@ class Trainer {
   // final_policy: best. step -1: none kept yet (or the window grew since).
   struct KeptPolicy {
     std::int64_t step = -1;
-    double mean_return = 0;
-    std::string agent, encoder;  // their save() bytes
+    double mean_return = 0;      // of its evaluation
+    std::string agent, encoder;  // their save() bytes (encoder: empty without one)
   };
   KeptPolicy best_policy_;
 
