@@ -3,7 +3,9 @@
 
 Each RUN_DIR is a run folder written by `bcpo train` (config.yaml, metrics.csv, summary.json,
 and, when the run has them, eval.csv and embedding.csv), or a folder whose subfolders are run
-folders (runs/<name>/ with seed1/, seed2/, ...). Runs are grouped by the config's `name` (the
+folders (runs/<name>/ with seed1/, seed2/, ...), or a run's snapshot folder
+(RUN_DIR/snapshots/step_<S>/, after `bcpo embed RUN_DIR --snapshot S`; labelled with its step).
+Runs are grouped by the config's `name` (the
 seeds of one experiment) and labelled by method from the encoder they use.
 
 Writes into --out (default ./plots), at 120 dpi:
@@ -177,7 +179,11 @@ class Run:
     def __init__(self, path):
         self.path = path
         self.config = read_config(os.path.join(path, "config.yaml"))
-        self.metrics = read_csv(os.path.join(path, "metrics.csv"))
+        metrics_path = os.path.join(path, "metrics.csv")
+        # A snapshot folder (snapshots/step_<S>/ of a run) has a model and what bcpo embed / eval
+        # wrote there, no training metrics.
+        self.metrics = read_csv(metrics_path) if os.path.isfile(metrics_path) else {}
+        self.snapshot_step = snapshot_step_of(path)
         self.summary = read_json(os.path.join(path, "summary.json"))
         eval_path = os.path.join(path, "eval.csv")
         self.eval = read_csv(eval_path) if os.path.isfile(eval_path) else None
@@ -197,7 +203,8 @@ class Run:
         self.label = self.method  # made unique per group later
 
     def seed_label(self):
-        return f"seed {self.seed}" if self.seed is not None else os.path.basename(self.path)
+        label = f"seed {self.seed}" if self.seed is not None else os.path.basename(self.path)
+        return label if self.snapshot_step is None else f"{label}, step {self.snapshot_step}"
 
     def train_range(self, feature):
         """(lo, hi) of the feature's training range from config.yaml, or None."""
@@ -213,10 +220,29 @@ class Run:
         return None if math.isnan(lo) or math.isnan(hi) else (min(lo, hi), max(lo, hi))
 
 
+def snapshot_step_of(path):
+    """S for a run's snapshots/step_<S> folder, else None."""
+    norm = os.path.normpath(path)
+    name, parent = os.path.basename(norm), os.path.basename(os.path.dirname(norm))
+    if parent == "snapshots" and name.startswith("step_") and name[5:].isdigit():
+        return int(name[5:])
+    return None
+
+
+def is_run_folder(path):
+    """A run folder (metrics.csv), or a run's snapshot folder that bcpo embed or eval wrote to."""
+    if os.path.isfile(os.path.join(path, "metrics.csv")):
+        return True
+    return snapshot_step_of(path) is not None and os.path.isfile(
+        os.path.join(path, "config.yaml")) and (
+            os.path.isfile(os.path.join(path, "embedding.csv"))
+            or os.path.isfile(os.path.join(path, "eval.csv")))
+
+
 def find_runs(paths):
     runs = []
     for given in paths:
-        if os.path.isfile(os.path.join(given, "metrics.csv")):
+        if is_run_folder(given):
             runs.append(given)
             continue
         if not os.path.isdir(given):
@@ -224,11 +250,12 @@ def find_runs(paths):
         children = sorted(
             os.path.join(given, c)
             for c in os.listdir(given)
-            if os.path.isfile(os.path.join(given, c, "metrics.csv"))
+            if is_run_folder(os.path.join(given, c))
         )
         if not children:
             raise UsageError(
-                f"{given}: not a run folder (no metrics.csv in it or in its subfolders)"
+                f"{given}: not a run folder (no metrics.csv in it or in its subfolders, and not "
+                "a snapshot folder with an embedding.csv or eval.csv)"
             )
         runs.extend(children)
     unique, seen = [], set()
@@ -730,7 +757,7 @@ def read_groups(path):
         label = str(g.get("label", ""))
         runs = [str(r) for r in g["runs"]]
         for r in runs:
-            if not os.path.isfile(os.path.join(r, "metrics.csv")):
+            if not is_run_folder(r):
                 raise UsageError(f"{path}: group '{label}': {r} is not a run folder")
         if runs:
             out.append((label, runs))

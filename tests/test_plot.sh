@@ -163,6 +163,27 @@ for figure in embedding mi_vs_fano sim2sim; do
   echo "$log" | grep -q "skipping $figure.png" || fail "no note for skipping $figure.png"
 done
 
+# Snapshot folders (bcpo embed RUN --snapshot S writes there): the embedding of each, labelled
+# with its step; a run's snapshots/ folder stands for all of them.
+for step in 1000 6000; do
+  snap="$root/bcpo_kl/seed1/snapshots/step_$step"
+  mkdir -p "$snap"
+  cp "$root/bcpo_kl/seed1/config.yaml" "$root/bcpo_kl/seed1/embedding.csv" "$snap/"
+done
+out3="$tmp/snapshots"
+log=$("$exe" plot "$root/bcpo_kl/seed1/snapshots" --out "$out3" 2>&1) ||
+  fail "bcpo plot on snapshot folders: $log"
+echo "$log"
+check_png "$out3/embedding.png"
+echo "$log" | grep -q "skipping learning_curves.png" ||
+  fail "snapshot folders have no metrics, yet no note for learning_curves.png"
+labels=$(/usr/bin/env python3 -c "
+import sys; sys.path.insert(0, sys.argv[1])
+import bcpo_plot
+print(bcpo_plot.Run(sys.argv[2]).seed_label())" "$(dirname "$0")/../scripts" \
+  "$root/bcpo_kl/seed1/snapshots/step_1000")
+[ "$labels" = "seed 1, step 1000" ] || fail "a snapshot's label is '$labels'"
+
 # A folder that is not a run folder: an error naming it, exit code 2.
 mkdir -p "$tmp/not a run"
 set +e

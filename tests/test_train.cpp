@@ -442,6 +442,75 @@ TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl an
   CHECK(json_value(summary, "encoder_updates") == 7 + 3 * later_episodes);
 }
 
+TEST_CASE("train.snapshot_every keeps the model of each multiple for bcpo embed and eval") {
+  const fs::path dir = temp_dir("snapshots");
+  const Result r = run("train" + kCartpole + " encoder.name=kl" + kSmallEncoder +
+                       " train.snapshot_every=200 --out '" + dir.string() + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const fs::path snapshots = dir / "snapshots";
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(snapshots))
+    names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  CHECK(names == std::vector<std::string>{"step_200", "step_400", "step_600"});
+  for (const auto& name : names) {
+    for (const char* file : {"config.yaml", "agent.state", "encoder.state"})
+      CHECK(fs::is_regular_file(snapshots / name / file));
+  }
+  // The last step's snapshot is the last policy, which model/ holds here (no evaluation kept
+  // another); an earlier one is another state.
+  CHECK(read(snapshots / "step_600" / "agent.state") == read(dir / "model" / "agent.state"));
+  CHECK(read(snapshots / "step_600" / "encoder.state") == read(dir / "model" / "encoder.state"));
+  CHECK(read(snapshots / "step_200" / "encoder.state") != read(dir / "model" / "encoder.state"));
+
+  // bcpo embed --snapshot writes beside the snapshot; the run's own files stay as they are.
+  const std::string grid = " --grid 0.75:1.25:0.25 --episodes 2";
+  const Result early = run("embed '" + dir.string() + "' --snapshot 200" + grid);
+  INFO(early.output);
+  REQUIRE(early.exit_code == 0);
+  CHECK(fs::exists(snapshots / "step_200" / "embedding.csv"));
+  CHECK(fs::exists(snapshots / "step_200" / "embedding_summary.json"));
+  CHECK_FALSE(fs::exists(dir / "embedding.csv"));
+  REQUIRE(run("embed '" + dir.string() + "'" + grid).exit_code == 0);
+  REQUIRE(run("embed '" + dir.string() + "' --snapshot 600" + grid).exit_code == 0);
+  CHECK(read(snapshots / "step_600" / "embedding.csv") == read(dir / "embedding.csv"));
+  CHECK(read(snapshots / "step_200" / "embedding.csv") != read(dir / "embedding.csv"));
+  const Result eval = run("eval '" + dir.string() + "' --snapshot 400 --episodes 1");
+  INFO(eval.output);
+  REQUIRE(eval.exit_code == 0);
+  CHECK(fs::exists(snapshots / "step_400" / "eval.csv"));
+  CHECK(fs::exists(snapshots / "step_400" / "eval_summary.json"));
+
+  // A step without a snapshot names the ones there are; a run without any says why.
+  const Result missing = run("eval '" + dir.string() + "' --snapshot 300");
+  CHECK(missing.exit_code == 1);
+  CHECK_THAT(missing.output,
+             Contains("no snapshot of step 300") && Contains("the run has steps 200, 400, 600"));
+  const fs::path plain = temp_dir("no_snapshots");
+  REQUIRE(run("train" + kShort + " --out '" + plain.string() + "'").exit_code == 0);
+  const Result none = run("embed '" + plain.string() + "' --snapshot 700");
+  CHECK(none.exit_code == 1);
+  CHECK_THAT(none.output, Contains("train.snapshot_every was 0"));
+  CHECK_FALSE(fs::exists(plain / "snapshots"));
+
+  // Overwriting a run clears its snapshots; a tiny interval is refused before the run starts.
+  REQUIRE(run("train" + kCartpole + " encoder.name=kl" + kSmallEncoder +
+              " train.snapshot_every=300 --overwrite --out '" + dir.string() + "'")
+              .exit_code == 0);
+  CHECK(fs::exists(snapshots / "step_300"));
+  CHECK_FALSE(fs::exists(snapshots / "step_200"));
+  const fs::path tiny_dir = temp_dir("tiny_interval");
+  const Result tiny = run("train " BCPO_SOURCE_DIR
+                          "/configs/hopper_sac.yaml "
+                          "train.snapshot_every=50 --out '" +
+                          tiny_dir.string() + "'");
+  CHECK(tiny.exit_code == 1);
+  CHECK_THAT(tiny.output, Contains("train.snapshot_every") && Contains("snapshots of the model") &&
+                              Contains("at most 1000"));
+  CHECK_FALSE(fs::exists(tiny_dir / "metrics.csv"));
+}
+
 TEST_CASE("bcpo train refuses a malformed evaluation grid before it starts") {
   const fs::path dir = temp_dir("grid");
   const Result r =

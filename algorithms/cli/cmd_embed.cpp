@@ -2,7 +2,8 @@
 // the trained encoder infers at each grid context, one row per episode, in RUN_DIR/embedding.csv
 // (for plotting the learned embedding against the true context), and how much z says about the
 // context (a cross-validated linear probe per feature, z's ordering of it, the within-cluster
-// share of its variance: bcpo/embedding_stats.hpp) in RUN_DIR/embedding_summary.json.
+// share of its variance: bcpo/embedding_stats.hpp) in RUN_DIR/embedding_summary.json. With
+// --snapshot S, the model of step S and both files in RUN_DIR/snapshots/step_<S>/.
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -34,8 +35,8 @@ std::string encoder_name(const ConfigNode& config) {
 int run_embed(const GridRunOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
-  const std::filesystem::path dir(o.run_dir);
-  RunModel model = load_run_model(dir);
+  const std::filesystem::path dir = output_folder(o);
+  RunModel model = load_run_model(o.run_dir, o.snapshot);
   Encoder* encoder = model.run.encoder.get();
   if (encoder == nullptr)
     throw Error(dir.string() + ": the run has no encoder (no encoder section): nothing to embed");

@@ -14,6 +14,9 @@
 // to the mean z the encoder infers at context A x each feature's default (for kappa, kappa = A;
 // over --episodes windows), instead of the z it infers there. The CSV gets the suffix
 // _zfrom<A> and the summary entry the grid name "<grid>+z_from=<A>".
+//
+// --snapshot S evaluates the model the run had at step S (train.snapshot_every) and writes the
+// CSV and eval_summary.json in RUN_DIR/snapshots/step_<S>/ instead.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -82,8 +85,8 @@ ConfigNode env_section_for(const ConfigNode& trained, const PluginRecord& target
 int run_eval(const EvalOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
-  const std::filesystem::path dir(o.run_dir);
-  RunModel model = load_run_model(dir);
+  const std::filesystem::path dir = output_folder(o);
+  RunModel model = load_run_model(o.run_dir, o.snapshot);
   const ContextSpace& space = model.run.context_space;
   const EnvInfo& trained = model.run.eval_env->info();
   std::shared_ptr<Env> env = model.run.eval_env;

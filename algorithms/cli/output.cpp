@@ -9,6 +9,8 @@
 
 #include <fmt/core.h>
 
+#include "bcpo/run_model.hpp"
+
 namespace bcpo::cli {
 
 std::string format_return(double x) {
@@ -57,6 +59,15 @@ void add_grid_run_options(CLI::App& app, GridRunOptions& o) {
   app.add_option("--seed", o.seed, "Seed of the episodes' resets")
       ->check(non_negative())
       ->capture_default_str();
+  app.add_option("--snapshot", o.snapshot,
+                 "Use the model snapshot of this step (train.snapshot_every) instead of model/; "
+                 "the outputs go to RUN_DIR/snapshots/step_<S>/")
+      ->check(non_negative());
+}
+
+std::filesystem::path output_folder(const GridRunOptions& o) {
+  const std::filesystem::path dir(o.run_dir);
+  return o.snapshot ? snapshot_folder(dir, *o.snapshot) : dir;
 }
 
 }  // namespace bcpo::cli

@@ -1,6 +1,8 @@
 #pragma once
 // Output helpers shared by the subcommands: return formatting and the grid-evaluation table.
 #include <cstdint>
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -18,9 +20,12 @@ struct GridRunOptions {
   std::string grid = "ood";
   int episodes = 10;
   std::uint64_t seed = 0;
+  std::optional<std::int64_t> snapshot;  // --snapshot S: the model of step S, outputs beside it
 };
-// Declares RUN_DIR, --grid, --episodes and --seed (each command checks the counts).
+// Declares RUN_DIR, --grid, --episodes, --seed and --snapshot (each command checks the counts).
 void add_grid_run_options(CLI::App& app, GridRunOptions& o);
+// Where the command writes its files: RUN_DIR, or the snapshot's folder.
+std::filesystem::path output_folder(const GridRunOptions& o);
 
 // A return with 2 decimals, "n/a" when not finite.
 std::string format_return(double x);

@@ -29,8 +29,10 @@ ConfigSchema top_level_schema() {
 const std::vector<LaterTrainKey>& later_train_keys() {
   // flush_denormals: before it, updates ran with IEEE subnormals.
   // final_policy: before it, the run's last policy was its result.
+  // snapshot_every: before it, runs kept no snapshots.
   static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
-                                               {"final_policy", "last", "last"}};
+                                               {"final_policy", "last", "last"},
+                                               {"snapshot_every", "0", "0"}};
   return keys;
 }
 
@@ -66,6 +68,10 @@ ConfigSchema train_schema() {
            "beats it)")
       .one_of({"last", "best"});
   s.integer("checkpoint_every", 0, "environment steps between checkpoints (0: only at the end)")
+      .at_least(0);
+  s.integer("snapshot_every", 0,
+            "environment steps between model snapshots in snapshots/step_<S>/, the layout of "
+            "model/, for `bcpo eval` and `bcpo embed --snapshot S` (0: none)")
       .at_least(0);
   s.integer("warmup_episodes", 0,
             "W: complete random episodes before learning (warm-up also lasts warmup_steps)")

@@ -1,5 +1,7 @@
 #include "bcpo/run_model.hpp"
 
+#include <algorithm>
+#include <charconv>
 #include <fstream>
 #include <sstream>
 
@@ -9,9 +11,8 @@ namespace bcpo {
 
 namespace fs = std::filesystem;
 
-void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const Agent& agent,
-                    const Encoder* encoder) {
-  const fs::path dir = run_dir / "model";
+void save_model_folder(const fs::path& dir, const ConfigNode& resolved, const Agent& agent,
+                       const Encoder* encoder) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)
@@ -30,6 +31,34 @@ void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const A
   write_file_atomically(dir / "config.yaml", to_yaml(config));
 }
 
+void save_run_model(const fs::path& run_dir, const ConfigNode& resolved, const Agent& agent,
+                    const Encoder* encoder) {
+  save_model_folder(run_dir / "model", resolved, agent, encoder);
+}
+
+fs::path snapshot_folder(const fs::path& run_dir, std::int64_t step) {
+  return run_dir / "snapshots" / ("step_" + std::to_string(step));
+}
+
+std::vector<std::int64_t> snapshot_steps(const fs::path& run_dir) {
+  std::vector<std::int64_t> steps;
+  std::error_code ec;
+  for (fs::directory_iterator it(run_dir / "snapshots", ec), last; !ec && it != last;
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind("step_", 0) != 0 || !fs::exists(it->path() / "config.yaml"))
+      continue;
+    std::int64_t step = -1;
+    const char* digits = name.data() + 5;
+    const auto [end, error] = std::from_chars(digits, name.data() + name.size(), step);
+    if (error == std::errc() && end == name.data() + name.size() && step >= 0 &&
+        name == "step_" + std::to_string(step))
+      steps.push_back(step);
+  }
+  std::sort(steps.begin(), steps.end());
+  return steps;
+}
+
 namespace {
 template <class T>
 void load_state(T& component, const fs::path& file) {
@@ -44,9 +73,18 @@ void load_state(T& component, const fs::path& file) {
 }
 }  // namespace
 
-RunModel load_run_model(const fs::path& run_dir) {
-  const fs::path dir = run_dir / "model";
+RunModel load_run_model(const fs::path& run_dir, std::optional<std::int64_t> snapshot_step) {
+  const fs::path dir = snapshot_step ? snapshot_folder(run_dir, *snapshot_step) : run_dir / "model";
   const fs::path config_file = dir / "config.yaml";
+  if (snapshot_step && !fs::exists(config_file)) {
+    std::string steps;
+    for (std::int64_t s : snapshot_steps(run_dir))
+      steps += (steps.empty() ? "" : ", ") + std::to_string(s);
+    throw Error(run_dir.string() + ": no snapshot of step " + std::to_string(*snapshot_step) +
+                " (" + config_file.string() + " is missing); " +
+                (steps.empty() ? "the run has none (train.snapshot_every was 0)"
+                               : "the run has steps " + steps));
+  }
   if (!fs::exists(config_file)) {
     throw Error(run_dir.string() + ": no trained model (" + config_file.string() +
                 " is missing); is this a run folder of a finished `bcpo train`?");

@@ -69,6 +69,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.flush_denormals = train.boolean("flush_denormals");
   o.eval_every = train.integer("eval_every");
   o.checkpoint_every = train.integer("checkpoint_every");
+  o.snapshot_every = train.integer("snapshot_every");
   o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
   o.keep_best_policy = train.string("final_policy") == "best";
   o.eval_grid = train.string("eval_grid");
@@ -93,6 +94,15 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
                                  std::to_string(o.warmup_steps) +
                                  " warm-up transitions): raise train.warmup_steps or lower "
                                  "train.batch_size");
+  }
+  // Each snapshot is a model folder (megabytes): a typo such as snapshot_every=1 would fill
+  // the disk.
+  constexpr std::int64_t kMaxSnapshots = 1000;
+  if (o.snapshot_every > 0 && o.total_steps / o.snapshot_every > kMaxSnapshots) {
+    train.fail("snapshot_every",
+               fmt::format("would write {} snapshots of the model over {} steps "
+                           "(at most {}): take a larger interval",
+                           o.total_steps / o.snapshot_every, o.total_steps, kMaxSnapshots));
   }
   if (o.batch_size > o.buffer_capacity) {
     train.fail("batch_size",
@@ -900,6 +910,11 @@ TrainSummary Trainer::run_loop() {
       throw Error((dir_ / "metrics.csv").string() + ": cannot truncate: " + ec.message());
   }
   write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
+  if (!resumed_) {
+    // An --overwrite run's snapshots are its own, not a mixture with the run it replaces.
+    std::error_code ec;
+    fs::remove_all(dir_ / "snapshots", ec);
+  }
   start_ = std::chrono::steady_clock::now() -
            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                std::chrono::duration<double>(elapsed_offset_));
@@ -929,6 +944,11 @@ TrainSummary Trainer::run_loop() {
         log_(fmt::format("step {}/{}: evaluation return {:.1f}", step_, options_.total_steps,
                          summary_.evaluations.back().mean()));
       }
+    }
+    if (options_.snapshot_every > 0 && step_ % options_.snapshot_every == 0) {
+      phase_ = Phase::saving;
+      // The state of this step (at the last step, the last policy, whatever final_policy keeps).
+      save_model_folder(snapshot_folder(dir_, step_), config_, *run_.agent, run_.encoder.get());
     }
     const double interval = progress_ ? progress_interval_ : options_.log_every_seconds;
     if ((progress_ || log_) && now - last_log_time_ >= interval)

@@ -32,7 +32,8 @@
 // last state, so that an extended run trains on from where this one stopped.
 //
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
-// episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv.
+// episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv;
+// with `snapshot_every`, snapshots/step_<S>/ (model/'s files) at each multiple S of it.
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -62,6 +63,7 @@ struct TrainOptions {
   bool flush_denormals = true;  // during the agent's and the encoder's updates
   std::int64_t eval_every = 5000;
   std::int64_t checkpoint_every = 0;
+  std::int64_t snapshot_every = 0;  // model snapshots (run_model.hpp), 0: none
   int eval_episodes = 10;
   bool keep_best_policy = false;  // final_policy: best
   std::string eval_grid = "ood";
