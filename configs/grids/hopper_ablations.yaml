@@ -7,6 +7,8 @@
 #   curr_noclip   the curriculum with unclipped importance weights (with uniform contexts every
 #                 weight is 1, so clipping is ablated under the curriculum)
 #   k5 .. k40     a fixed window of k steps (auto_window off)
+# Every run keeps a model snapshot each 10k steps (about 14 MB each, 15 per run), for the
+# embedding over training (beta from its start to its end; docs/evaluation.md, --snapshot).
 #   bcpo grid configs/grids/hopper_ablations.yaml
 #   bcpo report runs/grids/hopper_ablations --by variant
 name: hopper_ablations
@@ -19,6 +21,6 @@ zip:
     encoder.auto_window: [true, true, true, true, false, false, false, false]
     encoder.window: [10, 10, 10, 10, 5, 10, 20, 40]
 seeds: [0, 1, 2]
-overrides: {train.total_steps: 150000, train.checkpoint_every: 50000}
+overrides: {train.total_steps: 150000, train.checkpoint_every: 50000, train.snapshot_every: 10000}
 max_retries: 1
 launcher: {name: local, jobs: 2}
