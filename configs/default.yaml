@@ -52,6 +52,10 @@ train:
   eval_every: 2500
   eval_episodes: 10
   eval_grid_episodes: 3
+  # The paper's batch of 128 for the encoder's updates too (256 before, a third of the run's
+  # FLOPs): the main job takes 154-174 s, not 193-220 s, alone on the 2-core machine, and seeds
+  # 0-4 still reach 475 (docs/results.md, "The main job, over seeds").
+  encoder_batch_size: 128
   # The run's result is the policy of its best evaluation (the latest among equals), not its
   # last: SAC on CartPole held 500 for thousands of steps and then came apart in the last fifth
   # of the run on 3 of 10 seeds (docs/results.md, "The main job, over seeds").

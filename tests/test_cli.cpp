@@ -89,6 +89,19 @@ TEST_CASE("bcpo config check validates the embedded default and prints it resolv
   CHECK_THAT(overridden.output, Contains("seed: 7") && Contains("max_steps: 200"));
 }
 
+TEST_CASE("the embedded default is the run of configs/cartpole_bcpo.yaml, its name aside") {
+  const Result embedded = run("config check");
+  const Result file = run("config check " BCPO_SOURCE_DIR "/configs/cartpole_bcpo.yaml");
+  REQUIRE(embedded.exit_code == 0);
+  REQUIRE(file.exit_code == 0);
+  const auto without_name = [](const std::string& text) {
+    REQUIRE(text.rfind("name: ", 0) == 0);
+    return text.substr(text.find('\n'));
+  };
+  CHECK(without_name(embedded.output) == without_name(file.output));
+  CHECK_THAT(embedded.output, Contains("encoder_batch_size: 128"));
+}
+
 TEST_CASE("bcpo config check reports a bad key with file and line and exits 1") {
   const fs::path file = write_temp("bad_key.yaml",
                                    "name: t\nenv:\n  backend: native\n  task: cartpole\n"
