@@ -63,6 +63,8 @@ TEST_CASE("bcpo train writes the resolved config, a metrics row per episode and 
   // train.final_policy's default: the last policy is the result.
   CHECK_THAT(summary,
              Contains("\"final_policy\": \"last\"") && Contains("\"final_policy_step\": 700"));
+  // No encoder, no encoder time.
+  CHECK_THAT(summary, Contains("\"encoder_update\": 0,") && Contains("\"phase_seconds\": {"));
 }
 
 namespace {
@@ -440,6 +442,21 @@ TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl an
   }
   REQUIRE(later_episodes > 0);
   CHECK(json_value(summary, "encoder_updates") == 7 + 3 * later_episodes);
+
+  // Where the time went: every part of the loop is timed, and the parts add up to the run.
+  double phases = 0;
+  for (const char* phase : {"collecting", "agent_update", "encoder_update", "evaluation",
+                            "grid_evaluation", "saving"}) {
+    const double seconds = json_value(summary, phase);
+    CHECK(seconds >= 0);
+    phases += seconds;
+  }
+  CHECK(json_value(summary, "agent_update") > 0);
+  CHECK(json_value(summary, "encoder_update") > 0);
+  const double wall = json_value(summary, "wall_seconds");
+  CHECK(phases >= 0.9 * wall);
+  CHECK(phases <= wall + 2.0);  // the final saves come after wall_seconds
+  CHECK_THAT(r.output, Contains("phase_seconds: ") && Contains("agent_update"));
 }
 
 TEST_CASE("train.snapshot_every keeps the model of each multiple for bcpo embed and eval") {

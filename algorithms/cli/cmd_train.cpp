@@ -140,6 +140,13 @@ int train(const TrainArgs& a) {
                format_return(summary.ood_return));
   }
   fmt::print("wall_seconds: {:.1f}\n", summary.wall_seconds);
+  std::string phases;
+  for (std::size_t i = 0; i < kTrainPhaseNames.size(); ++i) {
+    if (summary.phase_seconds[i] >= 0.05)
+      phases += fmt::format("{}{} {:.1f}", phases.empty() ? "" : ", ", kTrainPhaseNames[i],
+                            summary.phase_seconds[i]);
+  }
+  fmt::print("phase_seconds: {}\n", phases);
   return 0;
 }
 

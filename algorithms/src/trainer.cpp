@@ -537,7 +537,8 @@ void Trainer::build_encoder_batch() {
 void Trainer::update_encoder(int updates, double beta) {
   if (updates <= 0)
     return;
-  phase_ = Phase::encoder_update;
+  const Phase caller_phase = phase_;
+  enter_phase(Phase::encoder_update);
   const FlushDenormals flush(options_.flush_denormals);
   std::fill(encoder_metric_sums_.begin(), encoder_metric_sums_.end(), 0.0);
   double loss_sum = 0, rate_sum = 0, mi_sum = 0;
@@ -568,6 +569,15 @@ void Trainer::update_encoder(int updates, double beta) {
   summary_.encoder_updates += updates;
   ++encoder_version_;  // every cached encoding is stale now
   beta_ = beta;
+  enter_phase(caller_phase);
+}
+
+void Trainer::enter_phase(Phase next) {
+  const auto now = std::chrono::steady_clock::now();
+  summary_.phase_seconds[static_cast<std::size_t>(phase_)] +=
+      std::chrono::duration<double>(now - phase_start_).count();
+  phase_start_ = now;
+  phase_ = next;
 }
 
 void Trainer::check_encoder_update(const EncoderUpdate& result) {
@@ -918,11 +928,12 @@ TrainSummary Trainer::run_loop() {
   start_ = std::chrono::steady_clock::now() -
            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                std::chrono::duration<double>(elapsed_offset_));
+  phase_start_ = std::chrono::steady_clock::now();
   checkpoint_every_ = options_.checkpoint_every;
   if (checkpoint_every_ > 0 && !resumed_)
     next_checkpoint_ = checkpoint_every_;
   while (step_ < options_.total_steps) {
-    phase_ = Phase::collecting;
+    enter_phase(Phase::collecting);
     if (!episode_open_)
       start_episode();
     collect_step();
@@ -930,14 +941,14 @@ TrainSummary Trainer::run_loop() {
       finish_episode();
     if (!learning_ && !in_warmup())
       end_warmup();
-    phase_ = Phase::agent_update;
+    enter_phase(Phase::agent_update);
     if (learning_)
       update_agent();
     const double now =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     if (options_.eval_every > 0 && step_ % options_.eval_every == 0 &&
         step_ < options_.total_steps) {
-      phase_ = Phase::evaluation;
+      enter_phase(Phase::evaluation);
       summary_.evaluations.push_back(evaluate());
       consider_for_final_policy(summary_.evaluations.back());
       if (log_) {
@@ -946,7 +957,7 @@ TrainSummary Trainer::run_loop() {
       }
     }
     if (options_.snapshot_every > 0 && step_ % options_.snapshot_every == 0) {
-      phase_ = Phase::saving;
+      enter_phase(Phase::saving);
       // The state of this step (at the last step, the last policy, whatever final_policy keeps).
       save_model_folder(snapshot_folder(dir_, step_), config_, *run_.agent, run_.encoder.get());
     }
@@ -954,7 +965,7 @@ TrainSummary Trainer::run_loop() {
     if ((progress_ || log_) && now - last_log_time_ >= interval)
       report_progress(now);
     if (!episode_open_) {
-      phase_ = Phase::saving;
+      enter_phase(Phase::saving);
       if (stop_ != nullptr && stop_->load() != 0) {
         write_checkpoint();
         summary_.interrupted = true;
@@ -981,12 +992,12 @@ TrainSummary Trainer::run_loop() {
     report_progress(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
   }
-  phase_ = Phase::evaluation;
+  enter_phase(Phase::evaluation);
   summary_.evaluations.push_back(evaluate());
   const std::optional<KeptPolicy> last_policy = settle_final_policy();
   summary_.in_dist_return = std::numeric_limits<double>::quiet_NaN();
   summary_.ood_return = std::numeric_limits<double>::quiet_NaN();
-  phase_ = Phase::grid_evaluation;
+  enter_phase(Phase::grid_evaluation);
   if (options_.eval_grid_episodes > 0) {
     const auto seed = static_cast<std::uint64_t>(*parse_integer(*config_.find("seed")));
     const GridSummary grid =
@@ -1006,11 +1017,12 @@ TrainSummary Trainer::run_loop() {
   summary_.encoder_window = window_;
   summary_.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  phase_ = Phase::saving;
+  enter_phase(Phase::saving);
   save_run_model(dir_, config_, *run_.agent, run_.encoder.get());
   if (last_policy)  // the checkpoint trains on from the last state
     load_policy(*last_policy, "the last policy");
-  write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
+  write_checkpoint();          // a finished run can be extended: --resume with a larger total_steps
+  enter_phase(Phase::saving);  // the time of the saves above, into phase_seconds
   write_summary();
   if (log_) {
     log_(fmt::format("done: {} steps in {:.1f} s; final evaluation return {:.1f} over {} episodes",
@@ -1043,6 +1055,12 @@ void Trainer::write_summary() const {
   json << "  \"wall_seconds\": " << json_number(summary_.wall_seconds, 10) << ",\n";
   json << "  \"threads\": " << options_.threads << ",\n";
   json << "  \"flush_denormals\": " << (options_.flush_denormals ? "true" : "false") << ",\n";
+  json << "  \"phase_seconds\": {";
+  for (std::size_t i = 0; i < kTrainPhaseNames.size(); ++i) {
+    json << (i == 0 ? "" : ", ") << json_string(kTrainPhaseNames[i]) << ": "
+         << json_number(summary_.phase_seconds[i], 6);
+  }
+  json << "},\n";
   json << "  \"steps_per_second\": "
        << json_number(static_cast<double>(summary_.total_steps) / summary_.wall_seconds, 10)
        << ",\n";

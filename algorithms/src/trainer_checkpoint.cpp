@@ -153,6 +153,8 @@ void Trainer::write_checkpoint() {
   out.add_integer("learning_start", learning_start_);
   out.add_integer("updates", summary_.updates);
   out.add_integer("encoder_updates", summary_.encoder_updates);
+  for (std::size_t i = 0; i < kTrainPhaseNames.size(); ++i)
+    out.add_number(std::string("phase_seconds.") + kTrainPhaseNames[i], summary_.phase_seconds[i]);
   out.add_integer("warmup_end_step", summary_.warmup_end_step);
   out.add_integer("encoder_version", encoder_version_);
   out.add_integer("window", window_);
@@ -286,6 +288,11 @@ void Trainer::resume(const fs::path& file) {
   learning_start_ = in.integer("learning_start");
   summary_.updates = in.integer("updates");
   summary_.encoder_updates = in.integer("encoder_updates");
+  for (std::size_t i = 0; i < kTrainPhaseNames.size(); ++i) {
+    // A checkpoint from before the phase timing starts them at zero.
+    const std::string key = std::string("phase_seconds.") + kTrainPhaseNames[i];
+    summary_.phase_seconds[i] = in.has(key) ? in.number(key) : 0.0;
+  }
   summary_.warmup_end_step = in.integer("warmup_end_step");
   encoder_version_ = in.integer("encoder_version");
   below_bound_ = static_cast<int>(in.integer("below_bound"));

@@ -34,6 +34,7 @@
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
 // episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv;
 // with `snapshot_every`, snapshots/step_<S>/ (model/'s files) at each multiple S of it.
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -112,7 +113,17 @@ struct TrainSummary {
   // contexts and resets; its `step` is the step that policy was trained to.
   EvalResult final_evaluation;
   GridSummary grid;  // the final grid evaluation (empty when off)
+  // Wall seconds in each part of the run (kTrainPhaseNames order), summing to wall_seconds up
+  // to the setup before the loop: where the time goes, per run, without a profiler.
+  std::array<double, 6> phase_seconds{};
 };
+
+// summary.json's names of TrainSummary::phase_seconds: acting and the environment's steps
+// (with the replay insertions and the per-episode bookkeeping), the agent's updates (sampling
+// included), the encoder's updates (pretraining included), the periodic evaluations, the final
+// grid evaluation, and checkpoints, snapshots and the model.
+inline constexpr std::array<const char*, 6> kTrainPhaseNames{
+    "collecting", "agent_update", "encoder_update", "evaluation", "grid_evaluation", "saving"};
 
 // What a progress report carries (rates over the interval since the previous report).
 struct TrainProgress {
@@ -268,6 +279,9 @@ class Trainer {
 
   std::vector<std::string> warnings_;
   Phase phase_ = Phase::collecting;
+  std::chrono::steady_clock::time_point phase_start_ = std::chrono::steady_clock::now();
+  // Ends the current phase (its time into summary_.phase_seconds) and starts `next`.
+  void enter_phase(Phase next);
 
   // final_policy: best. step -1: none kept yet (or the window grew since).
   struct KeptPolicy {
