@@ -10,41 +10,22 @@ that step (the trainer's schedule, from the run's config.yaml and summary.json).
 embedding (RUN/embedding_summary.json) is not a snapshot and is not read.
 
 Usage: embedding_over_training.py GROUP_DIR... [--steps S1,S2,...]   (default: every step)"""
-import json
+import os
 import statistics
 import sys
 from pathlib import Path
 
-
-def load(path):
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, ValueError):
-        return None
-
-
-def train_keys(run):
-    """The train section's scalars of the run's resolved config.yaml (bcpo's own YAML: the
-    section's keys at an indent of two)."""
-    keys, in_train = {}, False
-    try:
-        lines = (run / "config.yaml").read_text().splitlines()
-    except OSError:
-        return keys
-    for line in lines:
-        if not line.startswith(" "):
-            in_train = line.rstrip() == "train:"
-        elif in_train and line.startswith("  ") and not line.startswith("   ") and ":" in line:
-            key, value = line.strip().split(":", 1)
-            keys[key] = value.strip()
-    return keys
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bcpo_plot import read_config, read_json  # noqa: E402  (the run files, read alike)
 
 
 def beta_schedule(run):
     """beta(step) as the trainer anneals it (linear from beta_start at the end of the warm-up to
     beta_end after beta_anneal_steps, or at total_steps), or None when unknown. The metrics'
     beta column is the last encoder update's, which after a window growth is the pretraining's."""
-    keys, summary = train_keys(run), load(run / "summary.json") or {}
+    train = read_config(str(run / "config.yaml")).get("train")
+    keys = train if isinstance(train, dict) else {}
+    summary = read_json(str(run / "summary.json"))
     try:
         start, end = float(keys["beta_start"]), float(keys["beta_end"])
         anneal, total = int(float(keys["beta_anneal_steps"])), int(float(keys["total_steps"]))
@@ -85,8 +66,8 @@ def main(argv):
         for run in runs:
             beta = beta_schedule(run)
             for snap in (run / "snapshots").glob("step_*"):
-                summary = load(snap / "embedding_summary.json")
-                if summary is None or not snap.name[5:].isdigit():
+                summary = read_json(str(snap / "embedding_summary.json"))
+                if not summary or not snap.name[5:].isdigit():
                     continue
                 step = int(snap.name[5:])
                 if steps_wanted is not None and step not in steps_wanted:

@@ -184,6 +184,29 @@ print(bcpo_plot.Run(sys.argv[2]).seed_label())" "$(dirname "$0")/../scripts" \
   "$root/bcpo_kl/seed1/snapshots/step_1000")
 [ "$labels" = "seed 1, step 1000" ] || fail "a snapshot's label is '$labels'"
 
+# scripts/embedding_over_training.py over a cell of two seeds: beta from the trainer's schedule
+# (1e-4 at the warm-up's end, step 1000, to 0.1 at 5000), medians over the seeds per step.
+cell="$tmp/cell"
+for seed in 0 1; do
+  run="$cell/seed$seed"
+  mkdir -p "$run/snapshots/step_1000" "$run/snapshots/step_3000"
+  printf 'name: c\nseed: %s\ntrain:\n  total_steps: 5000\n  beta_start: 1e-04\n  beta_end: 0.1\n  beta_anneal_steps: 0\n' \
+    "$seed" >"$run/config.yaml"
+  echo '{"warmup_end_step": 1000}' >"$run/summary.json"
+  for step in 1000 3000; do
+    within=$(awk -v s="$seed" -v t="$step" 'BEGIN { print (t == 1000 ? 0.8 : 0.2) + 0.1 * s }')
+    printf '{"within_fraction": %s, "features": {"kappa": {"probe_r2": 0.5, "pc1_rank_correlation": 0.9}}}\n' \
+      "$within" >"$run/snapshots/step_$step/embedding_summary.json"
+  done
+done
+table=$(python3 "$(dirname "$0")/../scripts/embedding_over_training.py" "$cell") ||
+  fail "embedding_over_training.py: $table"
+echo "$table"
+echo "$table" | grep -qF "| cell | 1000 | 2 | 0.0001 | 0.85 | 0.50 | 0.90 |" ||
+  fail "embedding_over_training.py: wrong row for step 1000"
+echo "$table" | grep -qF "| cell | 3000 | 2 | 0.0501 | 0.25 | 0.50 | 0.90 |" ||
+  fail "embedding_over_training.py: wrong row for step 3000"
+
 # A folder that is not a run folder: an error naming it, exit code 2.
 mkdir -p "$tmp/not a run"
 set +e

@@ -49,10 +49,8 @@ std::vector<std::int64_t> snapshot_steps(const fs::path& run_dir) {
     if (name.rfind("step_", 0) != 0 || !fs::exists(it->path() / "config.yaml"))
       continue;
     std::int64_t step = -1;
-    const char* digits = name.data() + 5;
-    const auto [end, error] = std::from_chars(digits, name.data() + name.size(), step);
-    if (error == std::errc() && end == name.data() + name.size() && step >= 0 &&
-        name == "step_" + std::to_string(step))
+    std::from_chars(name.data() + 5, name.data() + name.size(), step);
+    if (step >= 0 && name == "step_" + std::to_string(step))  // the name snapshot_folder gives
       steps.push_back(step);
   }
   std::sort(steps.begin(), steps.end());

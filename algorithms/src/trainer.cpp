@@ -573,6 +573,8 @@ void Trainer::update_encoder(int updates, double beta) {
 }
 
 void Trainer::enter_phase(Phase next) {
+  static_assert(kTrainPhaseNames.size() == static_cast<std::size_t>(Phase::saving) + 1,
+                "a name in summary.json for every phase");
   const auto now = std::chrono::steady_clock::now();
   summary_.phase_seconds[static_cast<std::size_t>(phase_)] +=
       std::chrono::duration<double>(now - phase_start_).count();
@@ -924,6 +926,10 @@ TrainSummary Trainer::run_loop() {
     // An --overwrite run's snapshots are its own, not a mixture with the run it replaces.
     std::error_code ec;
     fs::remove_all(dir_ / "snapshots", ec);
+    if (ec) {
+      throw Error((dir_ / "snapshots").string() +
+                  ": cannot remove the snapshots of the run this one replaces: " + ec.message());
+    }
   }
   start_ = std::chrono::steady_clock::now() -
            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
