@@ -94,6 +94,13 @@ add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and reje
 set_tests_properties("plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
   PROPERTIES LABELS "unit;integration" TIMEOUT 120)
 
+# scripts/archive-runs.sh on a real grid of two tiny runs (a study's results kept without weights).
+add_test(NAME "archive: archive-runs keeps a grid's results without weights, and the copy is done"
+  COMMAND bash "${PROJECT_SOURCE_DIR}/tests/test_archive.sh" "$<TARGET_FILE:bcpo>"
+    "${PROJECT_SOURCE_DIR}")
+set_tests_properties("archive: archive-runs keeps a grid's results without weights, and the copy is done"
+  PROPERTIES LABELS "unit;integration" TIMEOUT 120)
+
 bcpo_add_test(test_resume SOURCES test_resume.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
