@@ -4,12 +4,18 @@
 #
 #   bench/rltools_peer.sh [--prefix DIR] [--baseline DIR] [--repeats N] [--steps N]
 #                         [--shape small|paper] [--algorithms "sac td3"] [--variants "ofast o3"]
+#                         [--concurrent]
 #
 # --prefix   an installed bcpo (cmake --install build --prefix DIR); default: build/ here
 # --baseline another installed bcpo (an earlier commit), run in the same loop: before/after
 # --shape    small: actor and critics [64, 64], batch 100 (RLtools' own Pendulum examples);
 #            paper: [256, 256], batch 256 (the locomotion configs' sizes)
 # --variants RLtools builds to run: ofast (-Ofast, its recommended flags), o3 (-O3)
+# --concurrent  run each pair at the same time, one program per core (taskset 0 and 1, the sides
+#            swapped every repeat), instead of one after the other: on a VM whose speed drifts
+#            within minutes, two runs at once see the same machine, so their ratio does not carry
+#            the drift (a pair of 2 cores; each pair is bcpo beside one RLtools build, or beside
+#            the --baseline bcpo)
 # Environment: RLTOOLS_SRC (a clone; default /tmp/rltools), RLTOOLS_MIRROR (a git directory to
 # clone it from, e.g. what the tool library's `fetch github:rl-tools/rl-tools` returns),
 # PEER_WORK (builds and runs; default /tmp/bcpo_rltools_peer).
@@ -25,6 +31,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 prefix="" baseline="" repeats=5 steps=20000 shape=small algorithms="sac td3" variants="ofast o3"
+concurrent=false
 while [ $# -gt 0 ]; do
   case $1 in
     --prefix) prefix=$2; shift 2 ;;
@@ -34,6 +41,7 @@ while [ $# -gt 0 ]; do
     --shape) shape=$2; shift 2 ;;
     --algorithms) algorithms=$2; shift 2 ;;
     --variants) variants=$2; shift 2 ;;
+    --concurrent) concurrent=true; shift ;;
     -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) echo "rltools_peer: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -98,46 +106,80 @@ bcpo_args() {  # algorithm
 }
 
 results=$work/results_${shape}.tsv
-printf 'algorithm\tengine\trepeat\tsteps_per_second\tfinal_eval_return\n' >"$results"
-say "RLtools $commit, bcpo $("$bcpo" --version | head -1) at $bcpo; $shape shapes ([$hidden, $hidden], batch $batch), $steps steps, $repeats repeats"
+# pair: the runs a ratio compares (one repeat when sequential; one concurrent pair otherwise).
+printf 'algorithm\tengine\trepeat\tpair\tsteps_per_second\tfinal_eval_return\n' >"$results"
+if $concurrent; then
+  [ "$(nproc)" -ge 2 ] || { echo "rltools_peer: --concurrent needs 2 cores" >&2; exit 2; }
+  command -v taskset >/dev/null || { echo "rltools_peer: --concurrent needs taskset (util-linux)" >&2; exit 2; }
+fi
+say "RLtools $commit, bcpo $("$bcpo" --version | head -1) at $bcpo; $shape shapes ([$hidden, $hidden], batch $batch), $steps steps, $repeats repeats$($concurrent && echo ', concurrent pairs')"
+
+run_rltools() {  # variant repeat pair core... -> a results row
+  local v=$1 r=$2 pair=$3 out=$work/runs/rltools_${algorithm}_${1}_$2.json
+  shift 3
+  "$@" "${one_thread[@]}" "${exe[$v]}" "$seed" | grep '^{' >"$out"
+  printf '%s\trltools_%s\t%s\t%s\t%s\t%s\n' "$algorithm" "$v" "$r" "$pair" \
+    "$(json_field "$out" steps_per_second)" "$(json_field "$out" final_eval_return)"
+}
+run_bcpo() {  # engine repeat pair tag core... -> a results row
+  local engine=$1 r=$2 pair=$3 tag=$4 program=$bcpo
+  shift 4
+  [ "$engine" = bcpo_baseline ] && program=$baseline/bin/bcpo
+  local dir=$work/runs/${engine}_${algorithm}_$r$tag
+  "$@" "${one_thread[@]}" "$program" train "${args[@]}" "seed=$seed" --out "$dir" --overwrite --quiet >/dev/null
+  printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$algorithm" "$engine" "$r" "$pair" \
+    "$(json_field "$dir/summary.json" steps_per_second)" "$(json_field "$dir/summary.json" final_eval_return)"
+}
 for algorithm in $algorithms; do
   declare -A exe=()
   for v in $variants; do exe[$v]=$(build_peer "$algorithm" "$v"); done
   mapfile -t args < <(bcpo_args "$algorithm")
   for r in $(seq 1 "$repeats"); do
     seed=$((r - 1))
-    for v in $variants; do
-      out=$work/runs/rltools_${algorithm}_${v}_$r.json
-      "${one_thread[@]}" "${exe[$v]}" "$seed" | grep '^{' >"$out"
-      printf '%s\trltools_%s\t%s\t%s\t%s\n' "$algorithm" "$v" "$r" "$(json_field "$out" steps_per_second)" \
-        "$(json_field "$out" final_eval_return)" | tee -a "$results" >&2
-    done
-    for engine in bcpo ${baseline:+bcpo_baseline}; do
-      program=$bcpo; [ "$engine" = bcpo_baseline ] && program=$baseline/bin/bcpo
-      dir=$work/runs/${engine}_${algorithm}_$r
-      "${one_thread[@]}" "$program" train "${args[@]}" "seed=$seed" --out "$dir" --overwrite --quiet >/dev/null
-      printf '%s\t%s\t%s\t%s\t%s\n' "$algorithm" "$engine" "$r" "$(json_field "$dir/summary.json" steps_per_second)" \
-        "$(json_field "$dir/summary.json" final_eval_return)" | tee -a "$results" >&2
+    if ! $concurrent; then
+      for v in $variants; do run_rltools "$v" "$r" "$r" | tee -a "$results" >&2; done
+      for engine in bcpo ${baseline:+bcpo_baseline}; do
+        run_bcpo "$engine" "$r" "$r" "" | tee -a "$results" >&2
+      done
+      continue
+    fi
+    # bcpo on one core, its partner on the other; the sides swap every repeat (the two cores of
+    # a VM need not be equal).
+    mine=$((r % 2)) theirs=$(((r + 1) % 2))
+    for partner in $variants ${baseline:+baseline}; do
+      pair=$r-$partner
+      if [ "$partner" = baseline ]; then
+        run_bcpo bcpo_baseline "$r" "$pair" "" taskset -c "$theirs" >"$work/partner.row" &
+      else
+        run_rltools "$partner" "$r" "$pair" taskset -c "$theirs" >"$work/partner.row" &
+      fi
+      partner_pid=$!
+      run_bcpo bcpo "$r" "$pair" "_$partner" taskset -c "$mine" >"$work/mine.row"
+      wait "$partner_pid"
+      cat "$work/partner.row" "$work/mine.row" | tee -a "$results" >&2
     done
   done
   unset exe
 done
 
-# Medians over the repeats, and the median of the per-repeat ratios (each pair ran back to back).
+# Medians over the repeats, and the median of the per-pair ratios (each pair ran back to back, or
+# at once with --concurrent).
 /usr/bin/env python3 - "$results" "$shape" "$hidden" "$batch" "$steps" "$commit" <<'PY'
 import csv, statistics, sys
 path, shape, hidden, batch, steps, commit = sys.argv[1:]
 rows = list(csv.DictReader(open(path), delimiter="\t"))
 print(f"# bcpo vs RLtools {commit}, Pendulum, [{hidden}, {hidden}] batch {batch}, {steps} steps, one thread; medians over repeats ({path})")
 for algorithm in dict.fromkeys(r["algorithm"] for r in rows):
-    mine = {r["repeat"]: r for r in rows if r["algorithm"] == algorithm and r["engine"] == "bcpo"}
-    speed = statistics.median(float(r["steps_per_second"]) for r in mine.values())
-    ret = statistics.median(float(r["final_eval_return"]) for r in mine.values())
-    for engine in dict.fromkeys(r["engine"] for r in rows if r["engine"] != "bcpo"):
-        peer = {r["repeat"]: r for r in rows if r["algorithm"] == algorithm and r["engine"] == engine}
-        ratios = [float(mine[k]["steps_per_second"]) / float(peer[k]["steps_per_second"]) for k in mine if k in peer]
-        peer_speed = statistics.median(float(r["steps_per_second"]) for r in peer.values())
-        peer_ret = statistics.median(float(r["final_eval_return"]) for r in peer.values())
+    mine = [r for r in rows if r["algorithm"] == algorithm and r["engine"] == "bcpo"]
+    speed = statistics.median(float(r["steps_per_second"]) for r in mine)
+    ret = statistics.median(float(r["final_eval_return"]) for r in mine)
+    mine_by_pair = {r["pair"]: r for r in mine}
+    for engine in dict.fromkeys(r["engine"] for r in rows if r["engine"] != "bcpo" and r["algorithm"] == algorithm):
+        peer = [r for r in rows if r["algorithm"] == algorithm and r["engine"] == engine]
+        ratios = [float(mine_by_pair[r["pair"]]["steps_per_second"]) / float(r["steps_per_second"])
+                  for r in peer if r["pair"] in mine_by_pair]
+        peer_speed = statistics.median(float(r["steps_per_second"]) for r in peer)
+        peer_ret = statistics.median(float(r["final_eval_return"]) for r in peer)
         print(f"{algorithm} vs {engine}: bcpo {speed:.0f} steps/s, {engine} {peer_speed:.0f}; ratio {statistics.median(ratios):.2f} "
-              f"[{min(ratios):.2f}-{max(ratios):.2f}] (final return: bcpo {ret:.1f}, {engine} {peer_ret:.1f})")
+              f"[{min(ratios):.2f}-{max(ratios):.2f}] over {len(ratios)} pairs (final return: bcpo {ret:.1f}, {engine} {peer_ret:.1f})")
 PY
