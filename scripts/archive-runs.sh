@@ -33,6 +33,7 @@ copy_run() {
   local run=$1 out=$2 tmp
   # Into a fresh folder first, then swapped in, so that a failed copy leaves the old one whole.
   tmp=$(mktemp -d "$(dirname "$out")/.archive.XXXXXX")
+  chmod 755 "$tmp"  # mktemp makes it private; the copy should read like the runs
   trap 'rm -rf "$tmp"' RETURN
   keep_files "$run" | while read -r f; do cp -p "$run/$f" "$tmp/$f"; done
   mkdir -p "$tmp/model"
