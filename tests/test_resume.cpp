@@ -152,6 +152,23 @@ TEST_CASE("resume: after SIGKILL the run continues from its last checkpoint, exa
   check_same_run(whole, cut);
 }
 
+TEST_CASE("resume: the encoder's update credit (encoder_updates_per_steps) travels too") {
+  // N_enc per 170 steps: the credit left over at a checkpoint decides the next episode's updates.
+  const std::string per_steps = kRun + " train.encoder_updates_per_steps=170";
+  const fs::path whole = temp_dir("whole_credit"), cut = temp_dir("sigterm_credit");
+  REQUIRE(run(per_steps + " --out '" + whole.string() + "'").exit_code == 0);
+  fs::create_directories(cut);
+  const pid_t pid = start(per_steps + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  ::kill(pid, SIGTERM);
+  INFO(read(cut / "log.txt"));
+  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+}
+
 TEST_CASE("resume: the policy kept for train.final_policy best travels in the checkpoint") {
   // Evaluations from step 200 on: the first checkpoint (after step 400) already holds a kept
   // policy, which the resumed run must restore at its end exactly as the uninterrupted one does.

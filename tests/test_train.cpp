@@ -459,6 +459,47 @@ TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl an
   CHECK_THAT(r.output, Contains("phase_seconds: ") && Contains("agent_update"));
 }
 
+TEST_CASE("train.encoder_updates_per_steps gives N_enc per T steps, by each episode's length") {
+  const fs::path per_episode = temp_dir("per_episode"), per_steps = temp_dir("per_steps");
+  std::string base = kCartpole;
+  base.replace(base.find("train.total_steps=600"), 21, "train.total_steps=900");
+  const std::string schedule =
+      " encoder.name=kl encoder.hidden=[32,32]"
+      " train.encoder_batch_size=32 train.warmup_episodes=12"
+      " train.encoder_pretrain_steps=7 train.encoder_updates=4";
+  const Result a = run("train" + base + schedule + " --out '" + per_episode.string() + "'");
+  const Result b = run("train" + base + schedule + " train.encoder_updates_per_steps=50 --out '" +
+                       per_steps.string() + "'");
+  INFO(a.output << b.output);
+  REQUIRE(a.exit_code == 0);
+  REQUIRE(b.exit_code == 0);
+  // After the warm-up, episodes ending later are learning episodes; their lengths decide.
+  const auto later_episodes = [](const fs::path& dir, std::int64_t& steps) {
+    const auto warmup_end =
+        static_cast<std::int64_t>(json_value(read(dir / "summary.json"), "warmup_end_step"));
+    const Csv metrics = read_csv(dir / "metrics.csv");
+    std::int64_t episodes = 0;
+    steps = 0;
+    for (const auto& row : metrics.rows) {
+      if (std::stoll(row[metrics.column("step")]) <= warmup_end)
+        continue;
+      ++episodes;
+      steps += std::stoll(row[metrics.column("length")]);
+    }
+    return episodes;
+  };
+  std::int64_t steps_a = 0, steps_b = 0;
+  const std::int64_t episodes_a = later_episodes(per_episode, steps_a);
+  const std::int64_t episodes_b = later_episodes(per_steps, steps_b);
+  REQUIRE(episodes_a > 0);
+  REQUIRE(episodes_b > 0);
+  // The default: N_enc = 4 after every episode. Per T = 50 steps: floor(4 x steps / 50) over
+  // the run, whatever the episodes' lengths (CartPole's early episodes are short: fewer updates).
+  CHECK(json_value(read(per_episode / "summary.json"), "encoder_updates") == 7 + 4 * episodes_a);
+  CHECK(json_value(read(per_steps / "summary.json"), "encoder_updates") == 7 + (4 * steps_b) / 50);
+  CHECK((4 * steps_b) / 50 != 4 * episodes_b);  // the two schedules differ on this run
+}
+
 TEST_CASE("train.snapshot_every keeps the model of each multiple for bcpo embed and eval") {
   const fs::path dir = temp_dir("snapshots");
   const Result r = run("train" + kCartpole + " encoder.name=kl" + kSmallEncoder +

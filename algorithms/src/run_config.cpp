@@ -30,9 +30,11 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // flush_denormals: before it, updates ran with IEEE subnormals.
   // final_policy: before it, the run's last policy was its result.
   // snapshot_every: before it, runs kept no snapshots.
+  // encoder_updates_per_steps: before it, N_enc ran after every episode.
   static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
                                                {"final_policy", "last", "last"},
-                                               {"snapshot_every", "0", "0"}};
+                                               {"snapshot_every", "0", "0"},
+                                               {"encoder_updates_per_steps", "0", "0"}};
   return keys;
 }
 
@@ -84,6 +86,11 @@ ConfigSchema train_schema() {
   s.integer("encoder_pretrain_steps", 1000, "P: encoder updates at the end of the warm-up")
       .at_least(0);
   s.integer("encoder_updates", 50, "N_enc: encoder updates after each episode").at_least(0);
+  s.integer("encoder_updates_per_steps", 0,
+            "T: 0 runs N_enc after every episode (the seed's schedule, whose episodes all last T "
+            "steps); T > 0 runs N_enc per T environment steps, each episode getting its share by "
+            "its length (for tasks whose episodes end early: Hopper, Walker2d, Humanoid)")
+      .at_least(0);
   s.integer("encoder_batch_size", 256, "windows per encoder update").at_least(2);
   s.integer("recent_episodes", 100, "M: encoder batches come from the newest M episodes")
       .at_least(1);

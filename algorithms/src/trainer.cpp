@@ -77,6 +77,7 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.log_every_seconds = train.number("log_every_seconds");
   o.encoder_pretrain_steps = train.integer("encoder_pretrain_steps");
   o.encoder_updates = static_cast<int>(train.integer("encoder_updates"));
+  o.encoder_updates_per_steps = train.integer("encoder_updates_per_steps");
   o.encoder_batch_size = static_cast<int>(train.integer("encoder_batch_size"));
   o.recent_episodes = static_cast<int>(train.integer("recent_episodes"));
   o.importance_clip = train.number("importance_clip");
@@ -680,10 +681,27 @@ void Trainer::finish_episode() {
   episode_open_ = false;
   ++episodes_;
   if (learning_ && trainable_encoder_ && options_.encoder_updates > 0) {
-    update_encoder(options_.encoder_updates, beta_at(step_));
-    check_sufficiency();
+    const int updates = encoder_updates_after_episode();
+    // An episode too short for an update leaves the estimate as it was: nothing to check.
+    if (updates > 0) {
+      update_encoder(updates, beta_at(step_));
+      check_sufficiency();
+    }
   }
   write_metrics_row();
+}
+
+int Trainer::encoder_updates_after_episode() {
+  const std::int64_t period = options_.encoder_updates_per_steps;
+  if (period == 0)
+    return options_.encoder_updates;
+  // The seed's episodes all last T steps, so N_enc per episode is N_enc per T steps; with early
+  // termination (Hopper, Humanoid) short episodes would each get all N_enc. Integer credit keeps
+  // the count exact over the run: floor(N_enc x (steps of the episodes so far) / T).
+  encoder_update_credit_ += static_cast<std::int64_t>(options_.encoder_updates) * episode_length_;
+  const std::int64_t updates = encoder_update_credit_ / period;
+  encoder_update_credit_ -= updates * period;
+  return static_cast<int>(updates);
 }
 
 void Trainer::write_metrics_row() {

@@ -157,6 +157,7 @@ void Trainer::write_checkpoint() {
     out.add_number(std::string("phase_seconds.") + kTrainPhaseNames[i], summary_.phase_seconds[i]);
   out.add_integer("warmup_end_step", summary_.warmup_end_step);
   out.add_integer("encoder_version", encoder_version_);
+  out.add_integer("encoder_update_credit", encoder_update_credit_);
   out.add_integer("window", window_);
   out.add_integer("below_bound", below_bound_);
   out.add_integer("warned_window", warned_window_ ? 1 : 0);
@@ -295,6 +296,9 @@ void Trainer::resume(const fs::path& file) {
   }
   summary_.warmup_end_step = in.integer("warmup_end_step");
   encoder_version_ = in.integer("encoder_version");
+  // A checkpoint from before train.encoder_updates_per_steps ran N_enc per episode: no credit.
+  encoder_update_credit_ =
+      in.has("encoder_update_credit") ? in.integer("encoder_update_credit") : 0;
   below_bound_ = static_cast<int>(in.integer("below_bound"));
   warned_window_ = in.integer("warned_window") != 0;
   next_checkpoint_ = in.integer("next_checkpoint");

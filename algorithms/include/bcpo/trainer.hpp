@@ -12,7 +12,9 @@
 //  3. After each episode (after warm-up): `encoder_updates` (N_enc) encoder updates on windows of
 //     the newest `recent_episodes` (M) episodes, importance weights (sampler density now over the
 //     density at collection) clipped to [1 - importance_clip, 1 + importance_clip], beta annealed
-//     linearly from beta_start to beta_end over `beta_anneal_steps` steps after warm-up.
+//     linearly from beta_start to beta_end over `beta_anneal_steps` steps after warm-up. With
+//     `encoder_updates_per_steps` T > 0: N_enc per T environment steps instead, each episode
+//     getting its share by its length (the remainder carried to the next episode).
 //  4. z of a minibatch is recomputed with the current encoder, never stored: the encodings
 //     (mu, log sigma) of stored windows are cached per episode with the encoder's version and
 //     recomputed only when the encoder changed since (or the episode's window grew).
@@ -74,6 +76,7 @@ struct TrainOptions {
   // The encoder schedule (trainable encoders only).
   std::int64_t encoder_pretrain_steps = 1000;
   int encoder_updates = 50;
+  std::int64_t encoder_updates_per_steps = 0;  // 0: N_enc per episode; T: N_enc per T steps
   int encoder_batch_size = 256;
   int recent_episodes = 100;
   double importance_clip = 0.2;
@@ -248,6 +251,9 @@ class Trainer {
   std::deque<CachedLatent> cache_;  // cache_[id - cache_first_id_]
   std::int64_t cache_first_id_ = 0;
   std::int64_t encoder_version_ = 0;
+  // encoder_updates_per_steps: N_enc x steps not yet turned into updates (below T).
+  std::int64_t encoder_update_credit_ = 0;
+  int encoder_updates_after_episode();
 
   // Encoder updates.
   EncoderBatch encoder_batch_;
