@@ -62,11 +62,17 @@ weights=$(find "$kept" -type f ! -name '*.csv' ! -name '*.json' ! -name '*.yaml'
 [[ -z $weights ]] || fail "weights or state kept: $weights"
 [[ -n $(find "$out" -name 'agent.state') ]] || fail "the source had no weights to leave out"
 
-# bcpo report reads the copy as it reads the runs.
+# bcpo report reads the copy as it reads the runs, with the runs moved away (grid.json names
+# the folders where they were written; the copy stands alone, as on another machine).
 "$exe" report "$out" --no-figures >"$tmp/report.log" 2>&1 || fail "report of the runs: $(cat "$tmp/report.log")"
+mv "$out" "$out.away"
 "$exe" report "$kept" --no-figures >"$tmp/report.log" 2>&1 || fail "report of the copy: $(cat "$tmp/report.log")"
-cmp -s "$out/report.csv" "$kept/report.csv" ||
-  fail "report differs: $(diff "$out/report.csv" "$kept/report.csv")"
+grep -q "pending" "$kept/report.md" && fail "the copy's report has pending runs: $(cat "$kept/report.md")"
+cmp -s "$out.away/report.csv" "$kept/report.csv" ||
+  fail "report differs: $(diff "$out.away/report.csv" "$kept/report.csv")"
+status=$("$exe" grid status "$kept" 2>&1) || true
+grep -q "2 done" <<<"$status" || fail "grid status of the copy: $status"
+mv "$out.away" "$out"
 rm "$kept/report.csv" "$kept/report.md"
 
 # A second archive replaces the runs in place (no stale files left from the first).

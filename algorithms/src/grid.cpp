@@ -478,7 +478,16 @@ Grid read_grid_json(const fs::path& dir) {
   Grid grid;
   grid.name = text_of(root, "name");
   grid.file = text_of(root, "file");
-  grid.out = text_of(root, "out");
+  // The table's folders are where they were written; a grid folder that was moved or copied
+  // (another machine, a checkout at another path, docs/data) holds them under `dir` instead.
+  const fs::path written_out = text_of(root, "out");
+  grid.out = fs::absolute(dir);
+  const auto moved = [&](const fs::path& folder) {
+    const fs::path inside = folder.lexically_relative(written_out);
+    if (inside.empty() || *inside.begin() == "..")
+      return folder;  // not under the grid's folder (a hand-edited table): as written
+    return grid.out / inside;
+  };
   grid.max_retries = static_cast<int>(parse_integer(*root.find("max_retries")).value_or(0));
   grid.launcher.name = text_of(root, "launcher");
   if (const ConfigNode* axes = root.find("axes"); axes && axes->is_sequence()) {
@@ -497,7 +506,7 @@ Grid read_grid_json(const fs::path& dir) {
     run.config = text_of(r, "config");
     run.seed = parse_integer(*r.find("seed")).value_or(0);
     run.cell = text_of(r, "cell");
-    run.folder = text_of(r, "folder");
+    run.folder = moved(text_of(r, "folder"));
     if (const ConfigNode* h = r.find("config_hash"); h && h->is_scalar())
       run.config_hash = h->text();
     if (const ConfigNode* o = r.find("overrides"); o && o->is_sequence()) {
