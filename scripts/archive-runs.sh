@@ -23,53 +23,49 @@ if [[ ! -d $src ]]; then
 fi
 
 # Result files: what bcpo writes as text next to a run's weights (metrics.csv, eval*.csv,
-# *summary.json, embedding.csv, config.yaml, grid_run.json, train.log).
-keep_files() {
-  find "$1" -maxdepth 1 -type f \( -name '*.csv' -o -name '*.json' -o -name '*.yaml' \
-    -o -name 'train.log' \) -printf '%f\n'
+# *summary.json, embedding.csv, config.yaml, grid_run.json, train.log), from FROM into TO.
+copy_results() {
+  local from=$1 to=$2 f
+  mkdir -p "$to"
+  while IFS= read -r -d '' f; do
+    cp -p "$f" "$to/"
+  done < <(find "$from" -maxdepth 1 -type f \( -name '*.csv' -o -name '*.json' -o -name '*.yaml' \
+    -o -name 'train.log' \) -print0)
 }
+
+# A copy is made in a fresh folder beside its place and swapped in, so that a failed copy leaves
+# the old one whole; whatever stops the script removes the half-made folder.
+partial=""
+trap 'if [[ -n $partial ]]; then rm -rf "$partial"; fi' EXIT
 
 copy_run() {
-  local run=$1 out=$2 tmp
-  # Into a fresh folder first, then swapped in, so that a failed copy leaves the old one whole.
-  tmp=$(mktemp -d "$(dirname "$out")/.archive.XXXXXX")
-  chmod 755 "$tmp"  # mktemp makes it private; the copy should read like the runs
-  trap 'rm -rf "$tmp"' RETURN
-  keep_files "$run" | while read -r f; do cp -p "$run/$f" "$tmp/$f"; done
-  mkdir -p "$tmp/model"
-  cp -p "$run/model/config.yaml" "$tmp/model/config.yaml"
-  if [[ -d $run/snapshots ]]; then
-    for snap in "$run"/snapshots/step_*/; do
-      [[ -d $snap ]] || continue
-      local name
-      name=$(basename "$snap")
-      mkdir -p "$tmp/snapshots/$name"
-      keep_files "$snap" | while read -r f; do cp -p "$snap/$f" "$tmp/snapshots/$name/$f"; done
-    done
-  fi
+  local run=$1 out=$2 snap
+  partial=$(mktemp -d "$(dirname "$out")/.archive.XXXXXX")
+  chmod 755 "$partial" # mktemp makes it private; the copy should read like the runs
+  copy_results "$run" "$partial"
+  mkdir -p "$partial/model"
+  cp -p "$run/model/config.yaml" "$partial/model/config.yaml"
+  for snap in "$run"/snapshots/step_*/; do
+    [[ -d $snap ]] && copy_results "$snap" "$partial/snapshots/$(basename "$snap")"
+  done
   rm -rf "$out"
-  mv "$tmp" "$out"
+  mv "$partial" "$out"
+  partial=""
 }
 
+# Every run folder (it writes metrics.csv from its first episode on) is finished, as for
+# `bcpo grid`, with summary.json and model/config.yaml; snapshots are not runs.
 finished=()
 skipped=()
-while IFS= read -r -d '' config; do
-  run=$(dirname "$(dirname "$config")")
+while IFS= read -r -d '' metrics; do
+  run=$(dirname "$metrics")
   rel=${run#"$src"}
   rel=${rel#/}
-  if [[ -f $run/summary.json ]]; then
+  if [[ -f $run/summary.json && -f $run/model/config.yaml ]]; then
     finished+=("$rel")
   else
     skipped+=("${rel:-.}")
   fi
-done < <(find "$src" -path '*/snapshots' -prune -o -path '*/model/config.yaml' -print0 | sort -z)
-# Runs that have started but hold no model yet are unfinished too.
-while IFS= read -r -d '' metrics; do
-  run=$(dirname "$metrics")
-  [[ -f $run/model/config.yaml ]] && continue
-  rel=${run#"$src"}
-  rel=${rel#/}
-  skipped+=("${rel:-.}")
 done < <(find "$src" -path '*/snapshots' -prune -o -name metrics.csv -print0 | sort -z)
 
 if [[ ${#skipped[@]} -gt 0 ]]; then
@@ -81,7 +77,7 @@ if [[ ${#finished[@]} -eq 0 ]]; then
   exit 1
 fi
 mkdir -p "$dest"
-[[ -f $src/grid.json ]] && cp -p "$src/grid.json" "$dest/grid.json"
+if [[ -f $src/grid.json ]]; then cp -p "$src/grid.json" "$dest/grid.json"; fi
 for rel in "${finished[@]}"; do
   out=$dest${rel:+/$rel}
   mkdir -p "$(dirname "$out")"

@@ -180,6 +180,8 @@ class Trainer {
   void update_agent();
   void fill_batch_latents();
   void finish_episode();
+  // N_enc, or with encoder_updates_per_steps this episode's share (moves the credit).
+  int encoder_updates_after_episode();
   void pretrain_encoder(std::int64_t updates);
   void update_encoder(int updates, double beta);
   // The first EncoderUpdate of a process: no I(C;Z) estimate is a warning, an error with
@@ -253,7 +255,6 @@ class Trainer {
   std::int64_t encoder_version_ = 0;
   // encoder_updates_per_steps: N_enc x steps not yet turned into updates (below T).
   std::int64_t encoder_update_credit_ = 0;
-  int encoder_updates_after_episode();
 
   // Encoder updates.
   EncoderBatch encoder_batch_;
