@@ -87,6 +87,61 @@ TEST_CASE("grid: axes multiply, zip groups vary together, seeds repeat every cel
     CHECK(again.runs[i].folder == grid.runs[i].folder);
 }
 
+TEST_CASE("grid: a zip group's rows are named for reports, by their labels or their values") {
+  const fs::path dir = temp_dir("zip_labels");
+  const std::string head = "name: g\nout: " + (dir / "out").string() +
+                           "\nconfigs: [" BCPO_SOURCE_DIR
+                           "/configs/cartpole_sac.yaml]\n"
+                           "axes: {agent.lr: [1e-3, 3e-4]}\nseeds: [0]\n";
+  const bcpo::Grid unlabelled = bcpo::load_grid(write(
+      dir / "plain.yaml",
+      head + "zip:\n  budget: {train.total_steps: [1000, 2000], train.eval_every: [500, 1000]}\n"));
+  CHECK(unlabelled.zip_names == std::vector<std::string>{"budget"});
+  using Rows = std::vector<std::pair<std::string, std::string>>;
+  CHECK(unlabelled.runs[0].zip_rows == Rows{{"budget", "1000/500"}});
+  CHECK(unlabelled.runs[1].zip_rows == Rows{{"budget", "2000/1000"}});
+
+  const fs::path file = write(dir / "g.yaml", head +
+                                                  "zip:\n  budget:\n    labels: [short, long]\n"
+                                                  "    train.total_steps: [1000, 2000]\n"
+                                                  "    train.eval_every: [500, 1000]\n");
+  const bcpo::Grid grid = bcpo::load_grid(file);
+  REQUIRE(grid.runs.size() == 4);
+  // The labels name rows only: the keys, overrides and folders are those of the plain grid.
+  CHECK(grid.axis_keys == unlabelled.axis_keys);
+  for (std::size_t i = 0; i < grid.runs.size(); ++i) {
+    CHECK(grid.runs[i].overrides == unlabelled.runs[i].overrides);
+    CHECK(grid.runs[i].folder == unlabelled.runs[i].folder);
+  }
+  CHECK(grid.runs[0].zip_rows == Rows{{"budget", "short"}});
+  CHECK(grid.runs[3].zip_rows == Rows{{"budget", "long"}});
+  // grid.json keeps them.
+  bcpo::write_grid_json(grid);
+  const bcpo::Grid table = bcpo::read_grid_json(grid.out);
+  CHECK(table.zip_names == grid.zip_names);
+  for (std::size_t i = 0; i < grid.runs.size(); ++i)
+    CHECK(table.runs[i].zip_rows == grid.runs[i].zip_rows);
+
+  // bcpo report groups by a zip group (no run has finished: every group has 0 runs).
+  const auto by_budget =
+      bcpo_cli("report '" + grid.out.string() + "' --by budget --no-figures --metric wall_seconds");
+  INFO(by_budget.output);
+  REQUIRE(by_budget.exit_code == 0);
+  CHECK_THAT(by_budget.output, Contains("| budget=short | 0 |") &&
+                                   Contains("| budget=long | 0 |") && Contains("in 2 groups"));
+  const auto unknown = bcpo_cli("report '" + grid.out.string() + "' --by budgets --no-figures");
+  CHECK(unknown.exit_code != 0);
+  CHECK_THAT(unknown.output,
+             Contains("--by budgets: not an axis or zip group") && Contains("budget (zip group)"));
+  // A table written before zip groups were recorded says how to rewrite it.
+  std::string old_table = bcpo::test::read_file(grid.out / "grid.json");
+  old_table.erase(old_table.find("  \"zips\""), std::string("  \"zips\": [\"budget\"],\n").size());
+  write(grid.out / "grid.json", old_table);
+  const auto old = bcpo_cli("report '" + grid.out.string() + "' --by budget --no-figures");
+  CHECK(old.exit_code != 0);
+  CHECK_THAT(old.output, Contains("run `bcpo grid` on the grid file again"));
+}
+
 TEST_CASE("grid: a malformed grid file is refused with its file and line") {
   const fs::path dir = temp_dir("bad");
   const std::string head = "name: g\nconfigs: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n";
@@ -103,6 +158,11 @@ TEST_CASE("grid: a malformed grid file is refused with its file and line") {
   CHECK_THAT(message("axes: {agent.lr: [1]}\noverrides: {agent.lr: 2}\n"),
              Contains("g.yaml:4") && Contains("'agent.lr' is varied (or set) twice"));
   CHECK_THAT(message("axes: {seed: [1, 2]}\n"), Contains("seeds are given by 'seeds:'"));
+  CHECK_THAT(message("zip:\n  b: {labels: [x], train.total_steps: [1, 2]}\n"),
+             Contains("g.yaml:4") && Contains("'zip.b.labels': 1 labels for 2 rows"));
+  CHECK_THAT(message("zip:\n  b: {labels: [x, x], train.total_steps: [1, 2]}\n"),
+             Contains("'zip.b.labels': 'x' names two rows"));
+  CHECK_THAT(message("zip:\n  b: {labels: [x]}\n"), Contains("no dotted keys besides 'labels'"));
   CHECK_THAT(message("seeds: [1, 1]\n"), Contains("would share the folder"));
   CHECK_THAT(message("launcher: {name: pbs}\n"), Contains("unknown launcher 'pbs'"));
   const fs::path missing = write(dir / "m.yaml", "name: g\nconfigs: [nope.yaml]\n");

@@ -316,6 +316,8 @@ int run_grid(const GridArgs& a) {
     for (const GridRun& r : grid.runs) {
       out += fmt::format("  [{}] {}/seed{}  {}", r.index, r.cell, r.seed,
                          r.config.filename().string());
+      for (const auto& [group, row] : r.zip_rows)
+        out += fmt::format(" ({}: {})", group, row);
       for (const auto& o : r.overrides)
         out += " " + o;
       out += "\n";

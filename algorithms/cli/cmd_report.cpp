@@ -83,10 +83,15 @@ std::string draw_figures(const fs::path& dir, const std::vector<std::string>& gr
   return section;
 }
 
-// The value a run has for a grouping key: the config's file stem, or an axis's value.
+// The value a run has for a grouping key: the config's file stem, a zip group's row (its label),
+// or an axis's value.
 std::string key_value(const GridRun& run, const std::string& key) {
   if (key == "config")
     return run.config.stem().string();
+  for (const auto& [group, row] : run.zip_rows) {
+    if (group == key)
+      return row;
+  }
   for (const auto& o : run.overrides) {
     if (o.size() > key.size() && o.compare(0, key.size(), key) == 0 && o[key.size()] == '=')
       return o.substr(key.size() + 1);
@@ -108,13 +113,22 @@ int report(const ReportArgs& a) {
     by.push_back("config");
     by.insert(by.end(), grid.axis_keys.begin(), grid.axis_keys.end());
   }
+  const auto listed = [](const std::vector<std::string>& list, const std::string& k) {
+    return std::find(list.begin(), list.end(), k) != list.end();
+  };
   for (const auto& k : by) {
-    if (k != "config" &&
-        std::find(grid.axis_keys.begin(), grid.axis_keys.end(), k) == grid.axis_keys.end()) {
+    if (k != "config" && !listed(grid.axis_keys, k) && !listed(grid.zip_names, k)) {
       std::string known = "config";
       for (const auto& axis : grid.axis_keys)
         known += ", " + axis;
-      throw Error(fmt::format("--by {}: not an axis of the grid; its keys: {}", k, known));
+      for (const auto& zip : grid.zip_names)
+        known += ", " + zip + " (zip group)";
+      throw Error(
+          fmt::format("--by {}: not an axis or zip group of the grid; its keys: {}{}", k, known,
+                      grid.zip_names.empty() && k.find('.') == std::string::npos
+                          ? ". (A table written before zip groups were recorded lists none: run "
+                            "`bcpo grid` on the grid file again to rewrite it; done runs are kept.)"
+                          : ""));
     }
   }
 
@@ -242,8 +256,9 @@ const RegisterCommand command{
     [](CLI::App& app) -> Action {
       auto a = std::make_shared<ReportArgs>();
       app.add_option("grid_dir", a->dir, "A grid's output folder (with grid.json)")->required();
-      app.add_option("--by", a->by,
-                     "Group by these keys (config and/or grid axes; default: every axis)")
+      app.add_option(
+             "--by", a->by,
+             "Group by these keys (config, grid axes and/or zip groups; default: every axis)")
           ->delimiter(',');
       app.add_option("--metric", a->metrics,
                      "Metrics: summary.json keys, steps_to_80, <metric>@<backend>[/<grid>] "

@@ -83,6 +83,8 @@ std::string value_slug(const ConfigNode& n) {
 struct Axis {
   std::vector<std::string> keys;                // one, or a zip group's members
   std::vector<std::vector<ConfigNode>> values;  // per key, the list
+  std::string zip_name;                         // a zip group's name; "" for an axis
+  std::vector<std::string> row_labels;          // a zip group's row names (labels, or values)
   std::size_t size() const { return values.front().size(); }
 };
 
@@ -314,7 +316,10 @@ Grid load_grid(const fs::path& file) {
   if (const ConfigNode* section = root.find("axes")) {
     for (const auto& e : section->entries()) {
       claim(e.key, e.key_location);
-      axes.push_back({{e.key}, {list_at(e.value, "axes." + e.key)}});
+      Axis axis;
+      axis.keys = {e.key};
+      axis.values = {list_at(e.value, "axes." + e.key)};
+      axes.push_back(std::move(axis));
     }
   }
   if (const ConfigNode* section = root.find("zip")) {
@@ -325,7 +330,13 @@ Grid load_grid(const fs::path& file) {
                           group.value.describe());
       }
       Axis axis;
+      axis.zip_name = group.key;
+      const ConfigNode* labels = nullptr;
       for (const auto& e : group.value.entries()) {
+        if (e.key == "labels") {  // the rows' names for reports, not a config key
+          labels = &e.value;
+          continue;
+        }
         claim(e.key, e.key_location);
         axis.keys.push_back(e.key);
         axis.values.push_back(list_at(e.value, "zip." + group.key + "." + e.key));
@@ -337,6 +348,37 @@ Grid load_grid(const fs::path& file) {
                             " (a zip group's lists vary together)");
         }
       }
+      if (axis.keys.empty()) {
+        throw ConfigError(group.value.location().str() + ": key 'zip." + group.key +
+                          "': no dotted keys besides 'labels'");
+      }
+      for (std::size_t row = 0; row < axis.size(); ++row) {
+        std::string values;
+        for (const auto& list : axis.values)
+          values += (values.empty() ? "" : "/") + flow(list[row]);
+        axis.row_labels.push_back(values);
+      }
+      if (labels != nullptr) {
+        const auto& names = list_at(*labels, "zip." + group.key + ".labels");
+        if (names.size() != axis.size()) {
+          throw ConfigError(labels->location().str() + ": key 'zip." + group.key +
+                            ".labels': " + std::to_string(names.size()) + " labels for " +
+                            std::to_string(axis.size()) + " rows");
+        }
+        std::set<std::string> seen;
+        for (std::size_t row = 0; row < names.size(); ++row) {
+          if (!names[row].is_scalar() || names[row].text().empty()) {
+            throw ConfigError(names[row].location().str() + ": key 'zip." + group.key +
+                              ".labels': expected a non-empty name, got " + names[row].describe());
+          }
+          if (!seen.insert(names[row].text()).second) {
+            throw ConfigError(names[row].location().str() + ": key 'zip." + group.key +
+                              ".labels': '" + names[row].text() + "' names two rows");
+          }
+          axis.row_labels[row] = names[row].text();
+        }
+      }
+      grid.zip_names.push_back(group.key);
       axes.push_back(std::move(axis));
     }
   }
@@ -391,7 +433,10 @@ Grid load_grid(const fs::path& file) {
         picks[a] = rest % axes[a].size();
         rest /= axes[a].size();
       }
+      std::vector<std::pair<std::string, std::string>> zip_rows;
       for (std::size_t a = 0; a < axes.size(); ++a) {
+        if (!axes[a].zip_name.empty())
+          zip_rows.emplace_back(axes[a].zip_name, axes[a].row_labels[picks[a]]);
         for (std::size_t k = 0; k < axes[a].keys.size(); ++k) {
           const ConfigNode& v = axes[a].values[k][picks[a]];
           overrides.push_back(axes[a].keys[k] + "=" + flow(v));
@@ -407,6 +452,7 @@ Grid load_grid(const fs::path& file) {
         run.index = grid.runs.size();
         run.config = config;
         run.overrides = overrides;
+        run.zip_rows = zip_rows;
         run.seed = seed;
         run.cell = slug;
         run.folder = grid.out / slug / ("seed" + std::to_string(seed));
@@ -433,13 +479,21 @@ void write_grid_json(const Grid& grid) {
                       grid.max_retries, json_string(grid.launcher.name));
   for (std::size_t i = 0; i < grid.axis_keys.size(); ++i)
     text += (i ? ", " : "") + json_string(grid.axis_keys[i]);
+  text += "],\n  \"zips\": [";
+  for (std::size_t i = 0; i < grid.zip_names.size(); ++i)
+    text += (i ? ", " : "") + json_string(grid.zip_names[i]);
   text += "],\n  \"runs\": [";
   for (const GridRun& r : grid.runs) {
     text += fmt::format("{}\n    {{\"index\": {}, \"config\": {}, \"overrides\": [",
                         r.index ? "," : "", r.index, json_string(r.config.string()));
     for (std::size_t i = 0; i < r.overrides.size(); ++i)
       text += (i ? ", " : "") + json_string(r.overrides[i]);
-    text += fmt::format("], \"seed\": {}, \"cell\": {}, \"folder\": {}, \"config_hash\": {}}}",
+    text += "], \"zip_rows\": {";
+    for (std::size_t i = 0; i < r.zip_rows.size(); ++i) {
+      text += fmt::format("{}{}: {}", i ? ", " : "", json_string(r.zip_rows[i].first),
+                          json_string(r.zip_rows[i].second));
+    }
+    text += fmt::format("}}, \"seed\": {}, \"cell\": {}, \"folder\": {}, \"config_hash\": {}}}",
                         r.seed, json_string(r.cell), json_string(r.folder.string()),
                         json_string(r.config_hash));
   }
@@ -494,6 +548,10 @@ Grid read_grid_json(const fs::path& dir) {
     for (const auto& a : axes->items())
       grid.axis_keys.push_back(a.text());
   }
+  if (const ConfigNode* zips = root.find("zips"); zips && zips->is_sequence()) {
+    for (const auto& z : zips->items())
+      grid.zip_names.push_back(z.text());
+  }
   const ConfigNode* runs = root.find("runs");
   if (runs == nullptr || !runs->is_sequence())
     return fail("no 'runs' list");
@@ -512,6 +570,10 @@ Grid read_grid_json(const fs::path& dir) {
     if (const ConfigNode* o = r.find("overrides"); o && o->is_sequence()) {
       for (const auto& item : o->items())
         run.overrides.push_back(item.text());
+    }
+    if (const ConfigNode* z = r.find("zip_rows"); z && z->is_map()) {
+      for (const auto& e : z->entries())
+        run.zip_rows.emplace_back(e.key, e.value.text());
     }
     if (grid.runs.empty() || run.cell != last_cell)
       grid.cell_first_run.push_back(run.index);

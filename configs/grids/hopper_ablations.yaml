@@ -12,11 +12,12 @@
 # Every run keeps a model snapshot each 10k steps (about 14 MB each, 15 per run), for the
 # embedding over training (beta from its start to its end; docs/evaluation.md, --snapshot).
 #   bcpo grid configs/grids/hopper_ablations.yaml
-#   bcpo report runs/grids/hopper_ablations --by variant
+#   bcpo report runs/grids/hopper_ablations --by variant   # one group per variant, by label
 name: hopper_ablations
 configs: [../hopper_bcpo.yaml]
 zip:
   variant:
+    labels: [base, beta_fixed, beta_to_0.9, curriculum, curr_noclip, k5, k10, k20, k40]
     train.beta_start: [1e-4, 0.1, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4]
     train.beta_end: [0.1, 0.1, 0.9, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
     context.sampler: [uniform, uniform, uniform, curriculum, curriculum, uniform, uniform, uniform,

@@ -10,6 +10,7 @@
 //     agent.lr: [1e-3, 3e-4]
 //   zip:                                    # named groups whose lists vary together
 //     budget: {train.total_steps: [10000, 20000], train.eval_every: [2500, 5000]}
+//     # optional `labels: [short, long]` names each row for `bcpo report --by budget`
 //   seeds: [0, 1, 2]
 //   overrides: {train.eval_grid_episodes: 3}   # every run
 //   max_retries: 1
@@ -22,6 +23,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bcpo/config.hpp"
@@ -53,6 +55,8 @@ struct GridRun {
   std::string cell;              // the folder name of the cell (all seeds share it)
   std::filesystem::path folder;  // absolute: <out>/<cell>/seed<seed>
   std::string config_hash;       // of the resolved config, once validated (grid.json)
+  // Per zip group, in order: the group's name and this run's row (its label, or its values).
+  std::vector<std::pair<std::string, std::string>> zip_rows;
   // The overrides as train takes them: these plus seed=<seed>.
   std::vector<std::string> train_overrides() const;
 };
@@ -64,6 +68,7 @@ struct Grid {
   int max_retries = 0;
   GridLauncher launcher;
   std::vector<std::string> axis_keys;  // the varied keys (axes, then zip members), for reports
+  std::vector<std::string> zip_names;  // the zip groups, for `bcpo report --by <group>`
   std::vector<GridRun> runs;
   // The distinct cells (runs without the seed), in order, with the index of their first run.
   std::vector<std::size_t> cell_first_run;
