@@ -170,6 +170,48 @@ TEST_CASE("grid: a malformed grid file is refused with its file and line") {
              Contains("m.yaml:2") && Contains("config file not found"));
 }
 
+TEST_CASE("grid: a damaged grid.json is refused, never read as another table") {
+  const fs::path dir = temp_dir("damaged_table");
+  const bcpo::Grid grid = bcpo::load_grid(
+      write(dir / "g.yaml", "name: g\nout: " + (dir / "out").string() +
+                                "\nconfigs: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n"
+                                "axes: {agent.lr: [1e-3, 3e-4]}\nseeds: [0, 1]\n"));
+  bcpo::write_grid_json(grid);
+  const std::string table = bcpo::test::read_file(grid.out / "grid.json");
+  const auto refusal = [&](const std::string& from, const std::string& to) {
+    std::string edited = table;
+    const auto at = edited.find(from);
+    REQUIRE(at != std::string::npos);
+    edited.replace(at, from.size(), to);
+    write(grid.out / "grid.json", edited);
+    return bcpo::test::message_of<std::exception>([&] { bcpo::read_grid_json(grid.out); });
+  };
+  const std::string run0 = grid.runs[0].folder.string();
+  CHECK_THAT(refusal("\"max_retries\": 0,", ""), Contains("'max_retries' is missing"));
+  CHECK_THAT(refusal("\"seed\": 0,", ""), Contains("'seed' is missing or not an integer"));
+  CHECK_THAT(refusal("\"seed\": 0,", "\"seed\": \"x\","), Contains("'seed' is missing"));
+  CHECK_THAT(refusal("\"seed\": 0,", "\"seed\": 1e30,"), Contains("'seed' is missing"));
+  CHECK_THAT(refusal("\"folder\": \"" + run0 + "\"", "\"folder\": \"/etc\""),
+             Contains("has the folder /etc, not <out>/<cell>/seed<seed>"));
+  CHECK_THAT(refusal("\"cell\": \"" + grid.runs[0].cell + "\"", "\"cell\": \"..\""),
+             Contains("not <out>/<cell>/seed<seed>"));
+  // Run 1 made a copy of run 0.
+  const std::string run1 = grid.runs[1].folder.string();
+  CHECK_THAT(
+      refusal("\"seed\": 1, \"cell\": \"" + grid.runs[1].cell + "\", \"folder\": \"" + run1 + "\"",
+              "\"seed\": 0, \"cell\": \"" + grid.runs[1].cell + "\", \"folder\": \"" + run0 + "\""),
+      Contains("two runs share the folder"));
+  const auto runs_at = table.find("\"runs\": [");
+  CHECK_THAT(refusal(table.substr(runs_at), "\"runs\": []}"), Contains("an empty 'runs' list"));
+  // The tools that read it say so and exit 1, without a crash.
+  const auto status = bcpo_cli("grid status '" + grid.out.string() + "'");
+  CHECK(status.exit_code == 1);
+  CHECK_THAT(status.output, Contains("grid.json") && Contains("not a grid table written by"));
+  // The table as written still reads.
+  write(grid.out / "grid.json", table);
+  CHECK(bcpo::read_grid_json(grid.out).runs.size() == 4);
+}
+
 TEST_CASE("grid --dry-run lists every run and refuses a bad cell before anything starts") {
   const fs::path dir = temp_dir("dry");
   const fs::path out = dir / "out";

@@ -536,13 +536,19 @@ Grid read_grid_json(const fs::path& dir) {
   // (another machine, a checkout at another path, docs/data) holds them under `dir` instead.
   const fs::path written_out = text_of(root, "out");
   grid.out = fs::absolute(dir);
-  const auto moved = [&](const fs::path& folder) {
-    const fs::path inside = folder.lexically_relative(written_out);
-    if (inside.empty() || *inside.begin() == "..")
-      return folder;  // not under the grid's folder (a hand-edited table): as written
-    return grid.out / inside;
+  // An integer field; a missing or non-integer one is a damaged table.
+  const auto integer_of = [&](const ConfigNode& map, const char* key) -> std::int64_t {
+    const ConfigNode* n = map.find(key);
+    const std::optional<std::int64_t> value =
+        n != nullptr && n->is_scalar() ? parse_integer(*n) : std::nullopt;
+    if (!value)
+      fail(std::string("'") + key + "' is missing or not an integer");
+    return *value;
   };
-  grid.max_retries = static_cast<int>(parse_integer(*root.find("max_retries")).value_or(0));
+  const std::int64_t max_retries = integer_of(root, "max_retries");
+  if (max_retries < 0 || max_retries > 1000)
+    return fail("'max_retries' is out of range");
+  grid.max_retries = static_cast<int>(max_retries);
   grid.launcher.name = text_of(root, "launcher");
   if (const ConfigNode* axes = root.find("axes"); axes && axes->is_sequence()) {
     for (const auto& a : axes->items())
@@ -555,6 +561,9 @@ Grid read_grid_json(const fs::path& dir) {
   const ConfigNode* runs = root.find("runs");
   if (runs == nullptr || !runs->is_sequence())
     return fail("no 'runs' list");
+  if (runs->items().empty())
+    return fail("an empty 'runs' list");
+  std::set<fs::path> folders;
   std::string last_cell;
   for (const auto& r : runs->items()) {
     if (!r.is_map())
@@ -562,9 +571,20 @@ Grid read_grid_json(const fs::path& dir) {
     GridRun run;
     run.index = grid.runs.size();
     run.config = text_of(r, "config");
-    run.seed = parse_integer(*r.find("seed")).value_or(0);
+    run.seed = integer_of(r, "seed");
     run.cell = text_of(r, "cell");
-    run.folder = moved(text_of(r, "folder"));
+    // Every run lives at <out>/<cell>/seed<seed>: a table naming another folder (outside the
+    // grid, or two runs in one) was edited or damaged, and is refused rather than written to.
+    const fs::path written = written_out / run.cell / ("seed" + std::to_string(run.seed));
+    if (run.cell.empty() || run.cell == "." || run.cell == ".." ||
+        run.cell.find('/') != std::string::npos ||
+        fs::path(text_of(r, "folder")).lexically_normal() != written.lexically_normal()) {
+      return fail(fmt::format("run {} has the folder {}, not <out>/<cell>/seed<seed> ({})",
+                              run.index, text_of(r, "folder"), written.string()));
+    }
+    run.folder = grid.out / run.cell / ("seed" + std::to_string(run.seed));
+    if (!folders.insert(run.folder).second)
+      return fail(fmt::format("two runs share the folder {}", run.folder.string()));
     if (const ConfigNode* h = r.find("config_hash"); h && h->is_scalar())
       run.config_hash = h->text();
     if (const ConfigNode* o = r.find("overrides"); o && o->is_sequence()) {
