@@ -342,6 +342,17 @@ TEST_CASE("bcpo eval refuses a folder without a model, a bad grid and bad counts
   r = run_cli("eval '" + dir.string() + "'");
   CHECK(r.exit_code == 1);
   CHECK_THAT(r.output, Contains("agent.state") && Contains("missing"));
+  // A link to a device is refused before a byte is read (/dev/zero would be read until memory
+  // runs out), and so is a folder.
+  fs::create_symlink("/dev/zero", dir / "model" / "agent.state");
+  r = run_cli("eval '" + dir.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("agent.state: cannot read: not a regular file"));
+  fs::remove(dir / "model" / "agent.state");
+  fs::create_directory(dir / "model" / "agent.state");
+  r = run_cli("eval '" + dir.string() + "'");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("agent.state: cannot read: a folder"));
 
   const fs::path ok = model_dir("bad_args", "oracle");
   r = run_cli("eval '" + ok.string() + "' --grid 2:1:0.5");

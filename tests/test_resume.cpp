@@ -222,6 +222,19 @@ TEST_CASE("resume: damaged checkpoints and checkpoints of another config are ref
     CHECK(r.exit_code == 1);
     CHECK_THAT(r.output, Contains("checkpoint.bcpo") && Contains("truncated"));
   }
+  SECTION("a link to a device, or a folder") {
+    fs::remove(checkpoint);
+    fs::create_symlink("/dev/zero", checkpoint);
+    Result r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("checkpoint.bcpo: cannot read: not a regular file"));
+    fs::remove(checkpoint);
+    fs::create_directory(checkpoint);
+    r = run("train --resume '" + dir.string() + "' train.total_steps=2000 --quiet");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("checkpoint.bcpo: cannot read: a folder"));
+    CHECK(read(dir / "metrics.csv") == metrics);
+  }
   SECTION("another config") {
     // The checkpoint of a run with other network shapes, put into this run's folder.
     const fs::path other = temp_dir("other");

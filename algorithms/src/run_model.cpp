@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 
 namespace bcpo {
 
@@ -60,9 +61,14 @@ std::vector<std::int64_t> snapshot_steps(const fs::path& run_dir) {
 namespace {
 template <class T>
 void load_state(T& component, const fs::path& file) {
+  if (const auto why = not_a_regular_file(file)) {
+    throw Error(file.string() + ": " +
+                (*why == "missing" ? "missing (the run did not finish writing its model?)"
+                                   : "cannot read: " + *why));
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in)
-    throw Error(file.string() + ": missing (the run did not finish writing its model?)");
+    throw Error(file.string() + ": cannot open");
   try {
     component.load(in);
   } catch (const std::exception& e) {

@@ -25,6 +25,18 @@ std::optional<std::string> read_text_file(const std::filesystem::path& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+std::optional<std::string> not_a_regular_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status))
+    return "missing";
+  if (std::filesystem::is_directory(status))
+    return "a folder";
+  if (!std::filesystem::is_regular_file(status))
+    return "not a regular file (a device, pipe or socket)";
+  return std::nullopt;
+}
+
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
   const std::filesystem::path temporary = path.string() + ".tmp";
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

@@ -18,6 +18,11 @@ BCPO_API void write_file_atomically(const std::filesystem::path& path, std::stri
 // permission).
 BCPO_API std::optional<std::string> read_text_file(const std::filesystem::path& path);
 
+// Why `path` cannot be read as a file's bytes: "missing", "a folder" or "not a regular file (a
+// device, pipe or socket)"; nullopt for a regular file (a link is followed). Readers check it
+// first, since a link to /dev/zero would otherwise be read until memory runs out.
+BCPO_API std::optional<std::string> not_a_regular_file(const std::filesystem::path& path);
+
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);
 

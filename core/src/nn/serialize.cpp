@@ -192,6 +192,8 @@ ArchiveReader ArchiveReader::read(std::istream& in, const std::string& source) {
 }
 
 ArchiveReader ArchiveReader::read_file(const std::filesystem::path& path) {
+  if (const auto why = not_a_regular_file(path))
+    throw Error(path.string() + ": cannot read: " + *why);
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw Error(path.string() + ": cannot open");
