@@ -154,6 +154,25 @@ TEST_CASE("YAML syntax errors and duplicate keys name the file and line") {
                  Contains("first at dup.yaml:1:1"));
 }
 
+TEST_CASE("a second YAML document is refused, not dropped") {
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("seed: 1\n---\nseed: 3\n", "two.yaml"); }),
+             Contains("two.yaml:3:1") && Contains("a second YAML document"));
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("seed: 1\n...\nseed: 3\n", "end.yaml"); }),
+             Contains("end.yaml:3") && Contains("a second YAML document"));
+  // A document's own markers around the one document are fine.
+  const bcpo::ConfigNode one = bcpo::parse_yaml("---\nseed: 1\n...\n", "one.yaml");
+  CHECK(one.find("seed")->text() == "1");
+}
+
+TEST_CASE("a map of more keys than a config needs is refused at once") {
+  std::string text = "agent:\n";
+  for (int i = 0; i < 5000; ++i)
+    text += "  k" + std::to_string(i) + ": 1\n";
+  CHECK_THAT(
+      error_of([&] { bcpo::parse_yaml(text, "wide.yaml"); }),
+      Contains("wide.yaml:2:3") && Contains("a map of 5000 keys") && Contains("at most 4096"));
+}
+
 TEST_CASE("defaults compose files: later ones and the including file win, maps merge") {
   TempDir dir;
   dir.write("base.yaml", "seed: 1\nagent:\n  name: sac\n  lr: 0.001\n  batch: 64\n");

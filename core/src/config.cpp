@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <yaml-cpp/depthguard.h>
@@ -152,6 +153,10 @@ Location at(const std::string& source, const YAML::Mark& mark) {
 // point, so a few hundred bytes of nested aliases could expand to billions.
 constexpr std::size_t kMaxConfigValues = 1'000'000;
 
+// A map holds at most this many keys. The real ones hold tens; maps look keys up by a linear
+// scan (merges, overrides), so a map of 100k keys would take minutes to read.
+constexpr std::size_t kMaxMapKeys = 4096;
+
 // A config nests at most this deep. Real ones nest four or five levels; the limit keeps every
 // recursive walk over a config (merge, emit, destruction) far from the end of the stack.
 constexpr int kMaxConfigDepth = 64;
@@ -217,16 +222,21 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
       return seq;
     }
     case YAML::NodeType::Map: {
+      if (node.size() > kMaxMapKeys) {
+        throw ConfigError(where.str() + ": a map of " + std::to_string(node.size()) +
+                          " keys; a config's maps hold at most " + std::to_string(kMaxMapKeys));
+      }
       ConfigNode map = ConfigNode::map(where);
+      std::unordered_map<std::string, Location> seen;
       for (const auto& kv : node) {
         const Location key_where = at(source, kv.first.Mark());
         if (!kv.first.IsScalar()) {
           throw ConfigError(key_where.str() + ": map keys must be plain names");
         }
         const std::string key = kv.first.Scalar();
-        if (const auto* previous = map.find_entry(key)) {
+        if (const auto [it, inserted] = seen.emplace(key, key_where); !inserted) {
           throw ConfigError(key_where.str() + ": key '" + key + "' appears twice (first at " +
-                            previous->key_location.str() + ")");
+                            it->second.str() + ")");
         }
         map.set(key, convert(kv.second, source, budget, enclosing), key_where);
       }
@@ -405,7 +415,16 @@ bool valid_key_segment(std::string_view s) {
 
 ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
   try {
-    YAML::Node node = YAML::Load(std::string(text));
+    const std::vector<YAML::Node> documents = YAML::LoadAll(std::string(text));
+    // yaml-cpp's Load keeps the first document and drops the rest without a word.
+    for (std::size_t i = 1; i < documents.size(); ++i) {
+      if (!documents[i].IsNull()) {
+        throw ConfigError(at(source_name, documents[i].Mark()).str() +
+                          ": a second YAML document (after '---' or '...'); a config file is "
+                          "one document");
+      }
+    }
+    const YAML::Node node = documents.empty() ? YAML::Node() : documents.front();
     std::size_t budget = kMaxConfigValues;
     std::vector<YAML::Node> enclosing;
     return convert(node, source_name, budget, enclosing);
