@@ -112,6 +112,41 @@ TEST_CASE("bcpo config check reports a bad key with file and line and exits 1") 
                            Contains("did you mean 'max_steps'?"));
 }
 
+TEST_CASE("bcpo config check refuses counts past an int, where a cast would wrap them") {
+  const std::string sac = "config check '" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml' ";
+  // 2^32 updates per step wrapped to 0 updates; a batch of 2^32 + 64 to a batch of 64.
+  for (const char* override :
+       {"train.updates_per_step=4294967296", "train.batch_size=4294967360",
+        "train.eval_episodes=2147483648", "train.encoder_updates=4294967297"}) {
+    const Result r = run(sac + override);
+    INFO(override << "\n" << r.output);
+    CHECK(r.exit_code == 1);
+    const std::string key = std::string(override).substr(0, std::string(override).find('='));
+    CHECK_THAT(r.output, Contains("key '" + key + "'") && Contains("is out of range: at most "
+                                                                   "2147483647"));
+  }
+  // A product of steps and updates past 2^63 saturates: still a valid (endless) schedule.
+  const Result far = run(sac +
+                         "train.total_steps=4611686018427388904 train.updates_per_step=3 "
+                         "agent.lr_schedule=linear");
+  INFO(far.output);
+  CHECK(far.exit_code == 0);
+  const Result none = run(sac + "train.total_steps=100 agent.lr_schedule=linear");
+  CHECK(none.exit_code == 1);
+  CHECK_THAT(none.output, Contains("train.total_steps is at most train.warmup_steps"));
+}
+
+TEST_CASE("bcpo config check reads train.eval_grid as the run's end will") {
+  const Result r =
+      run("config check '" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml' train.eval_grid=0.5:2:0");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("key 'train.eval_grid'") && Contains("the step must be > 0"));
+  // Not read when the final evaluation is off.
+  CHECK(run("config check '" BCPO_SOURCE_DIR
+            "/configs/cartpole_sac.yaml' train.eval_grid=0.5:2:0 train.eval_grid_episodes=0")
+            .exit_code == 0);
+}
+
 TEST_CASE("bcpo config check reports an unknown backend with the available ones") {
   const fs::path file = write_temp("bad_backend.yaml", "env:\n  backend: mujuco\n  task: hopper\n");
   const Result r = run("config check '" + file.string() + "'");

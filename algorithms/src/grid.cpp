@@ -233,15 +233,15 @@ GridLauncher read_launcher(ConfigNode& section) {
   validate_section(section, "launcher", slurm_launcher_schema(), "the slurm launcher", {"name"});
   const ConfigSection c(section, "launcher");
   SlurmOptions& o = launcher.slurm;
-  o.max_parallel = static_cast<int>(c.integer("max_parallel"));
+  o.max_parallel = c.count("max_parallel");
   o.partition = c.string("partition");
   o.time = c.string("time");
-  o.cpus_per_task = static_cast<int>(c.integer("cpus_per_task"));
+  o.cpus_per_task = c.count("cpus_per_task");
   o.mem = c.string("mem");
   o.account = c.string("account");
   o.qos = c.string("qos");
-  o.signal_grace = static_cast<int>(c.integer("signal_grace"));
-  o.max_array_size = static_cast<int>(c.integer("max_array_size"));
+  o.signal_grace = c.count("signal_grace");
+  o.max_array_size = c.count("max_array_size");
   o.sbatch = c.strings("sbatch");
   o.program = c.string("program");
   // The values go into a batch script: nothing that could end a line or a word there.
@@ -296,7 +296,7 @@ Grid load_grid(const fs::path& file) {
   Grid grid;
   grid.file = fs::absolute(file);
   grid.name = cfg.string("name");
-  grid.max_retries = static_cast<int>(cfg.integer("max_retries"));
+  grid.max_retries = cfg.count("max_retries");
   grid.out = fs::absolute(cfg.has("out") ? fs::path(cfg.string("out"))
                                          : fs::path("runs") / "grids" / grid.name);
 

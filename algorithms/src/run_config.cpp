@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <limits>
 #include <map>
 
 #include "bcpo/context_config.hpp"
@@ -213,7 +214,11 @@ std::int64_t planned_updates(const ConfigNode& root) {
              per_step = integer("updates_per_step");
   if (!total || !warmup || !per_step)
     return 0;
-  return std::max<std::int64_t>(0, *total - *warmup) * *per_step;
+  std::int64_t updates = 0;
+  // Saturates: a horizon past 2^63 updates is one no run reaches.
+  if (__builtin_mul_overflow(std::max<std::int64_t>(0, *total - *warmup), *per_step, &updates))
+    return std::numeric_limits<std::int64_t>::max();
+  return updates;
 }
 
 // The memoized object for `key`, made by `make` when it is new; without a memo, always made. The

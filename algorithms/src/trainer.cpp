@@ -56,39 +56,54 @@ std::string format_duration(double seconds) {
   return fmt::format("{}s", s);
 }
 
+namespace {
+// The final evaluation's grid, read as the trainer reads it at the run's end: a bad one fails
+// at the start (and in `bcpo config check`), naming train.eval_grid.
+void check_eval_grid(const ContextSpace& space, const TrainOptions& options,
+                     const ConfigSection& train) {
+  if (options.eval_grid_episodes <= 0)
+    return;
+  try {
+    make_context_grid(space, options.eval_grid);
+  } catch (const Error& e) {
+    train.fail("eval_grid", e.what());
+  }
+}
+}  // namespace
+
 TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   TrainOptions o;
   const ConfigSection train(*root.find("train"), "train");
   o.total_steps = train.integer("total_steps");
   o.warmup_steps = train.integer("warmup_steps");
   o.warmup_episodes = train.integer("warmup_episodes");
-  o.batch_size = static_cast<int>(train.integer("batch_size"));
+  o.batch_size = train.count("batch_size");
   o.buffer_capacity = train.integer("buffer_capacity");
-  o.updates_per_step = static_cast<int>(train.integer("updates_per_step"));
-  o.threads = static_cast<int>(train.integer("threads"));
+  o.updates_per_step = train.count("updates_per_step");
+  o.threads = train.count("threads");
   o.flush_denormals = train.boolean("flush_denormals");
   o.eval_every = train.integer("eval_every");
   o.checkpoint_every = train.integer("checkpoint_every");
   o.snapshot_every = train.integer("snapshot_every");
-  o.eval_episodes = static_cast<int>(train.integer("eval_episodes"));
+  o.eval_episodes = train.count("eval_episodes");
   o.keep_best_policy = train.string("final_policy") == "best";
   o.eval_grid = train.string("eval_grid");
-  o.eval_grid_episodes = static_cast<int>(train.integer("eval_grid_episodes"));
+  o.eval_grid_episodes = train.count("eval_grid_episodes");
   o.log_every_seconds = train.number("log_every_seconds");
   o.encoder_pretrain_steps = train.integer("encoder_pretrain_steps");
-  o.encoder_updates = static_cast<int>(train.integer("encoder_updates"));
+  o.encoder_updates = train.count("encoder_updates");
   o.encoder_updates_per_steps = train.integer("encoder_updates_per_steps");
-  o.encoder_batch_size = static_cast<int>(train.integer("encoder_batch_size"));
-  o.recent_episodes = static_cast<int>(train.integer("recent_episodes"));
+  o.encoder_batch_size = train.count("encoder_batch_size");
+  o.recent_episodes = train.count("recent_episodes");
   o.importance_clip = train.number("importance_clip");
   o.partial_windows = train.number("partial_windows");
   o.beta_start = train.number("beta_start");
   o.beta_end = train.number("beta_end");
   o.beta_anneal_steps = train.integer("beta_anneal_steps");
   o.sample_latent = train.string("latent") == "sample";
-  o.mi_bins = static_cast<int>(train.integer("mi_bins"));
+  o.mi_bins = train.count("mi_bins");
   o.fano_delta = train.number("fano_delta");
-  o.window_patience = static_cast<int>(train.integer("window_patience"));
+  o.window_patience = train.count("window_patience");
   if (o.batch_size > o.warmup_steps && o.warmup_steps < o.total_steps) {
     train.fail("batch_size", "a batch of " + std::to_string(o.batch_size) +
                                  " is larger than the buffer's content at the first update (" +
@@ -220,13 +235,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   for (int i = 0; i < options_.eval_episodes; ++i) {
     eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
   }
-  if (options_.eval_grid_episodes > 0) {
-    try {
-      make_context_grid(run_.context_space, options_.eval_grid);
-    } catch (const Error& e) {
-      ConfigSection(*config_.find("train"), "train").fail("eval_grid", e.what());
-    }
-  }
+  check_eval_grid(run_.context_space, options_, ConfigSection(*config_.find("train"), "train"));
   action_.resize(act_dim_);
   if (auto_window_ && registry_ == nullptr)
     throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
@@ -847,6 +856,7 @@ TrainOptions validate_run(const ConfigNode& resolved, const RunComponents& run) 
                                   what, bytes / kGiB, memory / kGiB));
     }
   };
+  check_eval_grid(run.context_space, options, train);
   const auto features = static_cast<double>(run.context_space.size());
   // An evaluation context per episode (a vector of the features' values) and its return.
   refuse_over_memory("eval_episodes",

@@ -1099,6 +1099,15 @@ std::int64_t ConfigSection::integer(std::string_view key) const {
   return *v;
 }
 
+int ConfigSection::count(std::string_view key) const {
+  const std::int64_t v = integer(key);
+  if (v > std::numeric_limits<int>::max() || v < std::numeric_limits<int>::min()) {
+    fail(key, std::to_string(v) + " is out of range: at most " +
+                  std::to_string(std::numeric_limits<int>::max()));
+  }
+  return static_cast<int>(v);
+}
+
 double ConfigSection::number(std::string_view key) const {
   auto v = parse_number(require(key));
   if (!v)

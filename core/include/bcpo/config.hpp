@@ -193,6 +193,9 @@ class ConfigSection {
 
   bool boolean(std::string_view key) const;
   std::int64_t integer(std::string_view key) const;
+  // An integer that must fit an int (a size or a count): a larger one fails naming the key,
+  // where a cast would silently wrap (2^32 updates per step became 0).
+  int count(std::string_view key) const;
   double number(std::string_view key) const;
   std::string string(std::string_view key) const;
   std::vector<std::int64_t> integers(std::string_view key) const;

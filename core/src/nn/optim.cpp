@@ -195,8 +195,9 @@ LrSchedule lr_schedule_from_config(const ConfigSection& section, std::int64_t pl
   if (schedule.linear && planned_updates <= 0) {
     section.fail("lr_schedule",
                  "'linear' needs the updates the run plans ((train.total_steps - "
-                 "train.warmup_steps) x train.updates_per_step), and there are none here (a "
-                 "benchmark or a test gives none): use 'constant'");
+                 "train.warmup_steps) x train.updates_per_step), and there are none here "
+                 "(train.total_steps is at most train.warmup_steps, or a benchmark or a test "
+                 "plans none): use 'constant'");
   }
   return schedule;
 }

@@ -27,7 +27,7 @@ class ProbeEnv final : public bcpo::Env {
                                                .ood = {0.25, 4.0},
                                                .extreme = {0.1, 10.0}}});
     info_.dt = 0.05;
-    info_.max_steps = static_cast<int>(cfg.integer("max_steps"));
+    info_.max_steps = cfg.count("max_steps");
     // Each backend moves the point a little differently, so tests can tell them apart.
     offset_ = backend == "probe_a" ? 0.0 : backend == "probe_b" ? 0.5 : -0.5;
     pending_ = current_ = info_.context_space.defaults();
