@@ -348,6 +348,13 @@ TEST_CASE("inputs once accepted silently are refused with what and where") {
   const Result out = run("train train.total_steps=10 --out ''");
   CHECK(out.exit_code != 0);
   CHECK_THAT(out.output, Contains("--out: an empty folder name"));
+  // Nor is an empty config file name (an unset $CONFIG) the embedded default.
+  for (const char* command : {"train '' train.total_steps=10", "config check ''"}) {
+    const Result empty = run(command);
+    INFO(command);
+    CHECK(empty.exit_code == 2);
+    CHECK_THAT(empty.output, Contains("config: an empty file name"));
+  }
 }
 
 TEST_CASE("a run folder has one writer, and an interrupted run is not trained over") {

@@ -17,7 +17,7 @@ const RegisterCommand command{
           "building every plugin it names, and print the resolved YAML");
       auto file = std::make_shared<std::string>();
       auto overrides = std::make_shared<std::vector<std::string>>();
-      check->add_option("config", *file, "Config file (YAML)");
+      check->add_option("config", *file, "Config file (YAML)")->check(config_file_name());
       check->add_option("overrides", *overrides, "Dotted overrides such as agent.lr=1e-3");
       return [=]() -> int {
         // A first positional containing '=' is an override of the embedded default.

@@ -156,7 +156,7 @@ const RegisterCommand command{
     "train", "Train an agent from a config (the embedded default when none is given)",
     [](CLI::App& app) -> Action {
       auto a = std::make_shared<TrainArgs>();
-      app.add_option("config", a->file, "Config file (YAML)");
+      app.add_option("config", a->file, "Config file (YAML)")->check(config_file_name());
       app.add_option("overrides", a->overrides, "Dotted overrides such as agent.lr=1e-3");
       const CLI::Validator folder(
           [](const std::string& value) {

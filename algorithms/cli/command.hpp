@@ -34,6 +34,19 @@ inline CLI::Validator non_negative() {
   return lower_bound_check(false);
 }
 
+// A config file argument given as '' (an unset shell variable) is refused: left out, the
+// command would quietly run the embedded default instead.
+inline CLI::Validator config_file_name() {
+  return CLI::Validator(
+      [](const std::string& value) {
+        return value.empty() ? std::string(
+                                   "an empty file name; give a config file, or leave the "
+                                   "argument out for the embedded default")
+                             : "";
+      },
+      "CONFIG");
+}
+
 struct CommandSpec {
   std::string name;
   std::string description;
