@@ -386,6 +386,27 @@ TEST_CASE("bcpo embed writes a row of z per grid point and episode") {
   CHECK(std::stod(rows[1][5]) == Approx(-1.0));  // pole_mass 0.075
   CHECK(std::stod(rows[1][6]) == Approx(-0.6));  // default pole_length
   CHECK(std::stod(rows[4][5]) == Approx(-0.6));  // the default context
+
+  // An output it cannot replace fails the command before the other is touched.
+  const std::string embedding = read(dir / "embedding.csv");
+  fs::remove(dir / "embedding_summary.json");
+  fs::create_directory(dir / "embedding_summary.json");
+  const Result blocked = run_cli("embed '" + dir.string() + "' --episodes 1");
+  CHECK(blocked.exit_code == 1);
+  CHECK_THAT(blocked.output, Contains("embedding_summary.json: cannot replace it: a folder") &&
+                                 !Contains("embedding_csv:"));
+  CHECK(read(dir / "embedding.csv") == embedding);
+}
+
+TEST_CASE("bcpo eval with a damaged eval_summary.json leaves eval.csv as it was") {
+  const fs::path dir = model_dir("eval_damaged_summary", "oracle");
+  REQUIRE(run_cli("eval '" + dir.string() + "' --episodes 1").exit_code == 0);
+  const std::string csv = read(dir / "eval.csv");
+  std::ofstream(dir / "eval_summary.json") << "{bad";
+  const Result r = run_cli("eval '" + dir.string() + "' --episodes 1 --seed 5");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("eval_summary.json") && Contains("not an eval summary"));
+  CHECK(read(dir / "eval.csv") == csv);
 }
 
 TEST_CASE("bcpo embed with a window encoder, refused for dr") {

@@ -18,6 +18,7 @@
 #include "bcpo/embedding_stats.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/rng.hpp"
 #include "bcpo/run_model.hpp"
 #include "command.hpp"
@@ -36,6 +37,11 @@ int run_embed(const GridRunOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
   const std::filesystem::path dir = output_folder(o);
+  // Both outputs are checked before the episodes run: neither is replaced unless both can be.
+  const std::filesystem::path csv = dir / "embedding.csv";
+  const std::filesystem::path summary = dir / "embedding_summary.json";
+  check_replaceable(csv);
+  check_replaceable(summary);
   RunModel model = load_run_model(o.run_dir, o.snapshot);
   Encoder* encoder = model.run.encoder.get();
   if (encoder == nullptr)
@@ -97,17 +103,14 @@ int run_embed(const GridRunOptions& o) {
       ++rows;
     }
   }
-  const std::filesystem::path csv = dir / "embedding.csv";
-  write_file_atomically(csv, text);
-  fmt::print("embedding_csv: {}\nrows: {} ({} points x {} episodes)\nlatent_dim: {}\n",
-             csv.string(), rows, grid.size(), o.episodes, policy.latent_dim());
-
   std::vector<std::string> names;
   for (const ContextFeature& f : space.features())
     names.push_back(f.name);
   const EmbeddingStats stats = embedding_stats(contexts, latents, point_of_row, names);
-  const std::filesystem::path summary = dir / "embedding_summary.json";
+  write_file_atomically(csv, text);
   write_file_atomically(summary, embedding_stats_json(stats, o.grid));
+  fmt::print("embedding_csv: {}\nrows: {} ({} points x {} episodes)\nlatent_dim: {}\n",
+             csv.string(), rows, grid.size(), o.episodes, policy.latent_dim());
   const auto number = [](double x) { return std::isfinite(x) ? fmt::format("{:.3f}", x) : "n/a"; };
   for (const FeatureProbe& f : stats.features) {
     fmt::print("{}: probe_r2 {} (linear, {}-fold cross-validated), pc1_rank_correlation {}\n",

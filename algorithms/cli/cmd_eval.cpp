@@ -144,6 +144,9 @@ int run_eval(const EvalOptions& o) {
     backend = o.backend;
   }
 
+  // The summary this evaluation joins is read first: a damaged one fails here, before eval.csv
+  // is replaced and the two disagree.
+  check_eval_summary(dir / "eval_summary.json");
   std::vector<GridPoint> grid = make_context_grid(grid_space, o.grid);
   // In or out of distribution by the run's own train ranges (a pinned engine may lie outside).
   for (GridPoint& p : grid)
@@ -176,6 +179,7 @@ int run_eval(const EvalOptions& o) {
     rethrow_as_core_error();  // while the plugins that may have thrown are loaded
   }
   const std::filesystem::path csv = dir / (csv_stem + ".csv");
+  check_replaceable(csv);
   write_eval_csv(csv, space, summary, backend);
   record_eval_summary(dir / "eval_summary.json", backend, grid_name, summary, o.episodes, o.seed);
   fmt::print("backend {}{}, grid {}: {} points x {} episodes (seed {})\n", backend,

@@ -370,6 +370,10 @@ EvalTable read_eval_table(const std::filesystem::path& file) {
 
 }  // namespace
 
+void check_eval_summary(const std::filesystem::path& file) {
+  read_eval_table(file);
+}
+
 void record_eval_summary(const std::filesystem::path& file, const std::string& backend,
                          const std::string& grid, const GridSummary& summary, int episodes,
                          std::uint64_t seed) {

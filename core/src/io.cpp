@@ -37,6 +37,11 @@ std::optional<std::string> not_a_regular_file(const std::filesystem::path& path)
   return std::nullopt;
 }
 
+void check_replaceable(const std::filesystem::path& path) {
+  if (const auto why = not_a_regular_file(path); why && *why != "missing")
+    throw Error(path.string() + ": cannot replace it: " + *why);
+}
+
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
   const std::filesystem::path temporary = path.string() + ".tmp";
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

@@ -103,6 +103,9 @@ void write_eval_csv(const std::filesystem::path& path, const ContextSpace& space
 void record_eval_summary(const std::filesystem::path& file, const std::string& backend,
                          const std::string& grid, const GridSummary& summary, int episodes,
                          std::uint64_t seed);
+// Throws the error record_eval_summary would for `file` (not an eval summary, a folder); a
+// missing file is fine. For commands that write other files first.
+void check_eval_summary(const std::filesystem::path& file);
 
 // The backend each grid point ran on: the point's engine for a context space with a categorical
 // `engine` feature, else `backend`.

@@ -23,6 +23,11 @@ BCPO_API std::optional<std::string> read_text_file(const std::filesystem::path& 
 // first, since a link to /dev/zero would otherwise be read until memory runs out.
 BCPO_API std::optional<std::string> not_a_regular_file(const std::filesystem::path& path);
 
+// Throws bcpo::Error naming `path` unless it is missing or a regular file: a command that writes
+// several files checks them all first, so that one it cannot replace (a folder) leaves the
+// others as they were.
+BCPO_API void check_replaceable(const std::filesystem::path& path);
+
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);
 
