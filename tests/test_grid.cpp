@@ -165,6 +165,15 @@ TEST_CASE("grid: a malformed grid file is refused with its file and line") {
   CHECK_THAT(message("zip:\n  b: {labels: [x]}\n"), Contains("no dotted keys besides 'labels'"));
   CHECK_THAT(message("seeds: [1, 1]\n"), Contains("would share the folder"));
   CHECK_THAT(message("launcher: {name: pbs}\n"), Contains("unknown launcher 'pbs'"));
+  CHECK_THAT(message("out: ''\n"), Contains("g.yaml:3") && Contains("key 'out': an empty folder"));
+  const auto named = [&](const std::string& name) {
+    const fs::path file =
+        write(dir / "n.yaml",
+              "name: " + name + "\nconfigs: [" BCPO_SOURCE_DIR "/configs/cartpole_sac.yaml]\n");
+    return bcpo::test::message_of<std::exception>([&] { bcpo::load_grid(file); });
+  };
+  CHECK_THAT(named("../../x"), Contains("n.yaml:1") && Contains("not a plain grid name"));
+  CHECK_THAT(named("''"), Contains("not a plain grid name"));
   const fs::path missing = write(dir / "m.yaml", "name: g\nconfigs: [nope.yaml]\n");
   CHECK_THAT(bcpo::test::message_of<std::exception>([&] { bcpo::load_grid(missing); }),
              Contains("m.yaml:2") && Contains("config file not found"));

@@ -296,6 +296,13 @@ Grid load_grid(const fs::path& file) {
   Grid grid;
   grid.file = fs::absolute(file);
   grid.name = cfg.string("name");
+  if (!is_plain_name(grid.name)) {
+    cfg.fail("name", "'" + grid.name +
+                         "' is not a plain grid name (letters, digits, '_', '-', '.', '+'; not "
+                         "starting with '.'): grids go to runs/grids/<name>/ unless 'out:' says");
+  }
+  if (cfg.has("out") && cfg.string("out").empty())
+    cfg.fail("out", "an empty folder name; give a folder, or leave 'out' out");
   grid.max_retries = cfg.count("max_retries");
   grid.out = fs::absolute(cfg.has("out") ? fs::path(cfg.string("out"))
                                          : fs::path("runs") / "grids" / grid.name);

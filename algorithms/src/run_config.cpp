@@ -7,6 +7,7 @@
 
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 #include "bcpo/parallel.hpp"
 
 namespace bcpo {
@@ -151,12 +152,7 @@ ConfigNode load_run_config(const std::optional<fs::path>& file,
   // The name is a folder under runs/: one plain name, never a path out of it.
   const ConfigNode& name = *root.find("name");
   const std::string& text = name.text();
-  const bool plain =
-      !text.empty() && text[0] != '.' && std::all_of(text.begin(), text.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
-               c == '+';
-      });
-  if (!plain) {
+  if (!is_plain_name(text)) {
     throw ConfigError(name.location().str() + ": key 'name': '" + text +
                       "' is not a plain run name (letters, digits, '_', '-', '.', '+'; not "
                       "starting with '.'): runs go to runs/<name>/seed<seed>/");

@@ -3,6 +3,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -35,6 +37,13 @@ std::optional<std::string> not_a_regular_file(const std::filesystem::path& path)
   if (!std::filesystem::is_regular_file(status))
     return "not a regular file (a device, pipe or socket)";
   return std::nullopt;
+}
+
+bool is_plain_name(std::string_view name) {
+  return !name.empty() && name[0] != '.' && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+           c == '+';
+  });
 }
 
 void check_replaceable(const std::filesystem::path& path) {

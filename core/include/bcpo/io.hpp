@@ -28,6 +28,10 @@ BCPO_API std::optional<std::string> not_a_regular_file(const std::filesystem::pa
 // others as they were.
 BCPO_API void check_replaceable(const std::filesystem::path& path);
 
+// Whether `name` can be one folder's name under another: letters, digits, '_', '-', '.', '+',
+// not empty and not starting with '.' (so never '..', a path, or a hidden folder).
+BCPO_API bool is_plain_name(std::string_view name);
+
 // `text` as a JSON string literal, quotes included.
 BCPO_API std::string json_string(std::string_view text);
 
