@@ -418,6 +418,14 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
   CHECK_THAT(bcpo::test::read_file(out / "figures" / "groups.json"),
              Contains("\"label\": \"cartpole_sac, agent.lr=1e-3\"") && Contains("seed1"));
   fs::remove_all(out / "figures");
+  // A metric no run has (a typo) is an error that lists theirs, and the report stays.
+  const std::string report_md = bcpo::test::read_file(out / "report.md");
+  const auto typo = bcpo_cli("report '" + out.string() + "' --metric final_eval_retrun");
+  CHECK(typo.exit_code == 1);
+  CHECK_THAT(typo.output, Contains("--metric final_eval_retrun: no finished run of the grid has "
+                                   "it; they have: ") &&
+                              Contains("final_eval_return"));
+  CHECK(bcpo::test::read_file(out / "report.md") == report_md);
   const auto by_config = bcpo_cli("report '" + out.string() + "' --by config --no-figures");
   CHECK_THAT(by_config.output, Contains("| pendulum_sac | 4 |") && !Contains("## Figures"));
   CHECK_FALSE(fs::exists(out / "figures"));

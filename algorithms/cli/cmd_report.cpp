@@ -31,6 +31,7 @@ struct ReportArgs {
   std::vector<std::string> by;
   std::vector<std::string> metrics{"final_eval_return", "in_dist_return", "ood_return",
                                    "steps_to_80", "wall_seconds"};
+  bool metrics_given = false;  // --metric named them (the defaults may be absent: no grid eval)
   int resamples = 2000;
   std::uint64_t seed = 0;
   bool figures = true;
@@ -138,6 +139,7 @@ int report(const ReportArgs& a) {
   std::vector<std::string> group_order;
   std::vector<std::string> excluded;
   std::set<std::string> missing_metric;
+  std::set<std::string> metrics_of_runs;  // every metric some finished run has
   std::map<std::string, std::vector<fs::path>> done_runs;
   for (const GridRun& run : grid.runs) {
     std::string group;
@@ -157,6 +159,8 @@ int report(const ReportArgs& a) {
     ++runs_in_group[group];
     done_runs[group].push_back(run.folder);
     const auto metrics = read_run_metrics(run.folder);
+    for (const auto& [name, value] : metrics)
+      metrics_of_runs.insert(name);
     for (const auto& m : a.metrics) {
       const auto it = metrics.find(m);
       if (it == metrics.end()) {
@@ -164,6 +168,18 @@ int report(const ReportArgs& a) {
         continue;
       }
       data[group][run.cell][m].push_back(it->second);
+    }
+  }
+  // A metric no finished run has is a typo (or a step not yet run, such as bcpo embed): say so
+  // rather than write a report of empty rows over the last one.
+  if (a.metrics_given && !metrics_of_runs.empty()) {
+    for (const auto& m : a.metrics) {
+      if (metrics_of_runs.count(m) == 0) {
+        throw Error(fmt::format(
+            "--metric {}: no finished run of the grid has it; they have: {} (evaluations and "
+            "embeddings appear once bcpo eval / bcpo embed ran)",
+            m, fmt::join(metrics_of_runs, ", ")));
+      }
     }
   }
 
@@ -275,7 +291,10 @@ const RegisterCommand command{
       app.add_flag("!--no-figures", a->figures,
                    "Skip the figures (learning curves, OOD vs context, performance profiles in "
                    "GRID_DIR/figures, drawn by bcpo plot)");
-      return [a]() -> int { return report(*a); };
+      return [a, &app]() -> int {
+        a->metrics_given = app.count("--metric") > 0;
+        return report(*a);
+      };
     }};
 
 }  // namespace
