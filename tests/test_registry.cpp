@@ -95,10 +95,11 @@ TEST_CASE("a plugin with another binary layout is refused") {
   CHECK_THAT(msg, Contains("an imaginary compiler 0.1"));
 }
 
-TEST_CASE("a library without the entry symbol is refused by name") {
+TEST_CASE("a library without the entry symbol is refused by name, without being loaded") {
+  // Its initializer aborts the process: reaching the message means it never ran.
   const std::string msg = plugin_error({{kBroken / "no_entry", "test"}});
   CHECK_THAT(msg, Contains("bcpo_no_entry.so"));
-  CHECK_THAT(msg, Contains("no entry symbol 'bcpo_plugin_abi'"));
+  CHECK_THAT(msg, Contains("no entry symbol 'bcpo_plugin_abi'") && Contains("not loaded"));
 }
 
 TEST_CASE("two libraries of one folder with the same name are refused, naming both") {

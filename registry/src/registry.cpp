@@ -98,6 +98,53 @@ void check_elf_file(const fs::path& file) {
           std::to_string(size) + " (an interrupted copy?)";
     }
   }
+
+  // The entry symbol, looked up in the file's dynamic symbol table: dlopen runs a library's
+  // initializers, so a library that is not a plugin (some other .so on the search path) must be
+  // turned away before it is loaded. A file without section headers is left to the check after
+  // loading.
+  if (header.e_shnum == 0)
+    return;
+  if (header.e_shentsize != sizeof(Elf64_Shdr))
+    throw std::string("is damaged: its section headers have an unexpected size");
+  std::vector<Elf64_Shdr> sections(header.e_shnum);
+  in.seekg(static_cast<std::streamoff>(header.e_shoff));
+  if (!in.read(reinterpret_cast<char*>(sections.data()),
+               static_cast<std::streamsize>(sections.size() * sizeof(Elf64_Shdr)))) {
+    throw std::string("is truncated or damaged: its section headers cannot be read");
+  }
+  constexpr std::uint64_t kMaxTableBytes = 256u << 20;
+  const auto read_section = [&](const Elf64_Shdr& section) {
+    if (!inside(section.sh_offset, section.sh_size) || section.sh_size > kMaxTableBytes)
+      throw std::string("is truncated or damaged: its dynamic symbol table lies past its end");
+    std::vector<char> bytes(section.sh_size);
+    in.seekg(static_cast<std::streamoff>(section.sh_offset));
+    if (!bytes.empty() && !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size())))
+      throw std::string("is truncated or damaged: its dynamic symbol table cannot be read");
+    return bytes;
+  };
+  const std::string_view wanted = kPluginAbiSymbol;
+  for (const Elf64_Shdr& table : sections) {
+    if (table.sh_type != SHT_DYNSYM)
+      continue;
+    if (table.sh_link >= sections.size())
+      throw std::string("is damaged: its dynamic symbol table names no string table");
+    const std::vector<char> names = read_section(sections[table.sh_link]);
+    const std::vector<char> raw = read_section(table);
+    for (std::size_t at = 0; at + sizeof(Elf64_Sym) <= raw.size(); at += sizeof(Elf64_Sym)) {
+      Elf64_Sym symbol{};
+      std::memcpy(&symbol, raw.data() + at, sizeof symbol);
+      if (symbol.st_shndx == SHN_UNDEF || symbol.st_name >= names.size())
+        continue;
+      const char* name = names.data() + symbol.st_name;
+      const std::size_t room = names.size() - symbol.st_name;
+      if (strnlen(name, room) == wanted.size() &&
+          std::memcmp(name, wanted.data(), wanted.size()) == 0)
+        return;
+    }
+  }
+  throw std::string("has no entry symbol '") + kPluginAbiSymbol +
+      "': not a bcpo plugin (a plugin exports it through BCPO_PLUGIN(...)); not loaded";
 }
 
 // Loads one library and returns its records; a problem is thrown as a string naming the file.
