@@ -75,5 +75,14 @@ TEST_CASE("read_run_metrics: summary, evaluations, steps to 80% and what bcpo em
   CHECK(m.at("embed_within_fraction") == 0.25);
   CHECK(m.at("embed_probe_r2.kappa") == Approx(0.8));
   CHECK(m.at("embed_rank_correlation.kappa") == Approx(0.9));
+
+  // A summary emptied or replaced by a folder is an error naming it, not a run without metrics.
+  write("summary.json", "");
+  CHECK_THROWS_WITH(bcpo::read_run_metrics(dir),
+                    Catch::Contains("summary.json: unreadable: not a summary"));
+  fs::remove(dir / "summary.json");
+  fs::create_directory(dir / "summary.json");
+  CHECK_THROWS_WITH(bcpo::read_run_metrics(dir),
+                    Catch::Contains("summary.json: unreadable: a folder"));
   fs::remove_all(dir.parent_path());
 }
