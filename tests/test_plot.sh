@@ -218,4 +218,21 @@ echo "$log"
 echo "$log" | grep -qF "$tmp/not a run" || fail "the error does not name the folder"
 [ ! -e "$tmp/none" ] || fail "plots were written despite the error"
 
+# An --out that is a file, and a --groups that is a device: errors naming the option, exit 1.
+touch "$tmp/a file"
+set +e
+log=$("$exe" plot "$root/dr/seed1" --out "$tmp/a file" 2>&1)
+rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "--out naming a file exited $rc, not 1"
+echo "$log" | grep -qF -- "--out $tmp/a file: exists and is not a folder" ||
+  fail "the error does not name --out: $log"
+set +e
+log=$(timeout 20 "$exe" plot --groups /dev/zero 2>&1)
+rc=$?
+set -e
+[ "$rc" -eq 1 ] || fail "--groups /dev/zero exited $rc, not 1"
+echo "$log" | grep -qF -- "--groups /dev/zero: cannot read: not a regular file" ||
+  fail "the error does not name --groups: $log"
+
 echo "test_plot: ok"

@@ -21,6 +21,7 @@
 #include <fmt/core.h>
 
 #include "bcpo/error.hpp"
+#include "bcpo/io.hpp"
 #include "command.hpp"
 
 extern char** environ;
@@ -157,6 +158,13 @@ const RegisterCommand command{
         if (!python) {
           fmt::print(stderr, "{}\n", kInstallMessage);
           return kMissingDependency;
+        }
+        // Checked here, where the message can name the option (the script would raise).
+        if (!out->empty() && fs::exists(*out) && !fs::is_directory(*out))
+          throw Error("--out " + *out + ": exists and is not a folder; give a folder");
+        if (!groups->empty()) {
+          if (const auto why = not_a_regular_file(*groups))
+            throw Error("--groups " + *groups + ": cannot read: " + *why);
         }
         std::vector<std::string> args = {*python, script.string()};
         if (!out->empty()) {
