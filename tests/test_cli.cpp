@@ -348,6 +348,17 @@ TEST_CASE("inputs once accepted silently are refused with what and where") {
   const Result out = run("train train.total_steps=10 --out ''");
   CHECK(out.exit_code != 0);
   CHECK_THAT(out.output, Contains("--out: an empty folder name"));
+  // A folder with other files than a run's (a config folder, the working directory) is not
+  // trained into: the run's files would be mixed with them.
+  const fs::path foreign =
+      fs::temp_directory_path() / ("bcpo_cli_" + std::to_string(::getpid())) / "foreign";
+  fs::create_directories(foreign);
+  std::ofstream(foreign / "hopper.yaml") << "name: mine\n";
+  const Result mixed = run("train train.total_steps=10 agent.lr_schedule=constant --quiet --out '" +
+                           foreign.string() + "'");
+  CHECK(mixed.exit_code == 1);
+  CHECK_THAT(mixed.output, Contains("holds files that are not a run's (hopper.yaml)"));
+  CHECK_FALSE(fs::exists(foreign / "config.yaml"));
   // Nor is an empty config file name (an unset $CONFIG) the embedded default.
   for (const char* command : {"train '' train.total_steps=10", "config check ''"}) {
     const Result empty = run(command);

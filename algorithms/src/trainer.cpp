@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include <fmt/core.h>
+#include <fmt/format.h>
 
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
@@ -153,6 +154,41 @@ fs::path prepare_run_dir(const ConfigNode& resolved, const std::optional<fs::pat
                 ? fmt::format("continue it with `bcpo train --resume {}`, ", dir.string())
                 : ""));
       }
+    }
+  }
+  if (!overwrite && fs::is_directory(dir, ec)) {
+    // A folder that holds other things than a run's files and logs (a config folder, the
+    // working directory): the run's files would be mixed into it. A log the shell opened in
+    // the folder before the run started (`> DIR/train.log`) is the run's.
+    const auto a_runs_own = [](const std::string& name) {
+      static const char* const kOwn[] = {"grid_run.json", ".bcpo.lock", "model", "snapshots",
+                                         "log.txt"};
+      for (const char* own : kOwn) {
+        if (name == own)
+          return true;
+      }
+      const auto ends_with = [&](std::string_view tail) {
+        return name.size() > tail.size() &&
+               name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+      };
+      return name.rfind("eval", 0) == 0 || name.rfind("embedding", 0) == 0 || ends_with(".tmp") ||
+             ends_with(".log") || ends_with(".out") || ends_with(".err");
+    };
+    std::vector<std::string> foreign;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (!a_runs_own(name))
+        foreign.push_back(name);
+    }
+    if (!foreign.empty()) {
+      std::sort(foreign.begin(), foreign.end());
+      const std::size_t shown = std::min<std::size_t>(foreign.size(), 3);
+      throw Error(fmt::format(
+          "{}: holds files that are not a run's ({}{}); train into a new or empty folder, or "
+          "pass --overwrite to write the run beside them",
+          dir.string(),
+          fmt::join(foreign.begin(), foreign.begin() + static_cast<std::ptrdiff_t>(shown), ", "),
+          foreign.size() > shown ? fmt::format(" and {} more", foreign.size() - shown) : ""));
     }
   }
   fs::create_directories(dir, ec);
