@@ -404,7 +404,12 @@ TEST_CASE("usage and input mistakes get messages that say what is wrong") {
                 {"unknown command 'trian'; did you mean 'train'?", "commands: bench, config"});
   check_message("--frob", 2, {"unknown option '--frob'"});
   check_message("bench sac --batch 0", 2, {"--batch: must be > 0, got 0"});
-  check_message("env cartpole --backend native --seed -1", 2, {"--seed: must be >= 0, got -1"});
+  check_message("env cartpole --backend native --seed -1", 2,
+                {"--seed: must be a decimal integer in [0, 18446744073709551615], got '-1'"});
+  // Past 64 bits (CLI11 saturated it), or hexadecimal (a config's seed: refuses it).
+  check_message("env cartpole --backend native --seed 99999999999999999999999999", 2,
+                {"--seed: must be a decimal integer", "got '99999999999999999999999999'"});
+  check_message("env cartpole --backend native --seed 0x10", 2, {"got '0x10'"});
   check_message("env cartpole --backend native pole_mass=0.1 pole_mass=0.2", 1,
                 {"context feature 'pole_mass' is given twice"});
   check_message(

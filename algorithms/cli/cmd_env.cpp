@@ -138,7 +138,7 @@ const RegisterCommand command{
                      "Context values as feature=value (e.g. kappa=1.5, pole_mass=0.2)");
       app.add_option("--backend", o->backend, "Env backend plugin")->capture_default_str();
       app.add_option("--seed", o->seed, "Seed of the env and of the random policy")
-          ->check(non_negative())
+          ->check(seed_value())
           ->capture_default_str();
       app.add_option("--steps", o->steps, "Env steps in total (episodes restart when done)")
           ->check(positive())

@@ -286,7 +286,7 @@ const RegisterCommand command{
           ->check(positive())
           ->capture_default_str();
       app.add_option("--seed", a->seed, "Bootstrap seed")
-          ->check(non_negative())
+          ->check(seed_value())
           ->capture_default_str();
       app.add_flag("!--no-figures", a->figures,
                    "Skip the figures (learning curves, OOD vs context, performance profiles in "

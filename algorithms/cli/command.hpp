@@ -1,6 +1,8 @@
 #pragma once
 // Self-registering subcommands: each cli/cmd_<name>.cpp defines one static RegisterCommand, so
 // adding a subcommand touches no other file.
+#include <charconv>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -32,6 +34,21 @@ inline CLI::Validator positive() {
 }
 inline CLI::Validator non_negative() {
   return lower_bound_check(false);
+}
+
+// A seed: decimal digits that fit 64 bits. CLI11 alone saturated 10^26 to 2^64 - 1 and read
+// 0x10 as 16, where a config's seed: refuses both.
+inline CLI::Validator seed_value() {
+  return CLI::Validator(
+      [](const std::string& value) -> std::string {
+        std::uint64_t seed = 0;
+        const char* end = value.data() + value.size();
+        const auto [at, error] = std::from_chars(value.data(), end, seed);
+        if (value.empty() || error != std::errc() || at != end)
+          return "must be a decimal integer in [0, 18446744073709551615], got '" + value + "'";
+        return "";
+      },
+      "SEED");
 }
 
 // A config file argument given as '' (an unset shell variable) is refused: left out, the

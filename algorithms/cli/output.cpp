@@ -57,7 +57,7 @@ void add_grid_run_options(CLI::App& app, GridRunOptions& o) {
       ->capture_default_str();
   app.add_option("--episodes", o.episodes, "Episodes per grid point")->capture_default_str();
   app.add_option("--seed", o.seed, "Seed of the episodes' resets")
-      ->check(non_negative())
+      ->check(seed_value())
       ->capture_default_str();
   app.add_option("--snapshot", o.snapshot,
                  "Use the model snapshot of this step (train.snapshot_every) instead of model/; "
