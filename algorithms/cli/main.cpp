@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,13 @@ int main(int argc, char** argv) {
     }
   } catch (const bcpo::Error& e) {
     fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    // Where no check foresaw it (the trainer names its own phase and keys): the sizes given
+    // on the command line or in the config are the likely cause.
+    fmt::print(stderr,
+               "error: out of memory: the sizes given (options, or the config's sizes and "
+               "counts) need more memory than this machine has; lower them\n");
     return 1;
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: unexpected failure: {}\n", e.what());
