@@ -7,14 +7,14 @@
 # tests/fuzz/corpus/ are read, never written: what a run discovers goes to build-fuzz/corpus/.
 # FUZZ_SEED (default 1) fixes libFuzzer's random seed, so that CI explores the same inputs on
 # every run; set another to explore elsewhere.
-#   scripts/fuzz.sh [SECONDS] [TARGET...]    targets: config override archive mjcf
+#   scripts/fuzz.sh [SECONDS] [TARGET...]    targets: config override archive mjcf plugin
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${FUZZ_BUILD_DIR:-"$root/build-fuzz"}
 seconds=${1:-60}
 shift || true
 targets=("$@")
-(( ${#targets[@]} > 0 )) || targets=(config override archive mjcf)
+(( ${#targets[@]} > 0 )) || targets=(config override archive mjcf plugin)
 [[ $seconds =~ ^[0-9]+$ ]] || { echo "fuzz.sh: SECONDS must be a whole number, got '$seconds'" >&2; exit 2; }
 bash "$root/scripts/install-deps.sh" --fuzz
 CC=clang CXX=clang++ cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -33,6 +33,8 @@ for target in "${targets[@]}"; do
   seeds=("$root/tests/fuzz/corpus/$target")
   # The MJCF reader also starts from the project's models.
   [[ $target == mjcf ]] && seeds+=("$root/envs/mujoco")
+  # The plugin check starts from a real (small) ELF library with the entry symbol.
+  [[ $target == plugin ]] && cp "$build_dir/tests/fuzz/libfuzz_plugin_seed.so" "$corpus/seed.so"
   if [[ $target == archive ]]; then
     # A valid archive of this build's format, so the fuzzer starts past the header checks.
     BCPO_FUZZ_WRITE_SEED="$corpus/valid.state" "$exe"

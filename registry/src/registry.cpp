@@ -149,7 +149,8 @@ void check_elf_file(const fs::path& file) {
 
 // Loads one library and returns its records; a problem is thrown as a string naming the file.
 std::vector<PluginRecord> load_library(const fs::path& file, const fs::path& dir) {
-  check_elf_file(file);
+  if (const auto problem = plugin_file_problem(file))
+    throw *problem;
   boost::dll::shared_library library;
   try {
     // rtld_local keeps each plugin's symbols to itself; rtld_now reports missing symbols now
@@ -256,6 +257,15 @@ std::shared_ptr<T> instantiate(const PluginRecord& record, Call&& call) {
 }
 
 }  // namespace
+
+std::optional<std::string> plugin_file_problem(const fs::path& file) {
+  try {
+    check_elf_file(file);
+  } catch (const std::string& why) {
+    return why;
+  }
+  return std::nullopt;
+}
 
 Registry::Registry(std::vector<SearchDir> search_path) : search_path_(std::move(search_path)) {
   std::vector<std::string> problems;

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,12 @@ struct SearchDir {
   std::filesystem::path path;
   std::string origin;  // "BCPO_PLUGIN_PATH", "config plugin_path", "installed", "build tree", ...
 };
+
+// Why `file` cannot be a plugin, read from the file without loading it: not a 64-bit ELF
+// library, truncated (its tables or loadable segments past its end), or without the entry
+// symbol in its dynamic symbol table. nullopt when it may be loaded. The registry asks this
+// before dlopen, which would run the library's initializers (or touch pages past a cut file).
+std::optional<std::string> plugin_file_problem(const std::filesystem::path& file);
 
 class PluginLibrary;  // a loaded shared object, kept alive by shared_ptr
 
