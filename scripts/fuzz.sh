@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of tests/fuzz/ with clang, AddressSanitizer and UBSan into build-fuzz/
-# (core and envs only: no engine, no plugin) and runs each for SECONDS (default 60). A crash, a
+# (core, envs and the registry: no engine, no plugin) and runs each for SECONDS (default 60). A crash, a
 # sanitizer report, a leak, an input that takes over 10 s or 2 GiB, or an exception other than
 # bcpo::Error fails the run; the input that did it is left in build-fuzz/findings/<target>/ (add
 # it to tests/fuzz/corpus/<target>/ with the fix, and a regression test). The committed seeds in
