@@ -139,7 +139,16 @@ TEST_CASE("grid: a zip group's rows are named for reports, by their labels or th
   write(grid.out / "grid.json", old_table);
   const auto old = bcpo_cli("report '" + grid.out.string() + "' --by budget --no-figures");
   CHECK(old.exit_code != 0);
-  CHECK_THAT(old.output, Contains("run `bcpo grid` on the grid file again"));
+  CHECK_THAT(old.output, Contains("`bcpo grid GRID_FILE --table-only` rewrites it"));
+  // --table-only rewrites the table (with its rows) and runs nothing.
+  const auto rewritten = bcpo_cli("grid '" + file.string() + "' --table-only");
+  INFO(rewritten.output);
+  REQUIRE(rewritten.exit_code == 0);
+  CHECK_THAT(rewritten.output, Contains("(4 runs, 0 done); ran nothing"));
+  CHECK(bcpo::read_grid_json(grid.out).zip_names == std::vector<std::string>{"budget"});
+  for (const auto& run : grid.runs)
+    CHECK_FALSE(fs::exists(run.folder));
+  CHECK(bcpo_cli("report '" + grid.out.string() + "' --by budget --no-figures").exit_code == 0);
 }
 
 TEST_CASE("grid: a malformed grid file is refused with its file and line") {

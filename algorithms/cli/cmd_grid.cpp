@@ -291,6 +291,7 @@ int launch_local(const Grid& grid, int jobs) {
 struct GridArgs {
   std::string file;
   bool dry_run = false;
+  bool table_only = false;  // --table-only: write grid.json, run nothing
   int jobs = 0;
   std::string dir;
   std::size_t index = 0;
@@ -330,6 +331,12 @@ int run_grid(const GridArgs& a) {
   }
   check_unchanged(grid);
   write_grid_json(grid);
+  if (a.table_only) {
+    const GridProgress p = grid_progress(grid);
+    fmt::print("grid {}: wrote {} ({} runs, {} done); ran nothing\n", grid.name,
+               (grid.out / "grid.json").string(), grid.runs.size(), p.done);
+    return 0;
+  }
   if (grid.launcher.name == "slurm") {
     if (a.jobs > 0)
       throw Error(
@@ -506,6 +513,10 @@ const RegisterCommand command{
       app.add_option("grid_file", a->file, "Grid file (configs/grids/*.yaml)");
       app.add_flag("--dry-run", a->dry_run,
                    "Validate every run and list them (folder, overrides); run nothing");
+      app.add_flag("--table-only", a->table_only,
+                   "Validate every run and write grid.json (a table of an older bcpo rewritten, "
+                   "a folder prepared); run nothing")
+          ->excludes("--dry-run");
       app.add_option("--jobs", a->jobs, "Parallel runs (default: launcher.jobs, else the cores)")
           ->check(positive());
       CLI::App* status = app.add_subcommand("status", "Each run's state in a grid folder");

@@ -127,8 +127,8 @@ int report(const ReportArgs& a) {
       throw Error(
           fmt::format("--by {}: not an axis or zip group of the grid; its keys: {}{}", k, known,
                       grid.zip_names.empty() && k.find('.') == std::string::npos
-                          ? ". (A table written before zip groups were recorded lists none: run "
-                            "`bcpo grid` on the grid file again to rewrite it; done runs are kept.)"
+                          ? ". (A table written before zip groups were recorded lists none: "
+                            "`bcpo grid GRID_FILE --table-only` rewrites it and runs nothing.)"
                           : ""));
     }
   }
