@@ -114,6 +114,8 @@ install(EXPORT bcpoTargets NAMESPACE bcpo:: DESTINATION "${BCPO_INSTALL_CMAKE_DI
 # The third-party plugin example travels with the SDK: copy it out of share/bcpo/examples and
 # build it against the prefix (tests/install_sdk_test.sh builds the installed copy).
 install(DIRECTORY examples/third_party_plugin DESTINATION "${CMAKE_INSTALL_DATADIR}/bcpo/examples")
+# The plugin author's guide and the config reference travel with the SDK too.
+install(FILES docs/plugins.md docs/configs.md DESTINATION "${CMAKE_INSTALL_DATADIR}/bcpo/doc")
 configure_package_config_file(cmake/bcpoConfig.cmake.in "${PROJECT_BINARY_DIR}/bcpoConfig.cmake"
   INSTALL_DESTINATION "${BCPO_INSTALL_CMAKE_DIR}")
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/bcpoConfigVersion.cmake"

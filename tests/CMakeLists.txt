@@ -18,6 +18,9 @@ bcpo_broken_plugin(duplicate_in_one duplicate_in_one duplicate_in_one.cpp)
 bcpo_broken_plugin(explodes throwing_factory throwing_factory.cpp)
 bcpo_broken_plugin(bad_manifest throwing_manifest throwing_manifest.cpp)
 bcpo_broken_plugin(shadow_uniform shadow shadow_uniform.cpp)
+bcpo_broken_plugin(bad_default bad_default bad_schema.cpp)
+bcpo_broken_plugin(reserved_key reserved_key bad_schema.cpp)
+target_compile_definitions(bcpo_plugin_reserved_key PRIVATE BCPO_BAD_SCHEMA_RESERVED)
 # Not broken: an encoder that omits the optional I(C;Z) estimate (the trainer warns).
 bcpo_broken_plugin(silent_encoder silent_encoder silent_encoder.cpp)
 

@@ -14,6 +14,8 @@ test -f "$work/prefix/include/bcpo/plugin.hpp"
 test -f "$work/prefix/lib/cmake/bcpo/bcpoConfig.cmake"
 # bcpo::envs, for third-party engine backends: the tasks, models and CoordinateEnv.
 test -f "$work/prefix/include/bcpo/envs/coordinate_env.hpp"
+# The author's guide travels with the SDK.
+test -f "$work/prefix/share/bcpo/doc/plugins.md"
 find "$work/prefix" -name libbcpo_envs.a | grep -q .
 ls "$work/prefix/lib/bcpo/plugins/"bcpo_uniform.so >/dev/null
 

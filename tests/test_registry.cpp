@@ -102,6 +102,19 @@ TEST_CASE("a library without the entry symbol is refused by name, without being 
   CHECK_THAT(msg, Contains("no entry symbol 'bcpo_plugin_abi'") && Contains("not loaded"));
 }
 
+TEST_CASE(
+    "a schema whose default fails its own bound, or that declares a framework key, is "
+    "refused at load") {
+  const std::string bad_default = plugin_error({{kBroken / "bad_default", "test"}});
+  CHECK_THAT(bad_default, Contains("bcpo_bad_default.so") &&
+                              Contains("context sampler 'bad_default' declares key 'y' with the "
+                                       "default 5, which fails its own check") &&
+                              Contains("expected a number in [0, 1], got 5"));
+  const std::string reserved = plugin_error({{kBroken / "reserved_key", "test"}});
+  CHECK_THAT(reserved, Contains("bcpo_reserved_key.so") &&
+                           Contains("declares key 'train', which the framework owns"));
+}
+
 TEST_CASE("two libraries of one folder with the same name are refused, naming both") {
   const std::string msg = plugin_error({{kBroken / "duplicate", "test"}});
   CHECK_THAT(msg, Contains("bcpo_twin_a.so"));

@@ -1009,6 +1009,27 @@ void check_value(const ConfigNode& value, const std::string& key, const ParamSpe
 
 }  // namespace
 
+std::optional<std::string> ConfigSchema::problem(const std::vector<std::string>& reserved) const {
+  for (const ParamSpec& spec : params_) {
+    if (std::find(reserved.begin(), reserved.end(), spec.key) != reserved.end()) {
+      std::string list;
+      for (const auto& r : reserved)
+        list += (list.empty() ? "" : ", ") + r;
+      return "declares key '" + spec.key + "', which the framework owns in this section (" + list +
+             ")";
+    }
+    if (!spec.default_value)
+      continue;
+    try {
+      check_value(*spec.default_value, spec.key, spec);
+    } catch (const ConfigError& e) {
+      return "declares key '" + spec.key + "' with the default " + spec.default_value->describe() +
+             ", which fails its own check: " + e.what();
+    }
+  }
+  return std::nullopt;
+}
+
 void validate_section(ConfigNode& section, const std::string& path, const ConfigSchema& schema,
                       const std::string& owner, const std::vector<std::string>& reserved) {
   if (!section.is_map()) {

@@ -206,6 +206,8 @@ std::vector<PluginRecord> load_library(const fs::path& file, const fs::path& dir
       throw "declares " + std::string(to_string(entry.kind)) + " '" + entry.name +
           "' without a factory of that kind";
     }
+    if (const auto problem = entry.schema.problem(Registry::reserved_keys(entry.kind)))
+      throw std::string(to_string(entry.kind)) + " '" + entry.name + "' " + *problem;
     for (const auto& r : records) {
       if (r.entry.kind == entry.kind && r.entry.name == entry.name) {
         throw "declares " + std::string(to_string(entry.kind)) + " '" + entry.name + "' twice";

@@ -161,6 +161,10 @@ class ConfigSchema {
   const std::vector<ParamSpec>& params() const { return params_; }
   const ParamSpec* find(std::string_view key) const;
   std::vector<std::string> keys() const;
+  // What is wrong with the schema itself, or nullopt: a key the framework owns (`reserved`:
+  // the section's plugin-name key, a sampler's train/eval), or a default that fails its own
+  // bounds or choices (every run would fail later, at a resume or an eval of its config).
+  std::optional<std::string> problem(const std::vector<std::string>& reserved) const;
 
   // Accepts keys the schema does not declare, for an owner that hands them on to a schema that
   // checks them (the mixture backend passes them to each of its backends). `description` says
