@@ -21,6 +21,7 @@ bcpo_broken_plugin(shadow_uniform shadow shadow_uniform.cpp)
 bcpo_broken_plugin(bad_default bad_default bad_schema.cpp)
 bcpo_broken_plugin(reserved_key reserved_key bad_schema.cpp)
 target_compile_definitions(bcpo_plugin_reserved_key PRIVATE BCPO_BAD_SCHEMA_RESERVED)
+bcpo_broken_plugin(stray stray stray_sampler.cpp)
 # Not broken: an encoder that omits the optional I(C;Z) estimate (the trainer warns).
 bcpo_broken_plugin(silent_encoder silent_encoder silent_encoder.cpp)
 

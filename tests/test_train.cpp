@@ -367,6 +367,18 @@ TEST_CASE("a run gives the same bits on 1 and 2 threads: metrics, model and summ
   }
 }
 
+TEST_CASE("a context sampler that samples outside the train ranges is named, before an episode") {
+  const fs::path dir = temp_dir("stray");
+  const Result r = bcpo::test::run_command(
+      "BCPO_PLUGIN_PATH='" BCPO_BROKEN_PLUGIN_DIR "/stray' '" BCPO_EXE "' train" + kCartpole +
+      " context.sampler=stray --out '" + dir.string() + "'");
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Contains("context sampler 'stray': sample() returned") &&
+                           Contains("outside the train ranges"));
+  CHECK_FALSE(fs::exists(dir / "metrics.csv"));
+}
+
 TEST_CASE(
     "a trainable encoder that reports no mutual-information estimate gets a warning, and "
     "auto_window an error") {

@@ -269,7 +269,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
   }
   Rng eval_contexts = Rng::derive(seed, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i) {
-    eval_contexts_.push_back(run_.sampler->sample(eval_contexts));
+    eval_contexts_.push_back(sample_context(eval_contexts));
   }
   check_eval_grid(run_.context_space, options_, ConfigSection(*config_.find("train"), "train"));
   action_.resize(act_dim_);
@@ -334,8 +334,33 @@ bool Trainer::in_warmup() const {
   return step_ < options_.warmup_steps || episodes_ < options_.warmup_episodes;
 }
 
+Context Trainer::sample_context(Rng& rng) {
+  Context context = run_.sampler->sample(rng);
+  const auto breach = [&](const std::string& what) -> Error {
+    const ConfigNode* section = config_.find("context");
+    const ConfigNode* name = section != nullptr ? section->find("sampler") : nullptr;
+    return Error(fmt::format("context sampler '{}': {} (its contract: bcpo/context_sampler.hpp)",
+                             name != nullptr ? name->text() : std::string("uniform"), what));
+  };
+  try {
+    run_.context_space.validate(context);
+  } catch (const ContextError& e) {
+    throw breach(std::string("sample() returned an invalid context: ") + e.what());
+  }
+  if (!in_train_range(run_.context_space, context)) {
+    throw breach("sample() returned " + run_.context_space.format(context) +
+                 ", outside the train ranges");
+  }
+  const double density = run_.sampler->probability(context);
+  if (!std::isfinite(density) || density < 0) {
+    throw breach(fmt::format("probability() of its own sample {} is {}, not a finite density",
+                             run_.context_space.format(context), density));
+  }
+  return context;
+}
+
 void Trainer::start_episode() {
-  context_ = run_.sampler->sample(context_rng_);
+  context_ = sample_context(context_rng_);
   run_.env->set_context(context_);
   // A seed per episode from the saved stream: a resumed run resets as the uninterrupted one.
   run_.env->seed(env_rng_.next_u64());
