@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -645,6 +646,32 @@ TEST_CASE("a pinned latent replaces the inferred z for acting, not for latent()"
       some_differ = some_differ || pinned.points[i].returns != inferred.points[i].returns;
   }
   CHECK(some_differ);
+}
+
+TEST_CASE("an agent's non-finite action is named as the agent's, not the env's") {
+  struct NanAgent final : bcpo::Agent {
+    void act(std::span<const float>, std::span<const float>, bool, bcpo::Rng&,
+             std::span<float> action) override {
+      std::fill(action.begin(), action.end(), 0.0f);
+      action.back() = std::numeric_limits<float>::quiet_NaN();
+    }
+    bcpo::MetricsView update(const bcpo::TransitionBatch&, bcpo::Rng&) override { return {}; }
+    std::int64_t update_count() const override { return 0; }
+    void save(std::ostream&) const override {}
+    void load(std::istream&) override {}
+  } agent;
+  Built b = build("oracle");
+  const auto& info = b.run.eval_env->info();
+  const auto obs_dim = static_cast<std::size_t>(info.observation_space.dim());
+  const auto act_dim = static_cast<std::size_t>(info.action_space.dim());
+  bcpo::ContextualPolicy policy(&agent, b.run.encoder.get(), b.run.context_space,
+                                static_cast<int>(obs_dim), static_cast<int>(act_dim));
+  policy.pin_latent(std::vector<float>(3, 0.0f));
+  std::vector<float> observation(obs_dim, 0.0f), action(act_dim);
+  bcpo::Rng rng(0);
+  CHECK_THROWS_WITH(policy.act(observation, true, rng, action),
+                    Catch::Contains("the agent plugin's act() wrote action[" +
+                                    std::to_string(act_dim - 1) + "] = nan"));
 }
 
 TEST_CASE("bcpo eval --z-from evaluates with z pinned to another context's") {

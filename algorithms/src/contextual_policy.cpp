@@ -1,5 +1,9 @@
 #include "bcpo/contextual_policy.hpp"
 
+#include <cmath>
+
+#include <fmt/format.h>
+
 #include "bcpo/error.hpp"
 
 namespace bcpo {
@@ -68,6 +72,14 @@ void ContextualPolicy::act(std::span<const float> observation, bool deterministi
                                        static_cast<std::size_t>(pinned_latent_.size()))
               : latent();
   agent_->act(observation, z, deterministic, rng, action);
+  // Checked here, where the agent is known to be the cause (the env would report it as its own
+  // bad action).
+  for (std::size_t i = 0; i < action.size(); ++i) {
+    if (!std::isfinite(action[i])) {
+      throw Error(
+          fmt::format("the agent plugin's act() wrote action[{}] = {} (not finite)", i, action[i]));
+    }
+  }
 }
 
 void ContextualPolicy::record(std::span<const float> observation, std::span<const float> action,
