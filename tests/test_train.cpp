@@ -392,6 +392,10 @@ TEST_CASE(
   const std::string summary = read(dir / "summary.json");
   CHECK_THAT(summary, Contains("\"mi_estimate\": null") &&
                           Contains("encoder 'silent' reports no I(C;Z) estimate"));
+  // The summary records which library provided each plugin (BCPO_PLUGIN_PATH is not saved).
+  CHECK_THAT(summary, Contains("\"encoder\": {\"name\": \"silent\", \"version\": ") &&
+                          Contains("silent_encoder/bcpo_silent_encoder.so\"}") &&
+                          Contains("\"agent\": {\"name\": \"sac\""));
   // Its typed loss is logged; the columns the trainer fills exist.
   const Csv metrics = read_csv(dir / "metrics.csv");
   const std::size_t loss = metrics.column("ib_loss"), mi = metrics.column("mi_estimate");

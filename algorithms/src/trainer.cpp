@@ -1167,6 +1167,29 @@ void Trainer::write_summary() const {
        << ",\n";
   json << "  \"in_dist_return\": " << json_number(summary_.in_dist_return, 10) << ",\n";
   json << "  \"ood_return\": " << json_number(summary_.ood_return, 10) << ",\n";
+  // Which library provided each plugin, and its version: what a later eval needs to find the
+  // same code (BCPO_PLUGIN_PATH is not part of the config).
+  if (registry_ != nullptr) {
+    json << "  \"plugins\": {";
+    bool first = true;
+    for (const auto& [kind, section] :
+         {std::pair{PluginKind::env_backend, "env"}, std::pair{PluginKind::agent, "agent"},
+          std::pair{PluginKind::encoder, "encoder"},
+          std::pair{PluginKind::context_sampler, "context"}}) {
+      const ConfigNode* node = config_.find(section);
+      const ConfigNode* name = node != nullptr ? node->find(Registry::name_key(kind)) : nullptr;
+      const PluginRecord* record =
+          name != nullptr && name->is_scalar() ? registry_->try_find(kind, name->text()) : nullptr;
+      if (record == nullptr)
+        continue;
+      json << (first ? "" : ", ") << json_string(section)
+           << ": {\"name\": " << json_string(record->entry.name)
+           << ", \"version\": " << json_string(record->entry.version)
+           << ", \"library\": " << json_string(record->library_path.string()) << "}";
+      first = false;
+    }
+    json << "},\n";
+  }
   json << "  \"mi_estimate\": " << json_number(mi_estimate_, 10) << ",\n";
   json << "  \"fano_bound\": " << json_number(fano_bound_, 10) << ",\n";
   json << "  \"eval_returns\": [";
