@@ -377,6 +377,16 @@ TEST_CASE("a context sampler that samples outside the train ranges is named, bef
   CHECK_THAT(r.output, Contains("context sampler 'stray': sample() returned") &&
                            Contains("outside the train ranges"));
   CHECK_FALSE(fs::exists(dir / "metrics.csv"));
+
+  // A plugin that takes a built-in's name is said to replace it.
+  const Result shadowed = bcpo::test::run_command(
+      "BCPO_PLUGIN_PATH='" BCPO_BROKEN_PLUGIN_DIR "/shadow' '" BCPO_EXE "' train" + kCartpole +
+      " --quiet --out '" + temp_dir("shadowed").string() + "'");
+  INFO(shadowed.output);
+  CHECK(shadowed.exit_code == 0);
+  CHECK_THAT(shadowed.output, Contains("warning: context sampler 'uniform' comes from ") &&
+                                  Contains("bcpo_shadow_uniform.so; it shadows the one in ") &&
+                                  Contains("bcpo_uniform.so"));
 }
 
 TEST_CASE(
