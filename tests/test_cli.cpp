@@ -68,6 +68,12 @@ TEST_CASE("bcpo plugins lists the built plugins with kind, version and library")
   CHECK_THAT(json.output, Contains("\"name\": \"uniform\"") &&
                               Contains("\"kind\": \"context sampler\"") &&
                               Contains("\"key\": \"task\""));
+  // Bounds and choices are listed with the keys.
+  CHECK_THAT(json.output, Contains("\"expects\": \"a number > 0\""));
+  const Result keys = run("plugins --keys");
+  REQUIRE(keys.exit_code == 0);
+  CHECK_THAT(keys.output, Contains("bins per context feature at the start of training [an "
+                                   "integer >= 1]"));
 }
 
 TEST_CASE("bcpo plugins fails with the file when a broken plugin is on the path") {

@@ -53,9 +53,11 @@ void print_json(const Registry& registry) {
         json_string(r.library_path.string()));
     bool first_key = true;
     for (const auto& p : r.entry.schema.params()) {
-      fmt::print("{}{{\"key\": {}, \"type\": {}, \"default\": {}, \"description\": {}}}",
-                 first_key ? "" : ", ", json_string(p.key), json_string(type_name(p.type)),
-                 json_string(default_text(p)), json_string(p.description));
+      fmt::print(
+          "{}{{\"key\": {}, \"type\": {}, \"default\": {}, \"expects\": {}, "
+          "\"description\": {}}}",
+          first_key ? "" : ", ", json_string(p.key), json_string(type_name(p.type)),
+          json_string(default_text(p)), json_string(p.expectation()), json_string(p.description));
       first_key = false;
     }
     fmt::print("]");
@@ -77,8 +79,10 @@ void print_table(const Registry& registry, bool keys) {
                  r->entry.description, "", "", r->library_path.string());
       if (keys) {
         for (const auto& p : r->entry.schema.params()) {
-          fmt::print("      {:<22} {:<9} {:<14} {}\n", p.key, type_name(p.type), default_text(p),
-                     p.description);
+          // Bounds and choices, which only an error message showed before.
+          const bool constrained = !p.choices.empty() || p.min || p.max || p.min_items;
+          fmt::print("      {:<22} {:<9} {:<14} {}{}\n", p.key, type_name(p.type), default_text(p),
+                     p.description, constrained ? " [" + p.expectation() + "]" : "");
         }
         if (const auto& other = r->entry.schema.other_keys())
           fmt::print("      {:<22} {:<9} {:<14} {}\n", "(other keys)", "", "", *other);
