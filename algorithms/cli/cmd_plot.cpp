@@ -160,7 +160,8 @@ const RegisterCommand command{
           return kMissingDependency;
         }
         // Checked here, where the message can name the option (the script would raise).
-        if (!out->empty() && fs::exists(*out) && !fs::is_directory(*out))
+        std::error_code ec;  // an unreadable --out is left to the script's own message
+        if (!out->empty() && fs::exists(*out, ec) && !fs::is_directory(*out, ec))
           throw Error("--out " + *out + ": exists and is not a folder; give a folder");
         if (!groups->empty()) {
           if (const auto why = not_a_regular_file(*groups))

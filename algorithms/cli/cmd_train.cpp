@@ -71,20 +71,11 @@ int train(const TrainArgs& a) {
   const TrainOptions options = validate_run(root, run);  // before anything is written
   // A plugin on BCPO_PLUGIN_PATH (or plugin_path) that takes a built-in's name replaces it:
   // said here too, not only by `bcpo plugins`.
-  for (const auto& [kind, section] :
-       {std::pair{PluginKind::env_backend, "env"}, std::pair{PluginKind::agent, "agent"},
-        std::pair{PluginKind::encoder, "encoder"},
-        std::pair{PluginKind::context_sampler, "context"}}) {
-    const ConfigNode* node = root.find(section);
-    const ConfigNode* name = node != nullptr ? node->find(Registry::name_key(kind)) : nullptr;
-    const PluginRecord* used =
-        name != nullptr && name->is_scalar() ? registry.try_find(kind, name->text()) : nullptr;
-    if (used == nullptr)
-      continue;
+  for (const RunPlugin& used : run.plugins) {
     for (const PluginRecord& hidden : registry.shadowed()) {
-      if (hidden.entry.kind == kind && hidden.entry.name == used->entry.name) {
+      if (hidden.entry.kind == used.kind && hidden.entry.name == used.name) {
         fmt::print(stderr, "warning: {} '{}' comes from {}; it shadows the one in {}\n",
-                   to_string(kind), used->entry.name, used->library_path.string(),
+                   to_string(used.kind), used.name, used.library.string(),
                    hidden.library_path.string());
       }
     }

@@ -332,7 +332,27 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
     run.agent = memoized(memo ? &memo->agents : nullptr, agent_key,
                          [&] { return registry.make_agent(*agent, args, "agent"); });
   }
+  for (const auto& [kind, section] :
+       {std::pair{PluginKind::env_backend, "env"},
+        std::pair{PluginKind::context_sampler, "context"},
+        std::pair{PluginKind::encoder, "encoder"}, std::pair{PluginKind::agent, "agent"}}) {
+    const ConfigNode* node = root.find(section);
+    const ConfigNode* name = node != nullptr ? node->find(Registry::name_key(kind)) : nullptr;
+    if (name == nullptr || !name->is_scalar())
+      continue;
+    const PluginRecord& record = registry.find(kind, name->text());  // built above: present
+    run.plugins.push_back(
+        {kind, section, record.entry.name, record.entry.version, record.library_path});
+  }
   return run;
+}
+
+const RunPlugin* RunComponents::plugin(PluginKind kind) const {
+  for (const RunPlugin& p : plugins) {
+    if (p.kind == kind)
+      return &p;
+  }
+  return nullptr;
 }
 
 }  // namespace bcpo

@@ -334,13 +334,12 @@ bool Trainer::in_warmup() const {
   return step_ < options_.warmup_steps || episodes_ < options_.warmup_episodes;
 }
 
-Context Trainer::sample_context(Rng& rng) {
+Context Trainer::sample_context(Rng& rng, double* density_out) {
   Context context = run_.sampler->sample(rng);
   const auto breach = [&](const std::string& what) -> Error {
-    const ConfigNode* section = config_.find("context");
-    const ConfigNode* name = section != nullptr ? section->find("sampler") : nullptr;
+    const RunPlugin* sampler = run_.plugin(PluginKind::context_sampler);
     return Error(fmt::format("context sampler '{}': {} (its contract: bcpo/context_sampler.hpp)",
-                             name != nullptr ? name->text() : std::string("uniform"), what));
+                             sampler != nullptr ? sampler->name : std::string("?"), what));
   };
   try {
     run_.context_space.validate(context);
@@ -356,17 +355,20 @@ Context Trainer::sample_context(Rng& rng) {
     throw breach(fmt::format("probability() of its own sample {} is {}, not a finite density",
                              run_.context_space.format(context), density));
   }
+  if (density_out != nullptr)
+    *density_out = density;
   return context;
 }
 
 void Trainer::start_episode() {
-  context_ = sample_context(context_rng_);
+  double density = 0;
+  context_ = sample_context(context_rng_, &density);
   run_.env->set_context(context_);
   // A seed per episode from the saved stream: a resumed run resets as the uninterrupted one.
   run_.env->seed(env_rng_.next_u64());
   run_.env->reset(observation_);
   episode_open_ = true;
-  const std::int64_t id = buffer_.begin_episode(context_, run_.sampler->probability(context_));
+  const std::int64_t id = buffer_.begin_episode(context_, density);
   if (window_ > 0) {
     if (cache_.empty())
       cache_first_id_ = id;
@@ -1169,27 +1171,14 @@ void Trainer::write_summary() const {
   json << "  \"ood_return\": " << json_number(summary_.ood_return, 10) << ",\n";
   // Which library provided each plugin, and its version: what a later eval needs to find the
   // same code (BCPO_PLUGIN_PATH is not part of the config).
-  if (registry_ != nullptr) {
-    json << "  \"plugins\": {";
-    bool first = true;
-    for (const auto& [kind, section] :
-         {std::pair{PluginKind::env_backend, "env"}, std::pair{PluginKind::agent, "agent"},
-          std::pair{PluginKind::encoder, "encoder"},
-          std::pair{PluginKind::context_sampler, "context"}}) {
-      const ConfigNode* node = config_.find(section);
-      const ConfigNode* name = node != nullptr ? node->find(Registry::name_key(kind)) : nullptr;
-      const PluginRecord* record =
-          name != nullptr && name->is_scalar() ? registry_->try_find(kind, name->text()) : nullptr;
-      if (record == nullptr)
-        continue;
-      json << (first ? "" : ", ") << json_string(section)
-           << ": {\"name\": " << json_string(record->entry.name)
-           << ", \"version\": " << json_string(record->entry.version)
-           << ", \"library\": " << json_string(record->library_path.string()) << "}";
-      first = false;
-    }
-    json << "},\n";
+  json << "  \"plugins\": {";
+  for (std::size_t i = 0; i < run_.plugins.size(); ++i) {
+    const RunPlugin& p = run_.plugins[i];
+    json << (i ? ", " : "") << json_string(p.section) << ": {\"name\": " << json_string(p.name)
+         << ", \"version\": " << json_string(p.version)
+         << ", \"library\": " << json_string(p.library.string()) << "}";
   }
+  json << "},\n";
   json << "  \"mi_estimate\": " << json_number(mi_estimate_, 10) << ",\n";
   json << "  \"fano_bound\": " << json_number(fano_bound_, 10) << ",\n";
   json << "  \"eval_returns\": [";

@@ -55,6 +55,15 @@ std::vector<std::filesystem::path> config_plugin_path(const ConfigNode& root);
 // the run folder.
 ConfigNode with_absolute_plugin_path(const ConfigNode& root);
 
+// A plugin a run uses, as the registry found it: what summary.json records and what a warning
+// about shadowing names.
+struct RunPlugin {
+  PluginKind kind = PluginKind::agent;
+  std::string section;  // env, context, encoder, agent
+  std::string name, version;
+  std::filesystem::path library;
+};
+
 // Everything a run is made of, built and validated.
 struct RunComponents {
   std::shared_ptr<Env> env;
@@ -63,6 +72,9 @@ struct RunComponents {
   std::shared_ptr<ContextSampler> sampler;
   std::shared_ptr<Encoder> encoder;  // null when the config has no encoder section
   std::shared_ptr<Agent> agent;      // null when the config has no agent section
+  std::vector<RunPlugin> plugins;    // the plugins above, in that order
+  // The plugin of `kind` the run uses; null if it has none (no encoder section).
+  const RunPlugin* plugin(PluginKind kind) const;
 };
 
 // Objects already built, for validating many configs (bcpo grid): every section is validated

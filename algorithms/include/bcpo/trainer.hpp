@@ -176,8 +176,9 @@ class Trainer {
   bool in_warmup() const;
   void start_episode();
   // The sampler's next context, checked against its contract (valid, inside the train ranges,
-  // a finite density): a breach is an error naming the sampler, not a later one naming the env.
-  Context sample_context(Rng& rng);
+  // a finite density, stored in `density` if given): a breach is an error naming the sampler,
+  // not a later one naming the env.
+  Context sample_context(Rng& rng, double* density = nullptr);
   void collect_step();
   void end_warmup();
   void update_agent();
