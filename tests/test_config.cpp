@@ -164,6 +164,17 @@ TEST_CASE("a second YAML document is refused, not dropped") {
   CHECK(one.find("seed")->text() == "1");
 }
 
+TEST_CASE("a stray flow terminator is refused, not parsed forever") {
+  // yaml-cpp 0.7's LoadAll never returns on these (found by fuzz_config and fuzz_override).
+  CHECK_THAT(error_of([] { bcpo::parse_yaml(",]", "stray.yaml"); }),
+             Contains("stray.yaml:1:1") && Contains("malformed YAML"));
+  CHECK_THAT(error_of([] { bcpo::parse_yaml(std::string(",nf=i\x17\0ce", 9), "value"); }),
+             Contains("value:") && Contains("malformed YAML"));
+  // Empty documents alone are not mistaken for a stuck parser.
+  const bcpo::ConfigNode empty_after = bcpo::parse_yaml("seed: 1\n---\n---\n---\n", "e.yaml");
+  CHECK(empty_after.find("seed")->text() == "1");
+}
+
 TEST_CASE("a map of more keys than a config needs is refused at once") {
   std::string text = "agent:\n";
   for (int i = 0; i < 5000; ++i)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include "bcpo/error.hpp"
@@ -403,6 +404,75 @@ ConfigNode load_composed(const std::string& text, const std::string& source,
   return composed;
 }
 
+// Finds what comes after the first document without YAML::LoadAll, which never returns on some
+// malformed inputs (",]": yaml-cpp 0.7's parser yields an empty document there without moving on).
+// yaml-cpp's Load keeps the first document and drops the rest without a word, so a later document
+// with content is refused here; a parser that stops advancing is refused as malformed.
+class DocumentContent final : public YAML::EventHandler {
+ public:
+  bool has_content = false;
+  YAML::Mark first_mark = YAML::Mark::null_mark();
+
+  void OnDocumentStart(const YAML::Mark& mark) override { remember(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { remember(mark); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { found(mark); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    found(mark);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    found(mark);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    found(mark);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void remember(const YAML::Mark& mark) {
+    if (first_mark.is_null())
+      first_mark = mark;
+  }
+  void found(const YAML::Mark& mark) {
+    if (!has_content)
+      first_mark = mark;
+    has_content = true;
+  }
+};
+
+void check_single_document(const std::string& text, const std::string& source_name) {
+  std::istringstream stream(text);
+  YAML::Parser parser(stream);
+  DocumentContent first;
+  if (!parser.HandleNextDocument(first))
+    return;
+  // Empty documents ("---" alone) are harmless; a parser stuck on one place yields them forever.
+  constexpr int kMaxEmptyDocuments = 64;
+  for (int i = 0; i < kMaxEmptyDocuments; ++i) {
+    DocumentContent next;
+    if (!parser.HandleNextDocument(next))
+      return;
+    if (next.has_content) {
+      throw ConfigError(at(source_name, next.first_mark).str() +
+                        ": a second YAML document (after '---' or '...'); a config file is "
+                        "one document");
+    }
+    if (i > 0 && !next.first_mark.is_null() && !first.first_mark.is_null() &&
+        next.first_mark.pos == first.first_mark.pos) {
+      throw ConfigError(at(source_name, next.first_mark).str() +
+                        ": malformed YAML: the parser cannot go past this point (a stray ',', "
+                        "']' or '}' outside a flow sequence or map?)");
+    }
+    first = next;
+  }
+  throw ConfigError(source_name + ": more than " + std::to_string(kMaxEmptyDocuments) +
+                    " empty YAML documents; a config file is one document");
+}
+
 bool valid_key_segment(std::string_view s) {
   if (s.empty())
     return false;
@@ -415,16 +485,9 @@ bool valid_key_segment(std::string_view s) {
 
 ConfigNode parse_yaml(std::string_view text, const std::string& source_name) {
   try {
-    const std::vector<YAML::Node> documents = YAML::LoadAll(std::string(text));
-    // yaml-cpp's Load keeps the first document and drops the rest without a word.
-    for (std::size_t i = 1; i < documents.size(); ++i) {
-      if (!documents[i].IsNull()) {
-        throw ConfigError(at(source_name, documents[i].Mark()).str() +
-                          ": a second YAML document (after '---' or '...'); a config file is "
-                          "one document");
-      }
-    }
-    const YAML::Node node = documents.empty() ? YAML::Node() : documents.front();
+    const std::string owned(text);
+    check_single_document(owned, source_name);
+    const YAML::Node node = YAML::Load(owned);
     std::size_t budget = kMaxConfigValues;
     std::vector<YAML::Node> enclosing;
     return convert(node, source_name, budget, enclosing);
