@@ -473,6 +473,21 @@ TEST_CASE("grid: a failing run is recorded with its exit code and log, the other
   // Retries used up: a re-run does not start them again.
   const auto again = bcpo_cli("grid '" + file.string() + "'");
   CHECK_THAT(again.output, Contains("4 done, 0 to run, 4 failed for good"));
+
+  // A finished run whose summary.json was emptied afterwards is not counted as done, nor
+  // trained again over what is left of it: status, the launcher and the report say so.
+  const fs::path emptied = out / "cartpole_sac__lr=1e-3" / "seed0";
+  std::ofstream(emptied / "summary.json", std::ios::trunc).close();
+  const auto status = bcpo_cli("grid status '" + out.string() + "'");
+  INFO(status.output);
+  CHECK_THAT(status.output,
+             Contains("8 runs: 3 done") &&
+                 Contains((emptied / "summary.json").string() +
+                          ": empty or damaged (not a summary written by bcpo train)"));
+  CHECK_THAT(bcpo_cli("grid '" + file.string() + "'").output,
+             Contains("3 done, 0 to run, 5 failed for good"));
+  CHECK_THAT(bcpo_cli("report '" + out.string() + "'").output,
+             Contains(emptied.string() + " (failed: its summary.json is empty or damaged)"));
 }
 
 TEST_CASE("every grid shipped in configs/grids passes bcpo grid --dry-run") {

@@ -367,6 +367,8 @@ int run_task(const GridArgs& a) {
     fmt::print("run {} is done: {}\n", run.index, run.folder.string());
     return 0;
   }
+  if (before.damaged_summary)
+    throw Error(fmt::format("run {}: {}", run.index, before.last_lines));
   fs::create_directories(run.folder);
   // One process per run folder: a second task for it (a relaunch while the old worker still
   // writes its checkpoint) waits for the first to end, then sees its outcome.
@@ -469,6 +471,8 @@ int grid_status(const GridArgs& a) {
                                                                                   : "running";
       if (s.state == RunState::failed || s.state == RunState::interrupted)
         note = fmt::format(" (after an attempt that {})", to_string(s.state));
+    } else if (s.damaged_summary) {
+      note = fmt::format(": {}", s.last_lines);
     } else if (slurm && view.reachable && s.state == RunState::running) {
       state = "interrupted";  // its task left the queue without recording an outcome
       note = " (its Slurm task ended without a checkpoint)";

@@ -151,9 +151,11 @@ int report(const ReportArgs& a) {
     }
     const RunStatus s = run_status(run);
     if (s.state != RunState::done) {
-      excluded.push_back(fmt::format(
-          "{} ({}{})", run.folder.string(), to_string(s.state),
-          s.state == RunState::failed ? fmt::format(", exit {}", s.exit_code) : std::string()));
+      excluded.push_back(
+          fmt::format("{} ({}{})", run.folder.string(), to_string(s.state),
+                      s.damaged_summary ? std::string(": its summary.json is empty or damaged")
+                      : s.state == RunState::failed ? fmt::format(", exit {}", s.exit_code)
+                                                    : std::string()));
       continue;
     }
     ++runs_in_group[group];

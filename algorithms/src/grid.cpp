@@ -652,9 +652,25 @@ RunStatus run_status(const GridRun& run) {
       s.last_lines = record.string() + ": unreadable";
     }
   }
-  if (fs::exists(run.folder / "summary.json", ec) &&
-      fs::exists(run.folder / "model" / "config.yaml", ec)) {
-    s.state = RunState::done;
+  const fs::path summary = run.folder / "summary.json";
+  if (fs::exists(summary, ec) && fs::exists(run.folder / "model" / "config.yaml", ec)) {
+    // The trainer writes summary.json whole (atomically) as its last step, so one that is not
+    // a map was damaged afterwards: not a done run, whose metrics a report could read.
+    bool is_summary = false;
+    try {
+      is_summary = !not_a_regular_file(summary) &&
+                   parse_yaml(read_text_file(summary).value_or(""), summary.string()).is_map();
+    } catch (const std::exception&) {
+    }
+    if (is_summary) {
+      s.state = RunState::done;
+    } else {
+      s.state = RunState::failed;
+      s.damaged_summary = true;
+      s.last_lines = summary.string() +
+                     ": empty or damaged (not a summary written by bcpo train); remove the run's "
+                     "folder to train it again";
+    }
   } else if (s.state != RunState::failed && s.state != RunState::running &&
              fs::exists(run.folder / "checkpoint.bcpo", ec)) {
     s.state = RunState::interrupted;
@@ -668,7 +684,7 @@ GridProgress grid_progress(const Grid& grid) {
     const RunStatus s = run_status(r);
     if (s.state == RunState::done)
       ++p.done;
-    else if (s.state == RunState::failed && s.attempts > grid.max_retries)
+    else if (s.state == RunState::failed && (s.attempts > grid.max_retries || s.damaged_summary))
       ++p.failed_for_good;
     else
       p.to_run.push_back(r.index);

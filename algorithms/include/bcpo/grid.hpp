@@ -97,6 +97,9 @@ struct RunStatus {
   int exit_code = 0;
   std::string last_lines;  // the end of the run's log, for a failed one
   std::string job;         // the scheduler's task that ran the last attempt ("" when local)
+  // Finished, but its summary.json was emptied or overwritten afterwards: failed for good, since
+  // training it again would replace what is left of the run.
+  bool damaged_summary = false;
 };
 
 // From the run folder (summary.json, checkpoint.bcpo, grid_run.json).
