@@ -814,6 +814,13 @@ def main(argv):
     except OSError as e:
         print(f"bcpo plot: {e}", file=sys.stderr)
         return 2
+    # A run folder whose metrics.csv has no rows (stopped before its first episode, or
+    # emptied) adds nothing to the curves: say so, instead of leaving it out without a word.
+    for run in runs:
+        if run.snapshot_step is None and not run.metrics.get("step") and \
+                not run.summary.get("evaluations"):
+            print(f"plot: warning: {run.path}: metrics.csv has no rows and summary.json no "
+                  "evaluations; the run adds nothing to the learning curves", file=sys.stderr)
     cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
     colors = {label: cycle[i % len(cycle)] for i, (label, _) in enumerate(groups)}
 

@@ -235,4 +235,14 @@ set -e
 echo "$log" | grep -qF -- "--groups /dev/zero: cannot read: not a regular file" ||
   fail "the error does not name --groups: $log"
 
+# A run whose metrics.csv has only its header: plotted with the others, and a warning names it.
+mkdir -p "$tmp/empty run"
+cp "$root/dr/seed1/config.yaml" "$tmp/empty run/"
+head -1 "$root/dr/seed1/metrics.csv" >"$tmp/empty run/metrics.csv"
+log=$("$exe" plot "$root/dr/seed1" "$tmp/empty run" --out "$tmp/with empty" 2>&1) ||
+  fail "bcpo plot with an empty run: $log"
+echo "$log" | grep -qF "warning: $tmp/empty run: metrics.csv has no rows" ||
+  fail "no warning for the run without rows: $log"
+[ -s "$tmp/with empty/learning_curves.png" ] || fail "the other run's curve was not drawn"
+
 echo "test_plot: ok"
