@@ -164,6 +164,16 @@ TEST_CASE("a second YAML document is refused, not dropped") {
   CHECK(one.find("seed")->text() == "1");
 }
 
+TEST_CASE("a YAML tag is refused, not dropped") {
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("seed: !foo 3\n", "tag.yaml"); }),
+             Contains("tag.yaml:1:7") && Contains("a YAML tag ('!foo')"));
+  CHECK_THAT(error_of([] { bcpo::parse_yaml("agent: !!map {lr: 1}\n", "t.yaml"); }),
+             Contains("t.yaml:1:8") && Contains("tag:yaml.org,2002:map"));
+  // Quoted and plain values, and an empty value, carry no tag of their own.
+  const bcpo::ConfigNode ok = bcpo::parse_yaml("a: '3'\nb: 3\nc:\nd: [1]\n", "ok.yaml");
+  CHECK(ok.find("a")->text() == "3");
+}
+
 TEST_CASE("a stray flow terminator is refused, not parsed forever") {
   // yaml-cpp 0.7's LoadAll never returns on these (found by fuzz_config and fuzz_override).
   CHECK_THAT(error_of([] { bcpo::parse_yaml(",]", "stray.yaml"); }),

@@ -209,6 +209,13 @@ ConfigNode convert(const YAML::Node& node, const std::string& source, std::size_
   }
   --budget;
   const Location where = at(source, node.Mark());
+  // yaml-cpp marks untagged nodes "?" (plain) or "!" (quoted); any other tag ("!foo", "!!int")
+  // would be dropped without a word, so the value would not be what its author meant.
+  if (const std::string& tag = node.Tag(); !tag.empty() && tag != "?" && tag != "!") {
+    throw ConfigError(where.str() + ": a YAML tag ('" + tag +
+                      "'); config values take no tags: remove it (quote a value to make it a "
+                      "string)");
+  }
   switch (node.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null:
