@@ -26,7 +26,7 @@ bcpo_broken_plugin(stray stray stray_sampler.cpp)
 bcpo_broken_plugin(silent_encoder silent_encoder silent_encoder.cpp)
 
 bcpo_add_test(test_core SOURCES test_config.cpp test_rng.cpp test_context.cpp test_replay.cpp
-  test_parallel.cpp test_io.cpp)
+  test_parallel.cpp test_io.cpp test_sdk_testing.cpp)
 target_link_libraries(test_core PRIVATE yaml-cpp)
 
 bcpo_add_test(test_nn_math SOURCES nn/test_distributions.cpp nn/test_losses.cpp)

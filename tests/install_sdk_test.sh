@@ -11,6 +11,8 @@ trap 'rm -rf "$work"' EXIT
 cmake --install "$build_dir" --prefix "$work/prefix" >/dev/null
 test -x "$work/prefix/bin/bcpo"
 test -f "$work/prefix/include/bcpo/plugin.hpp"
+# The save()/load() checks plugin authors call from their own tests.
+test -f "$work/prefix/include/bcpo/testing.hpp"
 test -f "$work/prefix/lib/cmake/bcpo/bcpoConfig.cmake"
 # bcpo::envs, for third-party engine backends: the tasks, models and CoordinateEnv.
 test -f "$work/prefix/include/bcpo/envs/coordinate_env.hpp"

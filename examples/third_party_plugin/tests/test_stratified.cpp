@@ -6,6 +6,7 @@
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 
 namespace {
 bcpo::SamplerArgs kappa_args() {
@@ -47,4 +48,20 @@ TEST_CASE("stratified checks its own key and restores its position") {
   b->load(state);
   bcpo::Rng r1(5), r2(5);
   CHECK(a->sample(r1) == b->sample(r2));
+}
+
+TEST_CASE("stratified passes the SDK's save/load check") {
+  // Loads the used sampler's bytes into a fresh one and drives both alike (bcpo/testing.hpp).
+  const bcpo::Registry registry({{PLUGIN_DIR, "example build"}});
+  bcpo::ConfigNode root = bcpo::parse_yaml("context: {sampler: stratified, strata: 3}", "t.yaml");
+  auto used = registry.make_context_sampler(*root.find("context"), kappa_args());
+  bcpo::Rng rng(2);
+  for (int i = 0; i < 4; ++i)
+    used->sample(rng);
+  auto fresh = registry.make_context_sampler(*root.find("context"), kappa_args());
+  const auto problems =
+      bcpo::testing::sampler_round_trip_problems(*used, *fresh, {{{0.3}}, {{1.9}}});
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }

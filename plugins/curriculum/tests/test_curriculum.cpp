@@ -11,6 +11,7 @@
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 #include "curriculum_sampler.hpp"
 
 using bcpo::plugins::CurriculumSampler;
@@ -264,4 +265,23 @@ TEST_CASE("curriculum: config errors name the key with file and line", "[curricu
   CHECK_THROWS_WITH(make("  bins_final: 2000\n", cartpole()), Contains("sampler.yaml:3") &&
                                                                   Contains("context.bins_final") &&
                                                                   Contains("grid cells"));
+}
+
+TEST_CASE("curriculum: the SDK's round-trip check finds no difference", "[curriculum]") {
+  const std::string cfg = "  bins_initial: 2\n  bins_final: 6\n  grow_every: 8\n";
+  auto used = make(cfg, cartpole());
+  bcpo::Rng rng(9);
+  for (int i = 0; i < 37; ++i) {
+    const bcpo::Context ctx = used->sample(rng);
+    used->observe(ctx, 10.0 * ctx.values[0] - ctx.values[1]);
+  }
+  auto fresh = make(cfg, cartpole());
+  bcpo::Rng probe(4);
+  std::vector<bcpo::Context> probes;
+  for (int i = 0; i < 8; ++i)
+    probes.push_back(used->sample(probe));
+  const auto problems = bcpo::testing::sampler_round_trip_problems(*used, *fresh, probes);
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }

@@ -15,6 +15,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 #include "infonce.hpp"
 #include "synthetic_windows.hpp"
 
@@ -301,4 +302,17 @@ TEST_CASE("infonce: a non-finite loss is an error naming the loss and the update
   CHECK_THAT(msg, Catch::Contains("infonce") && Catch::Contains("update 1"));
   CHECK(enc.update_count() == 1);
   CHECK(encode_mean(enc, test.windows) == before);
+}
+
+TEST_CASE("infonce: the SDK's round-trip check finds no difference", "[infonce]") {
+  InfoNceEncoder used = make_nce(args_for(kObs, kAct, 1));
+  Rng data(2), rng(3);
+  for (int i = 0; i < 3; ++i)
+    used.update(synthetic_batch(32, data), 0.1, rng);
+  InfoNceEncoder fresh = make_nce(args_for(kObs, kAct, 99));
+  const auto problems =
+      bcpo::testing::encoder_round_trip_problems(used, fresh, synthetic_batch(32, data), 0.1);
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }

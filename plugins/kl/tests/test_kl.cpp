@@ -15,6 +15,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 #include "kl.hpp"
 #include "synthetic_windows.hpp"
 
@@ -370,4 +371,17 @@ TEST_CASE("kl: a non-finite loss is an error naming the loss and the update", "[
   w.windows.steps(3, 2) = std::numeric_limits<float>::infinity();
   CHECK_THROWS_AS(enc.update(w, 0.1, rng), bcpo::Error);
   CHECK(encode_mean(enc, test.windows) == before);
+}
+
+TEST_CASE("kl: the SDK's round-trip check finds no difference", "[kl]") {
+  KlEncoder used = make_kl(args_for(kObs, kAct, 1));
+  Rng data(2), rng(3);
+  for (int i = 0; i < 3; ++i)
+    used.update(synthetic_batch(32, data), 0.1, rng);
+  KlEncoder fresh = make_kl(args_for(kObs, kAct, 99));
+  const auto problems =
+      bcpo::testing::encoder_round_trip_problems(used, fresh, synthetic_batch(32, data), 0.1);
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }

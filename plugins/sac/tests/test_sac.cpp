@@ -17,6 +17,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 #include "sac.hpp"
 
 using bcpo::test::rewrite_without;
@@ -541,4 +542,18 @@ TEST_CASE("sac: threads outside 1-2 are refused", "[sac]") {
   args.threads = 3;
   CHECK_THAT(message_of<bcpo::Error>([&] { (void)make_sac(args); }),
              Catch::Matchers::Contains("threads must be 1 or 2"));
+}
+
+TEST_CASE("sac: the SDK's round-trip check finds no difference", "[sac]") {
+  const auto box = BoxSpace::uniform_bounds(2, -2, 2);
+  Sac used = make_sac(args_for(3, 2, box, 1), kSmall + "tune_alpha: true\n");
+  Rng rng(1), data(2);
+  for (int i = 0; i < 3; ++i)
+    used.update(random_batch(3, 2, 2, 16, data), rng);
+  Sac fresh = make_sac(args_for(3, 2, box, 99), kSmall + "tune_alpha: true\n");
+  const auto problems =
+      bcpo::testing::agent_round_trip_problems(used, fresh, random_batch(3, 2, 2, 16, data));
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }

@@ -18,6 +18,7 @@
 #include "bcpo/nn/distributions.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/testing.hpp"
 #include "td3.hpp"
 
 using bcpo::test::rewrite_without;
@@ -639,4 +640,18 @@ TEST_CASE("td3: two threads give bit-identical updates to one", "[td3]") {
   b.save(sb);
   CHECK(sa.str() == sb.str());
   CHECK(ra.uniform() == rb.uniform());
+}
+
+TEST_CASE("td3: the SDK's round-trip check finds no difference", "[td3]") {
+  const auto box = BoxSpace::uniform_bounds(2, -2, 2);
+  Td3 used = make_td3(args_for(3, 2, box, 1));
+  Rng rng(1), data(2);
+  for (int i = 0; i < 3; ++i)
+    used.update(random_batch(3, 2, 2, 16, data), rng);  // odd: mid-delay
+  Td3 fresh = make_td3(args_for(3, 2, box, 99));
+  const auto problems =
+      bcpo::testing::agent_round_trip_problems(used, fresh, random_batch(3, 2, 2, 16, data));
+  for (const auto& p : problems)
+    UNSCOPED_INFO(p);
+  CHECK(problems.empty());
 }
