@@ -417,8 +417,10 @@ TEST_CASE("usage and input mistakes get messages that say what is wrong") {
                 {"--seed: must be a decimal integer", "got '99999999999999999999999999'"});
   check_message("env cartpole --backend native --seed 0x10", 2, {"got '0x10'"});
   // Sizes no check foresaw: out of memory said as such, not "unexpected failure".
-  check_message("bench gemm --rows 2000000000 --depth 2000000000 --cols 1 --repeats 1", 1,
-                {"error: out of memory: the sizes given"});
+  // (Refused before allocating: an allocation that large aborts under AddressSanitizer.)
+  check_message(
+      "bench gemm --rows 2000000000 --depth 2000000000 --cols 1 --repeats 1", 1,
+      {"error: bench gemm: --rows 2000000000 --depth 2000000000 --cols 1 need", "GiB of memory"});
   check_message("env cartpole --backend native pole_mass=0.1 pole_mass=0.2", 1,
                 {"context feature 'pole_mass' is given twice"});
   check_message(

@@ -1,6 +1,9 @@
 // bcpo bench mlp|gemm: the neural-network core and its kernel against plain Eigen GEMMs.
 #include <sstream>
 
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include "bcpo/error.hpp"
 #include "bench_output.hpp"
 #include "command.hpp"
@@ -62,6 +65,19 @@ const RegisterBench gemm_bench{
       return [=] {
         if (*n > 0)
           o->rows = o->depth = o->cols = *n;
+        // Six float matrices (W, x, the output gradient, y and both gradients): sizes that
+        // cannot fit are refused before the first allocation, with the options that made them.
+        const double r = o->rows, d = o->depth, c = o->cols;
+        const double gib = 4.0 * 2.0 * (r * d + d * c + r * c) / (1024.0 * 1024.0 * 1024.0);
+        const double memory_gib = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
+                                  static_cast<double>(::sysconf(_SC_PAGESIZE)) /
+                                  (1024.0 * 1024.0 * 1024.0);
+        if (memory_gib > 0 && gib > memory_gib) {
+          throw Error(
+              fmt::format("bench gemm: --rows {} --depth {} --cols {} need {:.3g} GiB of "
+                          "matrices, more than this machine's {:.1f} GiB of memory",
+                          o->rows, o->depth, o->cols, gib, memory_gib));
+        }
         print_figures(bench::gemm_bench(*o), *json);
         return 0;
       };
