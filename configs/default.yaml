@@ -27,6 +27,11 @@ encoder:
   # Double the window k (10 -> 20 -> 40) while the I(C;Z) estimate stays under the Fano bound:
   # on CartPole this took BCPO's OOD return from 460 to 495 (docs/results.md).
   auto_window: true
+  # A smaller trunk than the paper's [512, 512, 128] (the kl plugin's default, sized for
+  # locomotion): CartPole's windows of 9 features a step need less. 53% of the multiply-adds per
+  # window; BCPO's run 1.19x DR's wall time instead of 1.42x, and seeds 0-6 all end >= 475 in
+  # and out of distribution (docs/results.md, docs/performance.md).
+  hidden: [384, 256, 128]
 agent:
   name: sac
   lr: 1e-3
