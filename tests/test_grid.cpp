@@ -480,10 +480,9 @@ TEST_CASE("grid: a failing run is recorded with its exit code and log, the other
   std::ofstream(emptied / "summary.json", std::ios::trunc).close();
   const auto status = bcpo_cli("grid status '" + out.string() + "'");
   INFO(status.output);
-  CHECK_THAT(status.output,
-             Contains("8 runs: 3 done") &&
-                 Contains((emptied / "summary.json").string() +
-                          ": empty or damaged (not a summary written by bcpo train)"));
+  CHECK_THAT(status.output, Contains("8 runs: 3 done") &&
+                                Contains((emptied / "summary.json").string() +
+                                         ": unreadable: not a summary written by bcpo train"));
   CHECK_THAT(bcpo_cli("grid '" + file.string() + "'").output,
              Contains("3 done, 0 to run, 5 failed for good"));
   CHECK_THAT(bcpo_cli("report '" + out.string() + "'").output,

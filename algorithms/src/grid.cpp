@@ -10,6 +10,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/io.hpp"
+#include "bcpo/report.hpp"
 
 namespace bcpo {
 
@@ -654,22 +655,14 @@ RunStatus run_status(const GridRun& run) {
   }
   const fs::path summary = run.folder / "summary.json";
   if (fs::exists(summary, ec) && fs::exists(run.folder / "model" / "config.yaml", ec)) {
-    // The trainer writes summary.json whole (atomically) as its last step, so one that is not
-    // a map was damaged afterwards: not a done run, whose metrics a report could read.
-    bool is_summary = false;
+    // Written last, whole: one damaged afterwards is not a done run a report could read.
     try {
-      is_summary = !not_a_regular_file(summary) &&
-                   parse_yaml(read_text_file(summary).value_or(""), summary.string()).is_map();
-    } catch (const std::exception&) {
-    }
-    if (is_summary) {
-      s.state = RunState::done;
-    } else {
+      if (read_run_summary(summary))
+        s.state = RunState::done;
+    } catch (const Error& e) {
       s.state = RunState::failed;
       s.damaged_summary = true;
-      s.last_lines = summary.string() +
-                     ": empty or damaged (not a summary written by bcpo train); remove the run's "
-                     "folder to train it again";
+      s.last_lines = std::string(e.what()) + "; remove the run's folder to train it again";
     }
   } else if (s.state != RunState::failed && s.state != RunState::running &&
              fs::exists(run.folder / "checkpoint.bcpo", ec)) {

@@ -97,18 +97,21 @@ std::optional<ConfigNode> read_json_file(const fs::path& file) {
 
 }  // namespace
 
-std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
-  std::map<std::string, double> out;
-  const fs::path file = run_dir / "summary.json";
+std::optional<ConfigNode> read_run_summary(const fs::path& file) {
   if (const auto why = not_a_regular_file(file); why && *why != "missing")
     throw Error(file.string() + ": unreadable: " + *why);
-  const auto summary = read_json_file(file);
+  auto summary = read_json_file(file);
+  // An empty one, or one that is not an object, cannot be told from a run without metrics.
+  if (summary && !summary->is_map())
+    throw Error(file.string() + ": unreadable: not a summary written by bcpo train (empty?)");
+  return summary;
+}
+
+std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
+  std::map<std::string, double> out;
+  const auto summary = read_run_summary(run_dir / "summary.json");
   if (!summary)
     return out;
-  // The trainer writes it whole (atomically): an empty one, or one that is not an object, was
-  // damaged afterwards, and its run's metrics cannot be told from missing ones.
-  if (!summary->is_map())
-    throw Error(file.string() + ": unreadable: not a summary written by bcpo train (empty?)");
   for (const auto& e : summary->entries()) {
     if (!e.value.is_scalar())
       continue;

@@ -454,8 +454,8 @@ class DocumentContent final : public YAML::EventHandler {
 void check_single_document(const std::string& text, const std::string& source_name) {
   std::istringstream stream(text);
   YAML::Parser parser(stream);
-  DocumentContent first;
-  if (!parser.HandleNextDocument(first))
+  DocumentContent previous;
+  if (!parser.HandleNextDocument(previous))
     return;
   // Empty documents ("---" alone) are harmless; a parser stuck on one place yields them forever.
   constexpr int kMaxEmptyDocuments = 64;
@@ -468,13 +468,13 @@ void check_single_document(const std::string& text, const std::string& source_na
                         ": a second YAML document (after '---' or '...'); a config file is "
                         "one document");
     }
-    if (i > 0 && !next.first_mark.is_null() && !first.first_mark.is_null() &&
-        next.first_mark.pos == first.first_mark.pos) {
+    if (i > 0 && !next.first_mark.is_null() && !previous.first_mark.is_null() &&
+        next.first_mark.pos == previous.first_mark.pos) {
       throw ConfigError(at(source_name, next.first_mark).str() +
                         ": malformed YAML: the parser cannot go past this point (a stray ',', "
                         "']' or '}' outside a flow sequence or map?)");
     }
-    first = next;
+    previous = next;
   }
   throw ConfigError(source_name + ": more than " + std::to_string(kMaxEmptyDocuments) +
                     " empty YAML documents; a config file is one document");

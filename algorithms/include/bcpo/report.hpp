@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "bcpo/config.hpp"
+
 namespace bcpo {
 
 double median_of(std::vector<double> values);
@@ -37,5 +39,10 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata, St
 // embedding_summary.json (embed_within_fraction, embed_probe_r2.<feature>,
 // embed_rank_correlation.<feature>).
 std::map<std::string, double> read_run_metrics(const std::filesystem::path& run_dir);
+
+// A run's summary.json as bcpo train wrote it (a map); nullopt when there is none. One that is
+// a folder, a device, empty or not a map was damaged after the run (the trainer writes it whole,
+// atomically): an Error naming the file and why.
+std::optional<ConfigNode> read_run_summary(const std::filesystem::path& file);
 
 }  // namespace bcpo

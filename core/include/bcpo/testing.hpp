@@ -87,8 +87,7 @@ inline void compare_metrics(MetricsView a, MetricsView b, const std::string& wha
 
 // save() twice gives the same bytes, and the restored plugin saves them again.
 template <class Plugin>
-std::string load_and_compare(const Plugin& used, Plugin& fresh,
-                             std::vector<std::string>& problems) {
+void load_and_compare(const Plugin& used, Plugin& fresh, std::vector<std::string>& problems) {
   const std::string bytes = saved_bytes(used);
   if (saved_bytes(used) != bytes)
     problems.push_back("save() called twice wrote different bytes: save() changes the plugin");
@@ -99,7 +98,6 @@ std::string load_and_compare(const Plugin& used, Plugin& fresh,
         "after load(), save() writes other bytes than were loaded: load() does "
         "not restore everything save() wrote");
   }
-  return bytes;
 }
 
 template <class Plugin>
