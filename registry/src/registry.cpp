@@ -149,8 +149,7 @@ void check_elf_file(const fs::path& file) {
 
 // Loads one library and returns its records; a problem is thrown as a string naming the file.
 std::vector<PluginRecord> load_library(const fs::path& file, const fs::path& dir) {
-  if (const auto problem = plugin_file_problem(file))
-    throw *problem;
+  check_elf_file(file);
   boost::dll::shared_library library;
   try {
     // rtld_local keeps each plugin's symbols to itself; rtld_now reports missing symbols now
