@@ -159,41 +159,48 @@ MatrixF random_matrix(Eigen::Index rows, Eigen::Index cols, bcpo::Rng& rng) {
 }  // namespace
 
 TEST_CASE("an MLP on a pool gives the same bits as on one thread: forward, infer, backward") {
-  // Layer sizes and batches where every product can be split (each half 16 or more wide) and
-  // where it cannot; odd widths put the split off any tile edge.
-  bcpo::nn::MlpSpec spec;
-  spec.input_dim = 19;
-  spec.hidden = {96, 80};
-  spec.output_dim = 7;
-  WorkerPool pool(2);
-  for (auto norm : {bcpo::nn::Norm::none, bcpo::nn::Norm::layernorm}) {
-    for (auto activation :
-         {bcpo::nn::Activation::relu, bcpo::nn::Activation::gelu, bcpo::nn::Activation::tanh}) {
-      spec.norm = norm;
-      spec.activation = activation;
-      bcpo::Rng init_a(5), init_b(5), data(6);
-      bcpo::nn::Mlp<float> a(spec, init_a), b(spec, init_b);
-      b.set_pool(&pool);
-      for (const Eigen::Index batch : {50, 33, 24, 128}) {
-        INFO("batch " << batch);
-        const MatrixF x = random_matrix(19, batch, data), g = random_matrix(7, batch, data);
-        MatrixF ya, yb;
-        a.infer(x, ya);
-        b.infer(x, yb);
-        REQUIRE(ya == yb);
-        REQUIRE(a.forward(x) == b.forward(x));
-        // Every kind of backward pass: weights and inputs, weights only (the first layer's
-        // weight gradient split by rows), inputs only (split by columns).
-        for (const bcpo::nn::BackwardOptions options :
-             {bcpo::nn::BackwardOptions{}, bcpo::nn::BackwardOptions{.need_input_grad = false},
-              bcpo::nn::BackwardOptions{.accumulate_param_grads = false}}) {
-          const MatrixF ga = a.backward(g, options);
-          const MatrixF gb = b.backward(g, options);
-          if (options.need_input_grad)
-            REQUIRE(ga == gb);
-          const auto pa = a.parameters(), pb = b.parameters();
-          for (std::size_t i = 0; i < pa.size(); ++i)
-            REQUIRE(pa[i]->grad == pb[i]->grad);  // accumulated over the passes
+  // Layer sizes and batches where every product can be split (each half 16 or more wide, a
+  // backward pass of 2^21 multiply-adds or more) and where none can; odd widths put the split
+  // off any tile edge. The wide network's first layer splits its weight gradient by rows.
+  for (const auto& [input_dim, hidden] :
+       {std::pair{Eigen::Index{19}, std::vector<Eigen::Index>{96, 80}},
+        std::pair{Eigen::Index{150}, std::vector<Eigen::Index>{200, 176}}}) {
+    bcpo::nn::MlpSpec spec;
+    spec.input_dim = input_dim;
+    spec.hidden = hidden;
+    spec.output_dim = 7;
+    WorkerPool pool(2);
+    for (auto norm : {bcpo::nn::Norm::none, bcpo::nn::Norm::layernorm}) {
+      for (auto activation :
+           {bcpo::nn::Activation::relu, bcpo::nn::Activation::gelu, bcpo::nn::Activation::tanh}) {
+        spec.norm = norm;
+        spec.activation = activation;
+        INFO(spec.describe());
+        bcpo::Rng init_a(5), init_b(5), data(6);
+        bcpo::nn::Mlp<float> a(spec, init_a), b(spec, init_b);
+        b.set_pool(&pool);
+        for (const Eigen::Index batch : {50, 33, 24, 97, 128}) {
+          INFO("batch " << batch);
+          const MatrixF x = random_matrix(input_dim, batch, data),
+                        g = random_matrix(7, batch, data);
+          MatrixF ya, yb;
+          a.infer(x, ya);
+          b.infer(x, yb);
+          REQUIRE(ya == yb);
+          REQUIRE(a.forward(x) == b.forward(x));
+          // Every kind of backward pass: weights and inputs, weights only (the first layer's
+          // weight gradient split by rows), inputs only (split by columns).
+          for (const bcpo::nn::BackwardOptions options :
+               {bcpo::nn::BackwardOptions{}, bcpo::nn::BackwardOptions{.need_input_grad = false},
+                bcpo::nn::BackwardOptions{.accumulate_param_grads = false}}) {
+            const MatrixF ga = a.backward(g, options);
+            const MatrixF gb = b.backward(g, options);
+            if (options.need_input_grad)
+              REQUIRE(ga == gb);
+            const auto pa = a.parameters(), pb = b.parameters();
+            for (std::size_t i = 0; i < pa.size(); ++i)
+              REQUIRE(pa[i]->grad == pb[i]->grad);  // accumulated over the passes
+          }
         }
       }
     }
@@ -201,6 +208,8 @@ TEST_CASE("an MLP on a pool gives the same bits as on one thread: forward, infer
 }
 
 TEST_CASE("Adam's step split over a pool gives the same bits as one thread") {
+  // No tensor boundary lies near the middle of these values, so the halves meet inside the
+  // 64 x 64 weight (as in an actor whose hidden layer holds most of its values).
   bcpo::Rng rng(9);
   std::vector<bcpo::nn::Parameter<float>> a, b;
   for (const auto& [rows, cols] :

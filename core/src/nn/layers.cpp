@@ -97,6 +97,10 @@ bool multiply_add_bias_fused(Activation kind, const ConstMatrixView<T>& w,
 // kernel takes both halves: its blocks of columns, or of 8 or more rows, keep every bit
 // (fast_gemm::uses_kernel), so the split changes no result.
 constexpr Eigen::Index kSplitMin = 16;
+// A backward pass is split only from this many multiply-adds (out x in x batch) on: a critic's
+// or an actor's first layer (17-23 inputs, 256 outputs, batch 128: 0.6-0.8 M) ran 2-3x slower
+// split than whole on the AMD VM, its 256 x 256 layers (8.4 M) gain.
+constexpr Eigen::Index kSplitMinMacs = Eigen::Index{1} << 21;
 // Where to split n rows or columns: a multiple of 16 near the middle, so that both halves start
 // where the whole would have a vector boundary.
 inline Eigen::Index split_point(Eigen::Index n) {
@@ -256,58 +260,70 @@ const Matrix<T>& Linear<T>::forward(const Matrix<T>& x) {
 
 template <typename T>
 const Matrix<T>& Linear<T>::backward(const Matrix<T>& grad_out, const BackwardOptions& options) {
-  const Matrix<T>* g = &grad_out;
-  if (fused_ != Activation::identity) {
-    // Through the activation first: dL/d(Wx + b).
-    grad_output_.resize(grad_out.rows(), grad_out.cols());
+  const Eigen::Index out = out_dim(), in = in_dim(), batch = grad_out.cols();
+  // dL/d(W x + b) into `dst` (grad_out itself when no activation is fused).
+  const auto through_activation = [&](Matrix<T>& dst) -> const Matrix<T>& {
+    if (fused_ == Activation::identity)
+      return grad_out;
+    dst.resize(grad_out.rows(), grad_out.cols());
     activation_backward<T>(fused_, output_.array(), pre_activation_.array(), grad_out.array(),
-                           grad_output_.array());
-    g = &grad_output_;
-  }
-  const Eigen::Index out = out_dim(), batch = g->cols();
+                           dst.array());
+    return dst;
+  };
   // Rows [begin, end) of dW += g x^T: each element is the same dot product over the batch
   // however the rows are split.
-  const auto weight_rows = [&](Eigen::Index begin, Eigen::Index end) {
-    add_multiply_transposed_rhs<T>(g->middleRows(begin, end - begin), *input_,
+  const auto weight_rows = [&](const Matrix<T>& g, Eigen::Index begin, Eigen::Index end) {
+    add_multiply_transposed_rhs<T>(g.middleRows(begin, end - begin), *input_,
                                    weight_.grad.middleRows(begin, end - begin));
   };
-  const auto bias_grad = [&] { bias_.grad.col(0).noalias() += g->rowwise().sum(); };
+  const auto bias_grad = [&](const Matrix<T>& g) {
+    bias_.grad.col(0).noalias() += g.rowwise().sum();
+  };
   // Columns [begin, end) of dx = W^T g: each column is its own product.
-  const auto input_columns = [&](Eigen::Index begin, Eigen::Index end) {
-    multiply_transposed_lhs<T>(weight_.value, g->middleCols(begin, end - begin),
+  const auto input_columns = [&](const Matrix<T>& g, Eigen::Index begin, Eigen::Index end) {
+    multiply_transposed_lhs<T>(weight_.value, g.middleCols(begin, end - begin),
                                grad_input_.middleCols(begin, end - begin));
   };
   if (options.need_input_grad)
-    grad_input_.resize(in_dim(), batch);
+    grad_input_.resize(in, batch);
   WorkerPool* const pool = pool_;
-  const bool pooled = pool != nullptr && pool->threads() > 1;
+  // A split pays only where each half's product outweighs what the pieces cost in moving data
+  // between the cores: on the 2-vCPU AMD VM a cache line written by one core after the other
+  // read it costs ~10 ns (docs/performance.md), so the second thread computes the activation's
+  // derivative itself into a buffer of its own (the same floats: no bit changes) instead of
+  // reading the caller's, and small products are not split at all.
+  const bool pooled = pool != nullptr && pool->threads() > 1 && out * in * batch >= kSplitMinMacs;
   if (pooled && options.accumulate_param_grads && options.need_input_grad) {
     // The input gradient is the smaller result (in x batch against out x in): it is the one
     // that crosses to the other thread; the weight gradient stays where the optimizer reads it.
     pool->run(
         [&] {
-          weight_rows(0, out);
-          bias_grad();
+          const Matrix<T>& g = through_activation(grad_output_);
+          weight_rows(g, 0, out);
+          bias_grad(g);
         },
-        [&] { input_columns(0, batch); });
-  } else if (pooled && options.accumulate_param_grads && splittable<T>(out, in_dim(), batch)) {
+        [&] { input_columns(through_activation(second_grad_output_), 0, batch); });
+  } else if (pooled && options.accumulate_param_grads && splittable<T>(out, in, batch)) {
     const Eigen::Index half = split_point(out);
     pool->run(
         [&] {
-          weight_rows(0, half);
-          bias_grad();
+          const Matrix<T>& g = through_activation(grad_output_);
+          weight_rows(g, 0, half);
+          bias_grad(g);
         },
-        [&] { weight_rows(half, out); });
-  } else if (pooled && options.need_input_grad && splittable<T>(batch, in_dim(), out)) {
+        [&] { weight_rows(through_activation(second_grad_output_), half, out); });
+  } else if (pooled && options.need_input_grad && splittable<T>(batch, in, out)) {
     const Eigen::Index half = split_point(batch);
-    pool->run([&] { input_columns(0, half); }, [&] { input_columns(half, batch); });
+    pool->run([&] { input_columns(through_activation(grad_output_), 0, half); },
+              [&] { input_columns(through_activation(second_grad_output_), half, batch); });
   } else {
+    const Matrix<T>& g = through_activation(grad_output_);
     if (options.accumulate_param_grads) {
-      weight_rows(0, out);
-      bias_grad();
+      weight_rows(g, 0, out);
+      bias_grad(g);
     }
     if (options.need_input_grad)
-      input_columns(0, batch);
+      input_columns(g, 0, batch);
   }
   return grad_input_;
 }

@@ -94,7 +94,8 @@ class BCPO_API Linear final : public Layer<T> {
   const Matrix<T>* input_ = nullptr;
   Matrix<T> pre_activation_;  // kept only for GeLU, whose derivative needs it
   Matrix<T> output_;
-  Matrix<T> grad_output_;  // dL/d(W x + b) when an activation is fused
+  Matrix<T> grad_output_;         // dL/d(W x + b) when an activation is fused
+  Matrix<T> second_grad_output_;  // the same, computed by a split backward pass's second piece
   Matrix<T> grad_input_;
   Matrix<T> column_grad_output_;  // backward_columns' buffers (leading columns used)
   Matrix<T> column_grad_input_;
