@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "bcpo/error.hpp"
 
@@ -32,12 +33,25 @@ Adam<T>::Adam(ParameterList<T> params, AdamOptions options)
     m_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
     v_.push_back(Matrix<T>::Zero(p->value.rows(), p->value.cols()));
   }
-  // The first index where the values before it reach half of all.
-  Eigen::Index total = 0, before = 0;
+  // Where the two threads' halves meet, in values over the parameters in order: at a tensor's
+  // boundary near the middle when there is one (SAC's twin critics: each thread keeps its own
+  // critic), else inside the tensor that spans the middle (an actor whose hidden layer holds
+  // most of its values), a multiple of 16 values from that tensor's start. Eigen's vector path
+  // (whose square root is not the scalar one's, bit for bit) then takes every value in either
+  // half that it takes in the whole tensor, so the split changes no bit.
+  Eigen::Index total = 0;
   for (const auto* p : params_)
     total += p->value.size();
-  while (half_ < params_.size() && 2 * before < total)
-    before += params_[half_++]->value.size();
+  Eigen::Index first = 0, nearest_boundary = 0, inside = 0;
+  for (const auto* p : params_) {
+    if (std::abs(2 * first - total) < std::abs(2 * nearest_boundary - total))
+      nearest_boundary = first;
+    if (2 * first <= total && 2 * (first + p->value.size()) > total)
+      inside = first + (total / 2 - first) / 16 * 16;
+    first += p->value.size();
+  }
+  split_value_ = std::abs(2 * nearest_boundary - total) <= total / 8 ? nearest_boundary : inside;
+  total_values_ = total;
 }
 
 template <typename T>
@@ -60,26 +74,35 @@ T Adam<T>::step(WorkerPool* pool) {
   const T step_size = static_cast<T>(options_.lr / (1.0 - std::pow(options_.beta1, t)));
   const T inv_sqrt_bc2 = static_cast<T>(1.0 / std::sqrt(1.0 - std::pow(options_.beta2, t)));
   if (pool != nullptr && pool->threads() > 1) {
-    pool->run([&] { update(0, half_, step_size, inv_sqrt_bc2); },
-              [&] { update(half_, params_.size(), step_size, inv_sqrt_bc2); });
+    pool->run([&] { update(0, split_value_, step_size, inv_sqrt_bc2); },
+              [&] { update(split_value_, total_values_, step_size, inv_sqrt_bc2); });
   } else {
-    update(0, params_.size(), step_size, inv_sqrt_bc2);
+    update(0, total_values_, step_size, inv_sqrt_bc2);
   }
   return norm;
 }
 
 template <typename T>
-void Adam<T>::update(std::size_t begin, std::size_t end, T step_size, T inv_sqrt_bc2) {
+void Adam<T>::update(Eigen::Index begin, Eigen::Index end, T step_size, T inv_sqrt_bc2) {
   const T b1 = static_cast<T>(options_.beta1);
   const T b2 = static_cast<T>(options_.beta2);
   const T eps = static_cast<T>(options_.eps);
-  for (std::size_t i = begin; i < end; ++i) {
-    auto g = params_[i]->grad.array();
-    auto m = m_[i].array();
-    auto v = v_[i].array();
+  using Values = Eigen::Map<Eigen::Array<T, Eigen::Dynamic, 1>>;
+  Eigen::Index first = 0;  // the flat index of params_[i]'s first value
+  for (std::size_t i = 0; i < params_.size() && first < end; ++i) {
+    const Eigen::Index size = params_[i]->value.size();
+    const Eigen::Index lo = std::max(begin, first) - first,
+                       hi = std::min(end, first + size) - first;
+    first += size;
+    if (lo >= hi)
+      continue;
+    Values g(params_[i]->grad.data() + lo, hi - lo);
+    Values m(m_[i].data() + lo, hi - lo);
+    Values v(v_[i].data() + lo, hi - lo);
+    Values value(params_[i]->value.data() + lo, hi - lo);
     m = b1 * m + (T(1) - b1) * g;
     v = b2 * v + (T(1) - b2) * g.square();
-    params_[i]->value.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
+    value -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
   }
 }
 

@@ -110,6 +110,7 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
           {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
       alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}),
       pool_(args.threads),
+      actor_params_(actor_.parameters()),
       q1_params_(q1_.parameters()),
       q2_params_(q2_.parameters()),
       q1_target_params_(q1_target_.parameters()),
@@ -172,15 +173,18 @@ void Sac::act(std::span<const float> observation, std::span<const float> latent,
 // the serial algorithm's order, first a''s and then a~'s.
 void Sac::sample_actions() {
   // The forward pass stays on the calling thread, where the actor's backward pass reads its
-  // caches.
+  // caches. Each thread first streams in the actor's values (half of them written by the
+  // other thread's share of the last Adam step).
   pool_.run(
       [&] {
+        nn::prefetch_values(actor_params_);
         head_ = &actor_.forward(state_);
         split_head(*head_, mean_, log_std_);
         policy_.forward(mean_, log_std_, eps_, pi_action_, log_prob_);
         nn::stack_rows(state_, pi_action_, pi_critic_input_);
       },
       [&] {
+        nn::prefetch_values(actor_params_);
         actor_.infer(next_state_, next_head_);
         split_head(next_head_, next_mean_, next_log_std_);
         next_policy_.forward(next_mean_, next_log_std_, next_eps_, next_action_, next_log_prob_);
@@ -278,16 +282,16 @@ void Sac::update_actor_and_alpha() {
       grad_log_std_.array() * 0.5f * (hi - lo) *
       (1.0f - head_->bottomRows(act_dim_).array().tanh().square());
   actor_.backward(grad_head_, {.need_input_grad = false});
-  // The actor's step beside the critics' Polyak averaging (the critics are final for this
-  // update). Each thread keeps the networks it always works on (critic 1 and its target on the
-  // calling thread, critic 2 and its target on the worker) in its own cache.
+  // The actor's step in two halves of its values, then the critics' Polyak averaging (the
+  // critics are final for this update). Each thread keeps the networks it always works on
+  // (critic 1 and its target on the calling thread, critic 2 and its target on the worker) in
+  // its own cache. Run whole on the caller beside the Polyak updates, the actor's step was the
+  // slower piece: it rewrote parameters the worker had read (actor inference, the input
+  // gradient), each such cache line a transfer between the cores.
   const auto tau = static_cast<float>(options_.tau);
-  pool_.run(
-      [&] {
-        actor_opt_.step();
-        nn::polyak_update(q1_params_, q1_target_params_, tau);
-      },
-      [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
+  actor_opt_.step(&pool_);
+  pool_.run([&] { nn::polyak_update(q1_params_, q1_target_params_, tau); },
+            [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
 
   if (options_.tune_alpha) {
     // loss = -log_alpha * mean(log pi + target_entropy): d/dlog_alpha = -mean(...).

@@ -228,13 +228,14 @@ void Td3::update_actor_and_targets() {
   grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
   actor_opt_.zero_grad();
   actor_.backward(grad_action_, {.need_input_grad = false});
-  // The actor's step and its target beside the critics' targets (the critics are final). Each
-  // thread keeps the networks it always works on (critic 1 and its target on the calling
-  // thread, critic 2 and its target on the worker) in its own cache.
+  // The actor's step in two halves of its values (as SAC's: docs/performance.md), then its
+  // target beside the critics' targets (the critics are final). Each thread keeps the networks
+  // it always works on (critic 1 and its target on the calling thread, critic 2 and its target
+  // on the worker) in its own cache.
   const auto tau = static_cast<float>(options_.tau);
+  actor_opt_.step(&pool_);
   pool_.run(
       [&] {
-        actor_opt_.step();
         nn::polyak_update(actor_params_, actor_target_params_, tau);
         nn::polyak_update(q1_params_, q1_target_params_, tau);
       },

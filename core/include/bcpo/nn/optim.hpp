@@ -68,11 +68,13 @@ class BCPO_API Adam {
   void load(const ArchiveReader& in, const std::string& prefix);
 
  private:
-  void update(std::size_t begin, std::size_t end, T step_size, T inv_sqrt_bc2);
+  // Values [begin, end) of the parameters taken in order as one flat array.
+  void update(Eigen::Index begin, Eigen::Index end, T step_size, T inv_sqrt_bc2);
 
   ParameterList<T> params_;
   AdamOptions options_;
-  std::size_t half_ = 0;  // params_[0, half_) and [half_, end) hold about as many values
+  Eigen::Index total_values_ = 0;
+  Eigen::Index split_value_ = 0;  // the threads' halves: values [0, split) and [split, total)
   std::vector<Matrix<T>> m_, v_;
   std::int64_t steps_ = 0;
 };

@@ -48,4 +48,22 @@ void zero_grad(const ParameterList<T>& params) {
     p->grad.setZero();
 }
 
+// Reads one float per 64-byte line of every parameter value, in order: brings values the other
+// thread of a WorkerPool has just written into this core's cache as one sequential stream. The
+// kernel's first pass over a weight matrix is strided (32 rows of each column), and fetching
+// those lines from the other core one by one cost the actor's next forward pass about 50 us
+// on the AMD VM (docs/performance.md); the stream costs a few. Changes nothing.
+template <typename T>
+void prefetch_values(const ParameterList<T>& params) {
+  constexpr Eigen::Index kPerLine = 64 / static_cast<Eigen::Index>(sizeof(T));
+  T sum = 0;
+  for (const auto* p : params) {
+    const T* data = p->value.data();
+    for (Eigen::Index i = 0; i < p->value.size(); i += kPerLine)
+      sum += data[i];
+  }
+  // Keeps the loads: the sum goes nowhere else.
+  asm volatile("" : : "r"(&sum) : "memory");
+}
+
 }  // namespace bcpo::nn
