@@ -1,5 +1,5 @@
 # Benchmarks: a library behind `bcpo bench ...`, and stand-alone measurements.
-add_library(bcpo_bench STATIC bench.cpp agent_bench.cpp)
+add_library(bcpo_bench STATIC bench.cpp agent_bench.cpp cores_bench.cpp)
 target_include_directories(bcpo_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bcpo_bench PUBLIC bcpo_core bcpo_registry PRIVATE bcpo_warnings)
 

@@ -40,6 +40,16 @@ struct GemmBenchOptions {
 // kernel and as plain Eigen products, side by side in GFLOP/s.
 Figures gemm_bench(const GemmBenchOptions& options);
 
+struct CoresBenchOptions {
+  int kilobytes = 256;             // the buffer moved between the cores (an actor's hidden weights)
+  double piece_microseconds = 20;  // the first piece of the timed pool runs
+  int repeats = 51;
+};
+
+// Two threads and one buffer: passes that read or write it after the other thread did nothing,
+// read it or wrote it (GB/s); and what a WorkerPool split costs by itself (microseconds).
+Figures cores_bench(const CoresBenchOptions& options);
+
 }  // namespace bcpo::bench
 
 namespace bcpo {

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <thread>
 
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
@@ -222,6 +223,23 @@ TEST_CASE("bcpo bench gemm and bench sac report their figures") {
   CHECK_THAT(sac.output, Contains("updates_per_second: ") && Contains("gflop_per_update: ") &&
                              Contains("batch: 16"));
   CHECK(run("bench gemm --rows 0").exit_code != 0);
+}
+
+TEST_CASE("bcpo bench cores reports what moving data between the cores costs") {
+  const Result cores = run("bench cores --kilobytes 16 --repeats 3 --piece-microseconds 5");
+  if (std::thread::hardware_concurrency() < 2) {
+    CHECK(cores.exit_code != 0);
+    CHECK_THAT(cores.output, Contains("one core"));
+    return;
+  }
+  REQUIRE(cores.exit_code == 0);
+  for (const char* key :
+       {"kilobytes: 16", "read_own_writes_gbps: ", "read_other_core_writes_gbps: ",
+        "write_lines_other_core_read_ns_per_line: ", "pool_split_overhead_microseconds: ",
+        "pool_second_piece_on_worker_share: ", "pool_piece_microseconds: 5"}) {
+    CHECK_THAT(cores.output, Contains(key));
+  }
+  CHECK(run("bench cores --kilobytes 0").exit_code != 0);
 }
 
 TEST_CASE("an error thrown inside a plugin during training exits 1 with its message once") {

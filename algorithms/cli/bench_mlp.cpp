@@ -1,4 +1,5 @@
-// bcpo bench mlp|gemm: the neural-network core and its kernel against plain Eigen GEMMs.
+// bcpo bench mlp|gemm|cores: the neural-network core and its kernel against plain Eigen GEMMs,
+// and what moving data between a run's two threads costs.
 #include <sstream>
 
 #include <fmt/format.h>
@@ -79,6 +80,27 @@ const RegisterBench gemm_bench{
                           o->rows, o->depth, o->cols, gib, memory_gib));
         }
         print_figures(bench::gemm_bench(*o), *json);
+        return 0;
+      };
+    }};
+
+const RegisterBench cores_bench{
+    "cores",
+    "What moving data between a run's two threads costs: reads of the other core's writes, "
+    "writes of lines it read, a pool run",
+    [](CLI::App& app) -> Action {
+      auto o = std::make_shared<bench::CoresBenchOptions>();
+      auto json = std::make_shared<bool>(false);
+      app.add_option("--kilobytes", o->kilobytes, "Size of the buffer moved")
+          ->check(CLI::Range(4, 1 << 20));
+      app.add_option("--piece-microseconds", o->piece_microseconds,
+                     "Length of the first piece of the timed pool runs")
+          ->check(CLI::Range(0.0, 10000.0));
+      app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")
+          ->check(positive());
+      app.add_flag("--json", *json, "Print JSON");
+      return [=] {
+        print_figures(bench::cores_bench(*o), *json);
         return 0;
       };
     }};
