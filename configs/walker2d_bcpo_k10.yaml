@@ -1,0 +1,7 @@
+# BCPO (KL bottleneck encoder) on walker2d with the window fixed at k = 10 steps, the window the
+# Hopper ablation grid chose (configs/grids/hopper_ablations.yaml) and that held on HalfCheetah
+# (configs/grids/halfcheetah_k10.yaml; docs/results.md): a declared choice for BCPO, not tuned
+# on walker2d.
+defaults: [base/walker2d.yaml]
+name: walker2d_bcpo_k10
+encoder: {name: kl, latent_dim: 6, auto_window: false, window: 10}
