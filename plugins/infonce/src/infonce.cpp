@@ -71,9 +71,11 @@ EncoderUpdate InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng
   const int d = net_.latent_dim();
   opt_.zero_grad();
   // Both threads stream in the values the other wrote in its half of the last Adam step before
-  // the forward pass reads them in strided tiles (nn::prefetch_values).
-  pool_.run([&] { nn::prefetch_values(opt_.parameters()); },
-            [&] { nn::prefetch_values(opt_.parameters()); });
+  // the forward pass reads them in strided tiles (nn::prefetch_values); one thread has them.
+  if (pool_.threads() > 1) {
+    pool_.run([&] { nn::prefetch_values(opt_.parameters()); },
+              [&] { nn::prefetch_values(opt_.parameters()); });
+  }
 
   // Anchors in columns [0, n), positives in [n, 2n): one pass through the encoder.
   input_.resize(net_.input_rows(), 2 * n);
