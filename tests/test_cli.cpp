@@ -239,6 +239,21 @@ TEST_CASE("bcpo bench cores reports what moving data between the cores costs") {
         "pool_second_piece_on_worker_share: ", "pool_piece_microseconds: 5"}) {
     CHECK_THAT(cores.output, Contains(key));
   }
+  // The figures are measurements (their size depends on the machine), but not any number.
+  const auto figure = [&](const std::string& key) {
+    const auto at = cores.output.find(key + ": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(cores.output.substr(at + key.size() + 2));
+  };
+  for (const char* rate :
+       {"read_own_writes_gbps", "read_other_core_writes_gbps", "write_own_lines_gbps",
+        "write_lines_other_core_read_gbps", "write_lines_other_core_read_ns_per_line"}) {
+    INFO(rate);
+    CHECK(figure(rate) > 0);
+  }
+  const double share = figure("pool_second_piece_on_worker_share");
+  CHECK(share >= 0);
+  CHECK(share <= 1);
   CHECK(run("bench cores --kilobytes 0").exit_code != 0);
 }
 

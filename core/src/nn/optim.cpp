@@ -83,6 +83,13 @@ T Adam<T>::step(WorkerPool* pool) {
 }
 
 template <typename T>
+void Adam<T>::prefetch_values(WorkerPool* pool) const {
+  if (pool == nullptr || pool->threads() < 2)
+    return;
+  pool->run([&] { nn::prefetch_values(params_); }, [&] { nn::prefetch_values(params_); });
+}
+
+template <typename T>
 void Adam<T>::update(Eigen::Index begin, Eigen::Index end, T step_size, T inv_sqrt_bc2) {
   const T b1 = static_cast<T>(options_.beta1);
   const T b2 = static_cast<T>(options_.beta2);

@@ -70,12 +70,7 @@ EncoderUpdate InfoNceEncoder::update(const EncoderBatch& batch, double beta, Rng
     throw Error("infonce: update() beta must be finite and >= 0, got " + std::to_string(beta));
   const int d = net_.latent_dim();
   opt_.zero_grad();
-  // Both threads stream in the values the other wrote in its half of the last Adam step before
-  // the forward pass reads them in strided tiles (nn::prefetch_values); one thread has them.
-  if (pool_.threads() > 1) {
-    pool_.run([&] { nn::prefetch_values(opt_.parameters()); },
-              [&] { nn::prefetch_values(opt_.parameters()); });
-  }
+  opt_.prefetch_values(&pool_);  // the forward pass reads them on both threads
 
   // Anchors in columns [0, n), positives in [n, 2n): one pass through the encoder.
   input_.resize(net_.input_rows(), 2 * n);

@@ -126,12 +126,7 @@ EncoderUpdate KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng
   const int d = net_.latent_dim();
   const float inv_n = 1.0f / static_cast<float>(n);
   opt_.zero_grad();
-  // Both threads stream in the values the other wrote in its half of the last Adam step before
-  // the forward pass reads them in strided tiles (nn::prefetch_values); one thread has them.
-  if (pool_.threads() > 1) {
-    pool_.run([&] { nn::prefetch_values(opt_.parameters()); },
-              [&] { nn::prefetch_values(opt_.parameters()); });
-  }
+  opt_.prefetch_values(&pool_);  // the forward pass reads them on both threads
 
   // q(z | O_k) and a reparameterized sample.
   input_.resize(net_.input_rows(), n);

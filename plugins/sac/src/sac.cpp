@@ -110,7 +110,6 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
           {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
       alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}),
       pool_(args.threads),
-      actor_params_(actor_.parameters()),
       q1_params_(q1_.parameters()),
       q2_params_(q2_.parameters()),
       q1_target_params_(q1_target_.parameters()),
@@ -173,20 +172,17 @@ void Sac::act(std::span<const float> observation, std::span<const float> latent,
 // the serial algorithm's order, first a''s and then a~'s.
 void Sac::sample_actions() {
   // The forward pass stays on the calling thread, where the actor's backward pass reads its
-  // caches. With two threads each first streams in the actor's values (half of them written by
-  // the other thread's share of the last Adam step).
+  // caches. Both threads first read the actor's values (Adam::prefetch_values: half of them
+  // were written by the other thread's share of the last step).
+  actor_opt_.prefetch_values(&pool_);
   pool_.run(
       [&] {
-        if (pool_.threads() > 1)
-          nn::prefetch_values(actor_params_);
         head_ = &actor_.forward(state_);
         split_head(*head_, mean_, log_std_);
         policy_.forward(mean_, log_std_, eps_, pi_action_, log_prob_);
         nn::stack_rows(state_, pi_action_, pi_critic_input_);
       },
       [&] {
-        if (pool_.threads() > 1)
-          nn::prefetch_values(actor_params_);
         actor_.infer(next_state_, next_head_);
         split_head(next_head_, next_mean_, next_log_std_);
         next_policy_.forward(next_mean_, next_log_std_, next_eps_, next_action_, next_log_prob_);

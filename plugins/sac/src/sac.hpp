@@ -74,8 +74,7 @@ class Sac final : public Agent {
   std::int64_t updates_ = 0;
   WorkerPool pool_;
   // Parameter lists, built once (the hot path allocates nothing).
-  nn::ParameterList<float> actor_params_, q1_params_, q2_params_, q1_target_params_,
-      q2_target_params_;
+  nn::ParameterList<float> q1_params_, q2_params_, q1_target_params_, q2_target_params_;
 
   // Workspaces, sized on the first update.
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;

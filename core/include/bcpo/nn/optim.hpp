@@ -52,6 +52,11 @@ class BCPO_API Adam {
   // parameters are split in two halves of about equal size, one per thread: each parameter's
   // update is the same arithmetic either way, so the result does not depend on the pool.
   T step(WorkerPool* pool = nullptr);
+  // With two threads in `pool`, each reads every value once (nn::prefetch_values): after a
+  // split step half the values were last written by the other core, and a forward pass on both
+  // threads would fetch them in strided tiles, a line at a time. Call it before such a pass;
+  // with one thread (or no pool) it does nothing.
+  void prefetch_values(WorkerPool* pool) const;
   void zero_grad() { nn::zero_grad(params_); }
 
   std::int64_t steps() const { return steps_; }
