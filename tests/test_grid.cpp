@@ -439,6 +439,50 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
   CHECK_THAT(by_config.output, Contains("| pendulum_sac | 4 |") && !Contains("## Figures"));
   CHECK_FALSE(fs::exists(out / "figures"));
 
+  // A third seed of one cell, run as a grid of its own, pools with the first grid's runs of that
+  // cell in a report over both folders (written to --out); a run in both is refused, as is a
+  // cell the two grids ran with other overrides.
+  const fs::path more_out = dir / "more";
+  std::string more = tiny_grid(more_out, 3000);
+  more.replace(more.find("name: tiny"), 10, "name: tiny_more");
+  more.replace(more.find(", " BCPO_SOURCE_DIR "/configs/pendulum_sac.yaml"),
+               std::string(", " BCPO_SOURCE_DIR "/configs/pendulum_sac.yaml").size(), "");
+  more.replace(more.find("agent.lr: [1e-3, 3e-4]"), 22, "agent.lr: [1e-3]");
+  more.replace(more.find("seeds: [0, 1]"), 13, "seeds: [2]");
+  REQUIRE(bcpo_cli("grid '" + write(dir / "more.yaml", more).string() + "'").exit_code == 0);
+  const fs::path both = dir / "both";
+  const std::string both_args = "report '" + out.string() + "' '" + more_out.string() +
+                                "' --no-figures --metric final_eval_return";
+  const std::string own_report = bcpo::test::read_file(out / "report.md");
+  const auto pooled = bcpo_cli(both_args + " --out '" + both.string() + "'");
+  INFO(pooled.output);
+  REQUIRE(pooled.exit_code == 0);
+  CHECK_THAT(pooled.output, Contains("# Report: grids tiny, tiny_more") &&
+                                Contains("9 runs in 4 groups") &&
+                                Contains("| cartpole_sac, agent.lr=1e-3 | 3 |") &&
+                                Contains("| cartpole_sac, agent.lr=3e-4 | 2 |"));
+  CHECK(fs::exists(both / "report.md"));
+  CHECK(bcpo::test::read_file(out / "report.md") == own_report);  // the grids' own are kept
+  const auto no_out = bcpo_cli(both_args);
+  CHECK(no_out.exit_code == 1);
+  CHECK_THAT(no_out.output, Contains("2 grid folders: --out DIR"));
+  const auto twice = bcpo_cli("report '" + out.string() + "' '" + out.string() +
+                              "' --no-figures --out '" + both.string() + "'");
+  CHECK(twice.exit_code == 1);
+  CHECK_THAT(twice.output, Contains("cartpole_sac__lr=1e-3 seed 0 is in two of the grids") &&
+                               Contains("a run counts once"));
+  std::string longer = more;
+  longer.replace(longer.find("train.total_steps: 3000"), 23, "train.total_steps: 3500");
+  longer.replace(longer.find(more_out.string()), more_out.string().size(),
+                 (dir / "longer").string());
+  REQUIRE(bcpo_cli("grid '" + write(dir / "longer.yaml", longer).string() + "' --table-only")
+              .exit_code == 0);
+  const auto differs = bcpo_cli("report '" + out.string() + "' '" + (dir / "longer").string() +
+                                "' --no-figures --out '" + both.string() + "'");
+  CHECK(differs.exit_code == 1);
+  CHECK_THAT(differs.output, Contains("cell cartpole_sac__lr=1e-3 differs between") &&
+                                 Contains("train.total_steps=3500"));
+
   // A grid file that would change a started run is refused, naming it.
   std::string changed = tiny_grid(out, 3000);
   changed.replace(changed.find("train.warmup_steps: 200"), 23, "train.warmup_steps: 300");

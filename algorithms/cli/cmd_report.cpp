@@ -1,8 +1,9 @@
-// bcpo report GRID_DIR [--by KEYS] [--metric M ...]: per group of runs (default: per grid cell),
-// the median, interquartile mean and mean of each metric with 95% stratified bootstrap
-// confidence intervals (2000 resamples, fixed seed), written to GRID_DIR/report.md and
-// report.csv, and its figures (bcpo plot --groups) to GRID_DIR/figures. Runs that failed or have
-// not finished are listed, never averaged in.
+// bcpo report GRID_DIR... [--out DIR] [--by KEYS] [--metric M ...]: per group of runs (default:
+// per grid cell), the median, interquartile mean and mean of each metric with 95% stratified
+// bootstrap confidence intervals (2000 resamples, fixed seed), written to GRID_DIR/report.md and
+// report.csv, and its figures (bcpo plot --groups) to GRID_DIR/figures. Several grid folders
+// (more seeds of the same cells run as another grid) pool their runs by cell into --out. Runs
+// that failed or have not finished are listed, never averaged in.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -10,6 +11,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -27,7 +29,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ReportArgs {
-  std::string dir;
+  std::vector<std::string> dirs;
+  std::string out;  // where the report goes; the grid folder when there is one
   std::vector<std::string> by;
   std::vector<std::string> metrics{"final_eval_return", "in_dist_return", "ood_return",
                                    "steps_to_80", "wall_seconds"};
@@ -106,9 +109,62 @@ std::string number(double x) {
   return std::abs(x) >= 1000 ? fmt::format("{:.0f}", x) : fmt::format("{:.4g}", x);
 }
 
+// The grids' runs as one grid: a cell's runs pool across grids when they run the same config
+// with the same overrides, and no run (cell and seed) may come twice; the axes and zip groups
+// are those every grid has.
+Grid merge_grids(const std::vector<Grid>& grids) {
+  Grid merged = grids.front();
+  std::map<std::string, const GridRun*> cell_example;
+  std::map<std::pair<std::string, std::int64_t>, fs::path> seen;
+  merged.runs.clear();
+  for (const Grid& g : grids) {
+    if (&g != &grids.front()) {
+      merged.name += ", " + g.name;
+      const auto keep = [](std::vector<std::string>& keys, const std::vector<std::string>& other) {
+        std::erase_if(keys, [&](const std::string& k) {
+          return std::find(other.begin(), other.end(), k) == other.end();
+        });
+      };
+      keep(merged.axis_keys, g.axis_keys);
+      keep(merged.zip_names, g.zip_names);
+    }
+    for (const GridRun& run : g.runs) {
+      const auto [example, first] = cell_example.emplace(run.cell, &run);
+      if (!first &&
+          (example->second->config != run.config || example->second->overrides != run.overrides)) {
+        throw Error(fmt::format(
+            "report: cell {} differs between {} and {} (config {} with [{}] against {} with "
+            "[{}]): a cell's runs pool only when they ran the same config and overrides",
+            run.cell, example->second->folder.parent_path().parent_path().string(),
+            run.folder.parent_path().parent_path().string(), example->second->config.string(),
+            fmt::join(example->second->overrides, " "), run.config.string(),
+            fmt::join(run.overrides, " ")));
+      }
+      const auto [where, fresh] = seen.emplace(std::make_pair(run.cell, run.seed), run.folder);
+      if (!fresh) {
+        throw Error(
+            fmt::format("report: {} seed {} is in two of the grids ({} and {}); a run "
+                        "counts once",
+                        run.cell, run.seed, where->second.string(), run.folder.string()));
+      }
+      merged.runs.push_back(run);
+    }
+  }
+  return merged;
+}
+
 int report(const ReportArgs& a) {
-  const fs::path dir(a.dir);
-  const Grid grid = read_grid_json(dir);
+  if (a.dirs.size() > 1 && a.out.empty()) {
+    throw Error(
+        fmt::format("report: {} grid folders: --out DIR names the folder for report.md, "
+                    "report.csv and the figures",
+                    a.dirs.size()));
+  }
+  std::vector<Grid> grids;
+  for (const auto& d : a.dirs)
+    grids.push_back(read_grid_json(d));
+  const Grid grid = grids.size() == 1 ? std::move(grids.front()) : merge_grids(grids);
+  const fs::path dir(a.out.empty() ? a.dirs.front() : a.out);
   std::vector<std::string> by = a.by;
   if (by.empty()) {
     by.push_back("config");
@@ -125,7 +181,8 @@ int report(const ReportArgs& a) {
       for (const auto& zip : grid.zip_names)
         known += ", " + zip + " (zip group)";
       throw Error(
-          fmt::format("--by {}: not an axis or zip group of the grid; its keys: {}{}", k, known,
+          fmt::format("--by {}: not an axis or zip group of {}; its keys: {}{}", k,
+                      a.dirs.size() == 1 ? "the grid" : "every grid", known,
                       grid.zip_names.empty() && k.find('.') == std::string::npos
                           ? ". (A table written before zip groups were recorded lists none: "
                             "`bcpo grid GRID_FILE --table-only` rewrites it and runs nothing.)"
@@ -188,14 +245,14 @@ int report(const ReportArgs& a) {
   std::string csv =
       "group,metric,runs,median,median_low,median_high,iqm,iqm_low,iqm_high,mean,"
       "mean_low,mean_high\n";
-  std::string md = fmt::format("# Report: grid {}\n\n", grid.name);
+  std::string md = fmt::format("# Report: grid{} {}\n\n", a.dirs.size() > 1 ? "s" : "", grid.name);
   md += fmt::format(
-      "`bcpo report {}{}`: {} runs in {} groups (by {}); each value with its 95% stratified "
+      "`bcpo report {}{}{}`: {} runs in {} groups (by {}); each value with its 95% stratified "
       "bootstrap confidence interval ({} resamples, seed {}; runs resampled within each grid "
       "cell).\n",
-      dir.string(), a.by.empty() ? "" : fmt::format(" --by {}", fmt::join(a.by, ",")),
-      grid.runs.size(), group_order.size(), fmt::format("{}", fmt::join(by, ", ")), a.resamples,
-      a.seed);
+      fmt::join(a.dirs, " "), a.out.empty() ? "" : " --out " + a.out,
+      a.by.empty() ? "" : fmt::format(" --by {}", fmt::join(a.by, ",")), grid.runs.size(),
+      group_order.size(), fmt::format("{}", fmt::join(by, ", ")), a.resamples, a.seed);
   // One table first: the median [95% CI] of every metric per group (runs: the most any metric
   // had); then a section per metric with the three statistics.
   std::map<std::string, std::map<std::string, std::string>> medians;  // group -> metric -> cell
@@ -258,6 +315,10 @@ int report(const ReportArgs& a) {
     md += fmt::format("\nMetrics some finished runs lack (left out for those runs): {}\n",
                       fmt::format("{}", fmt::join(missing_metric, ", ")));
   }
+  std::error_code mkdir_error;  // --out is made once the report is known to be good
+  fs::create_directories(dir, mkdir_error);
+  if (mkdir_error)
+    throw Error(fmt::format("report: --out {}: {}", dir.string(), mkdir_error.message()));
   if (a.figures)
     md += draw_figures(dir, group_order, done_runs);
   write_file_atomically(dir / "report.md", md);
@@ -273,7 +334,13 @@ const RegisterCommand command{
     "(writes report.md and report.csv)",
     [](CLI::App& app) -> Action {
       auto a = std::make_shared<ReportArgs>();
-      app.add_option("grid_dir", a->dir, "A grid's output folder (with grid.json)")->required();
+      app.add_option("grid_dir", a->dirs,
+                     "A grid's output folder (with grid.json); several pool their runs by cell "
+                     "(more seeds run as another grid), with --out")
+          ->required();
+      app.add_option("--out", a->out,
+                     "The folder for report.md, report.csv and figures/ (default: the grid's "
+                     "folder; needed with several)");
       app.add_option(
              "--by", a->by,
              "Group by these keys (config, grid axes and/or zip groups; default: every axis)")
@@ -292,7 +359,7 @@ const RegisterCommand command{
           ->capture_default_str();
       app.add_flag("!--no-figures", a->figures,
                    "Skip the figures (learning curves, OOD vs context, performance profiles in "
-                   "GRID_DIR/figures, drawn by bcpo plot)");
+                   "figures/ of the report's folder, drawn by bcpo plot)");
       return [a, &app]() -> int {
         a->metrics_given = app.count("--metric") > 0;
         return report(*a);
