@@ -482,6 +482,14 @@ TEST_CASE("grid: the local launcher runs every run, and a killed grid resumes ex
   CHECK(differs.exit_code == 1);
   CHECK_THAT(differs.output, Contains("cell cartpole_sac__lr=1e-3 differs between") &&
                                  Contains("train.total_steps=3500"));
+  // One grid with --out: the report goes there, the grid's own stays.
+  const auto elsewhere =
+      bcpo_cli("report '" + out.string() + "' --no-figures --metric final_eval_return --out '" +
+               (dir / "single").string() + "'");
+  CHECK(elsewhere.exit_code == 0);
+  CHECK_THAT(bcpo::test::read_file(dir / "single" / "report.md"),
+             Contains("# Report: grid tiny\n") && Contains("8 runs in 4 groups"));
+  CHECK(bcpo::test::read_file(out / "report.md") == own_report);
 
   // A grid file that would change a started run is refused, naming it.
   std::string changed = tiny_grid(out, 3000);

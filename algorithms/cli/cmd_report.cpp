@@ -109,24 +109,33 @@ std::string number(double x) {
   return std::abs(x) >= 1000 ? fmt::format("{:.0f}", x) : fmt::format("{:.4g}", x);
 }
 
-// The grids' runs as one grid: a cell's runs pool across grids when they run the same config
-// with the same overrides, and no run (cell and seed) may come twice; the axes and zip groups
-// are those every grid has.
-Grid merge_grids(const std::vector<Grid>& grids) {
-  Grid merged = grids.front();
+// What a report reads of its grids: their runs, and the keys it may group them by.
+struct ReportRuns {
+  std::string name;                    // the grids' names, joined
+  std::vector<std::string> axis_keys;  // the axes and zip groups every grid has
+  std::vector<std::string> zip_names;
+  std::vector<GridRun> runs;
+};
+
+// The grids' runs as one list: a cell's runs pool across grids when they ran the same config
+// with the same overrides, and no run (cell and seed) may come twice.
+ReportRuns collect_runs(const std::vector<Grid>& grids) {
+  ReportRuns out{.name = grids.front().name,
+                 .axis_keys = grids.front().axis_keys,
+                 .zip_names = grids.front().zip_names,
+                 .runs = {}};
+  const auto keep_shared = [](std::vector<std::string>& keys, const std::vector<std::string>& of) {
+    std::erase_if(
+        keys, [&](const std::string& k) { return std::find(of.begin(), of.end(), k) == of.end(); });
+  };
   std::map<std::string, const GridRun*> cell_example;
   std::map<std::pair<std::string, std::int64_t>, fs::path> seen;
-  merged.runs.clear();
-  for (const Grid& g : grids) {
-    if (&g != &grids.front()) {
-      merged.name += ", " + g.name;
-      const auto keep = [](std::vector<std::string>& keys, const std::vector<std::string>& other) {
-        std::erase_if(keys, [&](const std::string& k) {
-          return std::find(other.begin(), other.end(), k) == other.end();
-        });
-      };
-      keep(merged.axis_keys, g.axis_keys);
-      keep(merged.zip_names, g.zip_names);
+  for (std::size_t i = 0; i < grids.size(); ++i) {
+    const Grid& g = grids[i];
+    if (i > 0) {
+      out.name += ", " + g.name;
+      keep_shared(out.axis_keys, g.axis_keys);
+      keep_shared(out.zip_names, g.zip_names);
     }
     for (const GridRun& run : g.runs) {
       const auto [example, first] = cell_example.emplace(run.cell, &run);
@@ -147,10 +156,10 @@ Grid merge_grids(const std::vector<Grid>& grids) {
                         "counts once",
                         run.cell, run.seed, where->second.string(), run.folder.string()));
       }
-      merged.runs.push_back(run);
+      out.runs.push_back(run);
     }
   }
-  return merged;
+  return out;
 }
 
 int report(const ReportArgs& a) {
@@ -163,7 +172,7 @@ int report(const ReportArgs& a) {
   std::vector<Grid> grids;
   for (const auto& d : a.dirs)
     grids.push_back(read_grid_json(d));
-  const Grid grid = grids.size() == 1 ? std::move(grids.front()) : merge_grids(grids);
+  const ReportRuns grid = collect_runs(grids);
   const fs::path dir(a.out.empty() ? a.dirs.front() : a.out);
   std::vector<std::string> by = a.by;
   if (by.empty()) {
