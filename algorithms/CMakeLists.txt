@@ -1,20 +1,28 @@
-# libbcpo_algorithms: the loops written against the interfaces (run configs now; the trainer and
-# evaluation as they land), and the `bcpo` program.
+# libbcpo_algorithms: the loops written against the interfaces (run configs, the trainer and its
+# parts, evaluation, grids and reports), and the `bcpo` program.
 set(BCPO_DEFAULT_CONFIG "${PROJECT_SOURCE_DIR}/configs/default.yaml")
 file(READ "${BCPO_DEFAULT_CONFIG}" BCPO_DEFAULT_CONFIG_TEXT)
 configure_file(src/embedded_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp" @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${BCPO_DEFAULT_CONFIG}")
 
 add_library(bcpo_algorithms STATIC
+  src/checkpoint_io.cpp
+  src/context_bins.cpp
   src/contextual_policy.cpp
   src/embedding_stats.cpp
+  src/encoder_schedule.cpp
   src/evaluation.cpp
   src/grid.cpp
+  src/latent_cache.cpp
+  src/metrics_log.cpp
   src/process.cpp
   src/report.cpp
   src/run_config.cpp
+  src/run_folder.cpp
   src/run_model.cpp
   src/slurm.cpp
+  src/train_options.cpp
+  src/train_progress.cpp
   src/trainer.cpp
   src/trainer_checkpoint.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")

@@ -53,6 +53,8 @@ if(BCPO_WITH_MUJOCO)
   add_dependencies(test_cli bcpo_plugin_mujoco)  # the embedded default runs on it
 endif()
 
+bcpo_add_test(test_trainer_parts SOURCES test_trainer_parts.cpp LIBRARIES bcpo_algorithms)
+
 bcpo_add_test(test_train SOURCES test_train.cpp)
 target_compile_definitions(test_train PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_train bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform

@@ -7,6 +7,7 @@
 #include "bcpo/config.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/run_config.hpp"
+#include "bcpo/train_options.hpp"
 #include "run_command.hpp"
 
 #include <array>

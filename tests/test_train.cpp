@@ -221,6 +221,32 @@ TEST_CASE("bcpo train refuses invalid hyperparameters by key") {
         1);
 }
 
+TEST_CASE("bcpo train refuses train and encoder keys that contradict each other") {
+  const fs::path dir = temp_dir("contradict");
+  const std::string config =
+      "train " BCPO_SOURCE_DIR "/configs/pendulum_sac.yaml --quiet --out '" + dir.string() + "' ";
+  SECTION("a window that automatic growth would have to shrink") {
+    const Result r =
+        run(config + "'encoder={name: kl, auto_window: true, window: 20, max_window: 10}'");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("encoder.max_window") && Contains("below encoder.window = 20"));
+    // Without growth max_window is not read: the same keys train.
+    CHECK(run(config + "'encoder={name: kl, auto_window: false, window: 20, max_window: 10}' "
+                       "train.total_steps=300 train.warmup_steps=200 train.batch_size=64 "
+                       "train.eval_every=0 train.eval_episodes=1 train.eval_grid_episodes=0")
+              .exit_code == 0);
+  }
+  SECTION("N_enc per T steps with N_enc = 0") {
+    const Result r = run(config +
+                         "'encoder={name: kl}' train.encoder_updates=0 "
+                         "train.encoder_updates_per_steps=1000");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Contains("train.encoder_updates_per_steps") &&
+                             Contains("train.encoder_updates = 0"));
+    CHECK_FALSE(fs::exists(dir / "metrics.csv"));
+  }
+}
+
 TEST_CASE("bcpo train will not overwrite a run unless told to") {
   const fs::path dir = temp_dir("twice");
   REQUIRE(run("train" + kShort + " --out '" + dir.string() + "'").exit_code == 0);

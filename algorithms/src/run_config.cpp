@@ -9,6 +9,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/io.hpp"
 #include "bcpo/parallel.hpp"
+#include "bcpo/train_options.hpp"
 
 namespace bcpo {
 
@@ -25,105 +26,6 @@ ConfigSchema top_level_schema() {
   s.optional("encoder", ParamType::mapping, "context encoder (kl, infonce, dr, oracle)");
   s.optional("agent", ParamType::mapping, "off-policy agent (sac, td3)");
   s.optional("train", ParamType::mapping, "training loop settings");
-  return s;
-}
-
-const std::vector<LaterTrainKey>& later_train_keys() {
-  // flush_denormals: before it, updates ran with IEEE subnormals.
-  // final_policy: before it, the run's last policy was its result.
-  // snapshot_every: before it, runs kept no snapshots.
-  // encoder_updates_per_steps: before it, N_enc ran after every episode.
-  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
-                                               {"final_policy", "last", "last"},
-                                               {"snapshot_every", "0", "0"},
-                                               {"encoder_updates_per_steps", "0", "0"}};
-  return keys;
-}
-
-bool resolved_config_has_train_key(const std::string& yaml, const std::string& key) {
-  // The resolved config is our own to_yaml text: train's keys are at an indent of two, and no
-  // other section has these keys.
-  const std::string line = "  " + key + ":";
-  return yaml.rfind(line, 0) == 0 || yaml.find("\n" + line) != std::string::npos;
-}
-
-ConfigSchema train_schema() {
-  ConfigSchema s;
-  s.integer("total_steps", 20000, "environment steps of the whole run").at_least(1);
-  s.integer("warmup_steps", 1000, "random-action steps before the first update").at_least(0);
-  s.integer("batch_size", 128, "minibatch size of agent updates").at_least(1);
-  s.integer("buffer_capacity", 500000, "replay buffer capacity in transitions").at_least(1);
-  s.integer("updates_per_step", 1, "agent updates per environment step (N_rl)").at_least(1);
-  s.integer("threads", default_run_threads(),
-            "threads of the agent's and the encoder's updates, 1 or 2 (default: 2 where the "
-            "machine has two cores); results are bit-identical for either")
-      .at_least(1)
-      .at_most(kMaxRunThreads);
-  s.boolean("flush_denormals", true,
-            "the networks' updates flush subnormal floats (< 1.2e-38) to zero, as -Ofast "
-            "builds do: on x86 each operation on one costs ~100 cycles (docs/performance.md)");
-  s.number("log_every_seconds", 10.0, "seconds between progress lines").greater_than(0);
-  s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
-      .at_least(0);
-  s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
-  s.string("final_policy", "last",
-           "the run's result (final evaluation, grid evaluation, model/): its last policy, or "
-           "the best one of its evaluations (the latest among equals; the last policy when none "
-           "beats it)")
-      .one_of({"last", "best"});
-  s.integer("checkpoint_every", 0, "environment steps between checkpoints (0: only at the end)")
-      .at_least(0);
-  s.integer("snapshot_every", 0,
-            "environment steps between model snapshots in snapshots/step_<S>/, the layout of "
-            "model/, for `bcpo eval` and `bcpo embed --snapshot S` (0: none)")
-      .at_least(0);
-  s.integer("warmup_episodes", 0,
-            "W: complete random episodes before learning (warm-up also lasts warmup_steps)")
-      .at_least(0);
-  s.string("eval_grid", "ood",
-           "context grid of the final evaluation (in, ood, extreme or A:B:STEP scale factors)");
-  s.integer("eval_grid_episodes", 3, "episodes per grid point in the final evaluation (0: off)")
-      .at_least(0);
-  // The encoder schedule of BCPO (ignored for encoders that do not train: dr, oracle).
-  s.integer("encoder_pretrain_steps", 1000, "P: encoder updates at the end of the warm-up")
-      .at_least(0);
-  s.integer("encoder_updates", 50, "N_enc: encoder updates after each episode").at_least(0);
-  s.integer("encoder_updates_per_steps", 0,
-            "T: 0 runs N_enc after every episode (the seed's schedule, whose episodes all last T "
-            "steps); T > 0 runs N_enc per T environment steps, each episode getting its share by "
-            "its length (for tasks whose episodes end early: Hopper, Walker2d, Humanoid)")
-      .at_least(0);
-  s.integer("encoder_batch_size", 256, "windows per encoder update").at_least(2);
-  s.integer("recent_episodes", 100, "M: encoder batches come from the newest M episodes")
-      .at_least(1);
-  s.number("importance_clip", 0.2,
-           "eps: importance weights of encoder samples are clipped to [1 - eps, 1 + eps] (0: "
-           "every weight 1; a large eps such as 1e9: unclipped)")
-      .at_least(0);
-  s.number("partial_windows", 0.25,
-           "fraction of encoder samples cut to a partial window (the policy acts on those while "
-           "t < k)")
-      .at_least(0)
-      .at_most(1);
-  s.number("beta_start", 1e-4, "IB weight beta at the end of the warm-up").at_least(0);
-  s.number("beta_end", 0.1, "IB weight beta at the end of the annealing").at_least(0);
-  s.integer("beta_anneal_steps", 0,
-            "environment steps of the linear beta annealing after warm-up (0: the rest of the "
-            "run)")
-      .at_least(0);
-  s.string("latent", "sample",
-           "z of the agent in training: a sample of q(z | O) (one per episode / batch) or its mean")
-      .one_of({"sample", "mean"});
-  s.integer("mi_bins", 8, "N: context bins of the I(C;Z) estimate (split over the varied features)")
-      .at_least(2)
-      .at_most(4096);
-  s.number("fano_delta", 0.1, "delta of the Fano bound (1 - delta) log N - log 2")
-      .at_least(0)
-      .at_most(1);
-  s.integer("window_patience", 20,
-            "episodes the I(C;Z) estimate may stay below the Fano bound before a warning (and "
-            "encoder.auto_window)")
-      .at_least(1);
   return s;
 }
 

@@ -27,21 +27,6 @@ namespace bcpo {
 const char* embedded_default_config();
 
 ConfigSchema top_level_schema();
-ConfigSchema train_schema();
-
-// Train keys added after run folders and checkpoints were being written, each with the value
-// a run written before it was trained with (its resolved config has no line for the key). A
-// resume of such a run continues with that value, so that it ends as it would have; a grid's
-// run fingerprints leave the key out at its default, so a grid begun before keeps them.
-struct LaterTrainKey {
-  const char* key;            // under train:, e.g. "flush_denormals"
-  const char* value_before;   // e.g. "false"
-  const char* default_value;  // the schema's default, as the resolved config writes it
-};
-const std::vector<LaterTrainKey>& later_train_keys();
-// Whether a resolved config's text (a run folder's config.yaml, a checkpoint's copy) has a
-// line for train.<key>.
-bool resolved_config_has_train_key(const std::string& yaml, const std::string& key);
 
 // Loads `file` (or the embedded default when empty), applies the overrides in order, and checks
 // the top-level keys and the `train` section, filling in defaults.
