@@ -8,7 +8,6 @@
 // slurm grid's arrays. bcpo grid run-task DIR --index I: one run (what a launcher's worker or a
 // scheduler's array task executes).
 #include <signal.h>
-#include <spawn.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -30,14 +29,13 @@
 #include "bcpo/error.hpp"
 #include "bcpo/grid.hpp"
 #include "bcpo/parallel.hpp"
+#include "bcpo/process.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/run_config.hpp"
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
 #include "grid_slurm.hpp"
 #include "train_command.hpp"
-
-extern char** environ;
 
 namespace bcpo::cli {
 namespace {
@@ -136,39 +134,13 @@ extern "C" void on_launcher_signal(int signal) {
 }
 
 pid_t spawn_task(const Grid& grid, const GridRun& run, int threads) {
-  std::string self = "/proc/self/exe";
-  const std::string out = grid.out.string(), index = std::to_string(run.index);
-  const std::string parent = std::to_string(::getpid()), thread_count = std::to_string(threads);
-  const char* argv[] = {"bcpo",
-                        "grid",
-                        "run-task",
-                        out.c_str(),
-                        "--index",
-                        index.c_str(),
-                        "--stop-with-parent",
-                        parent.c_str(),
-                        "--threads",
-                        thread_count.c_str(),
-                        nullptr};
-  posix_spawn_file_actions_t files;
-  posix_spawn_file_actions_init(&files);
-  posix_spawn_file_actions_addopen(&files, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&files, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&files, 2, "/dev/null", O_WRONLY, 0);
   // A process group of its own: a Ctrl-C at the terminal reaches the launcher only, which
   // sends each worker one SIGTERM (a second signal would stop a trainer without a checkpoint).
-  posix_spawnattr_t attributes;
-  posix_spawnattr_init(&attributes);
-  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&attributes, 0);
-  pid_t pid = -1;
-  const int rc =
-      posix_spawn(&pid, self.c_str(), &files, &attributes, const_cast<char* const*>(argv), environ);
-  posix_spawn_file_actions_destroy(&files);
-  posix_spawnattr_destroy(&attributes);
-  if (rc != 0)
-    throw Error(fmt::format("grid: cannot start a worker for run {}: error {}", run.index, rc));
-  return pid;
+  return start_process(
+      "/proc/self/exe",
+      {"bcpo", "grid", "run-task", grid.out.string(), "--index", std::to_string(run.index),
+       "--stop-with-parent", std::to_string(::getpid()), "--threads", std::to_string(threads)},
+      true, fmt::format("grid: a worker for run {}", run.index));
 }
 
 int launch_local(const Grid& grid, int jobs) {

@@ -4,16 +4,11 @@
 #include <cmath>
 #include <sstream>
 
+#include "bcpo/text.hpp"
+
 namespace bcpo {
 
 namespace {
-
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names)
-    out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
 
 std::string range_text(const Range& r) {
   std::ostringstream out;

@@ -1,6 +1,8 @@
 #pragma once
-// Runs another program and collects what it prints (the slurm launcher's sbatch, squeue,
-// scontrol and scancel calls).
+// Runs another program: to the end, collecting what it prints (the slurm launcher's sbatch,
+// squeue, scontrol and scancel calls), or in the background (the local launcher's workers).
+#include <sys/types.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -16,6 +18,13 @@ struct ProcessResult {
 
 // Looks `argv[0]` up in PATH; stdin is /dev/null.
 ProcessResult run_process(const std::vector<std::string>& argv);
+
+// Starts `program` (a path, not looked up) with `argv` (argv[0] its name) in the background,
+// stdin, stdout and stderr on /dev/null; with `own_process_group`, in a process group of its
+// own (a Ctrl-C at the terminal then reaches only the caller). Returns its pid, for waitpid;
+// throws Error naming `what` when it cannot start.
+pid_t start_process(const std::filesystem::path& program, const std::vector<std::string>& argv,
+                    bool own_process_group, const std::string& what);
 
 // The running program's own path (/proc/self/exe), to start `bcpo` subcommands as processes.
 std::filesystem::path this_program();

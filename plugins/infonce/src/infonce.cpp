@@ -136,10 +136,7 @@ std::vector<nn::ParameterGroup> InfoNceEncoder::groups() const {
 
 void InfoNceEncoder::save(std::ostream& out) const {
   nn::ArchiveWriter w;
-  w.add_integer("infonce.observation_dim", obs_dim_);
-  w.add_integer("infonce.action_dim", act_dim_);
-  w.add_integer("infonce.latent_dim", net_.latent_dim());
-  w.add_integer("infonce.window", net_.window());
+  nn::write_encoder_sizes(w, kName, sizes());
   w.add_integer("infonce.updates", updates_);
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
@@ -149,17 +146,8 @@ void InfoNceEncoder::save(std::ostream& out) const {
 
 void InfoNceEncoder::load(std::istream& in) {
   const nn::ArchiveReader r = nn::ArchiveReader::read(in, "infonce encoder state");
-  std::string problems;
-  problems += nn::check_integer_record(r, "infonce.observation_dim", obs_dim_);
-  problems += nn::check_integer_record(r, "infonce.action_dim", act_dim_);
-  problems += nn::check_integer_record(r, "infonce.latent_dim", net_.latent_dim());
-  problems += nn::check_integer_record(r, "infonce.window", net_.window());
-  const std::string updates = r.check("infonce.updates", bcpo::nn::kInt64Record, 1, 1);
-  if (!updates.empty()) {
-    problems += "\n  " + updates;
-  } else if (r.integer("infonce.updates") < 0) {
-    problems += "\n  negative update count in 'infonce.updates'";
-  }
+  std::string problems = nn::check_encoder_sizes(r, kName, sizes());
+  problems += nn::check_update_count(r, kName);
   problems += opt_.check(r, "infonce.adam");
   if (!problems.empty()) {
     throw Error(r.source() +

@@ -9,7 +9,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/encoder.hpp"
-#include "bcpo/nn/agent_tools.hpp"
+#include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/window_encoder.hpp"
 #include "bcpo/parallel.hpp"
 
@@ -48,6 +48,7 @@ class InfoNceEncoder final : public Encoder {
   using MatrixF = nn::Matrix<float>;
   using VectorF = nn::Vector<float>;
   std::vector<nn::ParameterGroup> groups() const;
+  nn::EncoderSizes sizes() const { return {obs_dim_, act_dim_, net_.latent_dim(), net_.window()}; }
 
   InfoNceOptions options_;
   int obs_dim_, act_dim_;

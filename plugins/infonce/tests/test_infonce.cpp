@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "agent_checks.hpp"
 #include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
@@ -36,11 +37,11 @@ const std::string kLearn = "hidden: [256, 256, 128]\nlr: 1e-3\n";
 const std::string kSmall = "hidden: [128, 128]\nlr: 1e-3\n";
 
 InfoNceEncoder make_nce(const EncoderArgs& args, const std::string& yaml = kSmall) {
-  ConfigNode node = bcpo::parse_yaml("name: infonce\n" + yaml, "test.yaml");
-  bcpo::validate_section(node, "encoder", bcpo::infonce::config_schema(),
-                         "encoder plugin 'infonce'", {"name"});
-  const bcpo::ConfigSection section(node, "encoder");
-  return InfoNceEncoder(bcpo::infonce::options_from_config(section), args);
+  return bcpo::test::plugin_from_yaml("encoder", "infonce", bcpo::infonce::config_schema(), yaml,
+                                      [&](const bcpo::ConfigSection& section) {
+                                        return InfoNceEncoder(
+                                            bcpo::infonce::options_from_config(section), args);
+                                      });
 }
 
 }  // namespace

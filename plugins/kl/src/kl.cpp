@@ -198,10 +198,7 @@ std::vector<nn::ParameterGroup> KlEncoder::groups() const {
 
 void KlEncoder::save(std::ostream& out) const {
   nn::ArchiveWriter w;
-  w.add_integer("kl.observation_dim", obs_dim_);
-  w.add_integer("kl.action_dim", act_dim_);
-  w.add_integer("kl.latent_dim", net_.latent_dim());
-  w.add_integer("kl.window", net_.window());
+  nn::write_encoder_sizes(w, kName, sizes());
   w.add_integer("kl.decoder_target", static_cast<std::int64_t>(options_.target));
   w.add_integer("kl.target_dim", target_dim_);
   w.add_integer("kl.updates", updates_);
@@ -214,20 +211,11 @@ void KlEncoder::save(std::ostream& out) const {
 void KlEncoder::load(std::istream& in) {
   const nn::ArchiveReader r = nn::ArchiveReader::read(in, "kl encoder state");
   // Everything is checked before anything changes.
-  std::string problems;
-  problems += nn::check_integer_record(r, "kl.observation_dim", obs_dim_);
-  problems += nn::check_integer_record(r, "kl.action_dim", act_dim_);
-  problems += nn::check_integer_record(r, "kl.latent_dim", net_.latent_dim());
-  problems += nn::check_integer_record(r, "kl.window", net_.window());
+  std::string problems = nn::check_encoder_sizes(r, kName, sizes());
   problems +=
       nn::check_integer_record(r, "kl.decoder_target", static_cast<std::int64_t>(options_.target));
   problems += nn::check_integer_record(r, "kl.target_dim", target_dim_);
-  const std::string updates = r.check("kl.updates", bcpo::nn::kInt64Record, 1, 1);
-  if (!updates.empty()) {
-    problems += "\n  " + updates;
-  } else if (r.integer("kl.updates") < 0) {
-    problems += "\n  negative update count in 'kl.updates'";
-  }
+  problems += nn::check_update_count(r, kName);
   problems += opt_.check(r, "kl.adam");
   if (!problems.empty()) {
     throw Error(r.source() +

@@ -8,7 +8,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/encoder.hpp"
-#include "bcpo/nn/agent_tools.hpp"
+#include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/window_encoder.hpp"
 #include "bcpo/parallel.hpp"
 
@@ -50,6 +50,7 @@ class KlEncoder final : public Encoder {
   using VectorF = nn::Vector<float>;
   void check_batch(const EncoderBatch& batch) const;
   std::vector<nn::ParameterGroup> groups() const;
+  nn::EncoderSizes sizes() const { return {obs_dim_, act_dim_, net_.latent_dim(), net_.window()}; }
 
   KlOptions options_;
   int obs_dim_, act_dim_, context_dim_, target_dim_;

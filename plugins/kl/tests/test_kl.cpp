@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "agent_checks.hpp"
 #include "archive_edit.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
@@ -39,11 +40,10 @@ const std::string kLearn =
 const std::string kSmall = "hidden: [128, 128]\ndecoder_hidden: [64, 64]\nlr: 1e-3\n";
 
 KlEncoder make_kl(const EncoderArgs& args, const std::string& yaml = kSmall) {
-  ConfigNode node = bcpo::parse_yaml("name: kl\n" + yaml, "test.yaml");
-  bcpo::validate_section(node, "encoder", bcpo::kl::config_schema(), "encoder plugin 'kl'",
-                         {"name"});
-  const bcpo::ConfigSection section(node, "encoder");
-  return KlEncoder(bcpo::kl::options_from_config(section), args);
+  return bcpo::test::plugin_from_yaml(
+      "encoder", "kl", bcpo::kl::config_schema(), yaml, [&](const bcpo::ConfigSection& section) {
+        return KlEncoder(bcpo::kl::options_from_config(section), args);
+      });
 }
 
 }  // namespace

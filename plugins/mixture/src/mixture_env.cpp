@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "bcpo/error.hpp"
+#include "bcpo/text.hpp"
 
 namespace bcpo::plugins {
 
@@ -13,13 +14,6 @@ namespace {
 const std::vector<std::string>& own_keys() {
   static const std::vector<std::string> keys{"backend", "backends", "weights", "options"};
   return keys;
-}
-
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names)
-    out += (out.empty() ? "" : ", ") + n;
-  return out;
 }
 
 }  // namespace

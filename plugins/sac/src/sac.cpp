@@ -300,18 +300,8 @@ void Sac::update_actor_and_alpha() {
 }
 
 MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
+  nn::check_transition_batch(batch, kName, obs_dim_, act_dim_, latent_dim_);
   const Eigen::Index n = batch.size();
-  if (n < 1 || batch.observations.rows() != obs_dim_ || batch.actions.rows() != act_dim_ ||
-      batch.actions.cols() != n || batch.next_observations.rows() != obs_dim_ ||
-      batch.next_observations.cols() != n || batch.rewards.size() != n ||
-      batch.terminated.size() != n || batch.latents.rows() != latent_dim_ ||
-      batch.latents.cols() != n) {
-    throw Error("sac: update() batch has the wrong shapes (observations " +
-                std::to_string(batch.observations.rows()) + "x" + std::to_string(n) + ", latents " +
-                std::to_string(batch.latents.rows()) + "x" + std::to_string(batch.latents.cols()) +
-                "; expected " + std::to_string(obs_dim_) + " and " + std::to_string(latent_dim_) +
-                " rows)");
-  }
   const double lr_scale = nn::apply_lr_schedule<float>(options_.lr_schedule, updates_,
                                                        {{&actor_opt_, options_.actor_lr},
                                                         {&critic_opt_, options_.critic_lr},

@@ -7,8 +7,8 @@
 
 #include "bcpo/agent.hpp"
 #include "bcpo/config.hpp"
-#include "bcpo/nn/agent_tools.hpp"
 #include "bcpo/nn/distributions.hpp"
+#include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
 #include "bcpo/parallel.hpp"

@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "agent_checks.hpp"
 #include "message_of.hpp"
 
 #include "archive_edit.hpp"
@@ -31,7 +32,11 @@ using bcpo::Rng;
 using bcpo::TransitionBatch;
 using bcpo::sac::Sac;
 
+using bcpo::test::act;
+using bcpo::test::act_det;
 using bcpo::test::message_of;
+using bcpo::test::metric;
+using bcpo::test::number_at;
 
 // Small networks keep the tests fast; `extra` is appended to the YAML section.
 const std::string kSmall = "actor_hidden: [32, 32]\ncritic_hidden: [32, 32]\n";
@@ -42,63 +47,14 @@ AgentArgs args_for(int obs, int latent, BoxSpace box, std::uint64_t seed = 1) {
 
 // Builds a Sac directly (to reach its networks) from YAML validated against its schema.
 Sac make_sac(const AgentArgs& args, const std::string& yaml = kSmall) {
-  ConfigNode node = bcpo::parse_yaml("name: sac\n" + yaml, "test.yaml");
-  bcpo::validate_section(node, "agent", bcpo::sac::config_schema(), "agent plugin 'sac'", {"name"});
-  const bcpo::ConfigSection section(node, "agent");
-  return Sac(bcpo::sac::options_from_config(section, args), args);
+  return bcpo::test::plugin_from_yaml(
+      "agent", "sac", bcpo::sac::config_schema(), yaml, [&](const bcpo::ConfigSection& section) {
+        return Sac(bcpo::sac::options_from_config(section, args), args);
+      });
 }
 
 TransitionBatch random_batch(int obs, int latent, int act, int n, Rng& rng) {
-  TransitionBatch b;
-  b.observations.resize(obs, n);
-  b.next_observations.resize(obs, n);
-  b.actions.resize(act, n);
-  b.rewards.resize(n);
-  b.terminated.resize(n);
-  b.latents.resize(latent, n);
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < obs; ++i) {
-      b.observations(i, j) = static_cast<float>(rng.normal());
-      b.next_observations(i, j) = static_cast<float>(rng.normal());
-    }
-    for (int i = 0; i < act; ++i)
-      b.actions(i, j) = static_cast<float>(rng.uniform(-2, 2));
-    for (int i = 0; i < latent; ++i)
-      b.latents(i, j) = static_cast<float>(rng.normal());
-    b.rewards[j] = static_cast<float>(rng.normal());
-    b.terminated[j] = rng.uniform() < 0.2 ? 1.0f : 0.0f;
-  }
-  return b;
-}
-
-std::vector<float> act(bcpo::Agent& agent, const std::vector<float>& obs,
-                       const std::vector<float>& z, int act_dim, bool deterministic, Rng& rng) {
-  std::vector<float> a(static_cast<std::size_t>(act_dim));
-  agent.act(obs, z, deterministic, rng, a);
-  return a;
-}
-
-std::vector<float> act_det(bcpo::Agent& agent, const std::vector<float>& obs,
-                           const std::vector<float>& z, int act_dim) {
-  Rng rng(0);
-  return act(agent, obs, z, act_dim, true, rng);
-}
-
-double metric(bcpo::MetricsView m, std::string_view name) {
-  for (const auto& x : m) {
-    if (x.name == name)
-      return x.value;
-  }
-  FAIL("no metric " << name);
-  return 0;
-}
-
-double number_at(const ConfigNode& n, const char* key) {
-  const ConfigNode* v = n.find(key);
-  REQUIRE(v != nullptr);
-  const auto x = bcpo::parse_number(*v);
-  REQUIRE(x.has_value());
-  return *x;
+  return bcpo::test::random_batch(obs, latent, act, n, rng, 2.0f, 0.2);
 }
 
 }  // namespace

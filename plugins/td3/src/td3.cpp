@@ -77,30 +77,15 @@ Td3::Td3(const Td3Options& o, const AgentArgs& args)
       latent_dim_(args.latent_dim),
       act_dim_(static_cast<int>(args.action_space.dim())),
       scaler_(args.action_space, kName),
+      pool_(args.threads),
       actor_(make_net(sized(o.actor, obs_dim_ + latent_dim_, act_dim_), args.seed, "td3-actor",
                       "actor")),
       actor_target_(make_net(actor_.spec(), 0, "td3-copy", "actor")),  // overwritten below
-      q1_(make_net(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), args.seed, "td3-q1",
-                   "q1")),
-      q2_(make_net(q1_.spec(), args.seed, "td3-q2", "q2")),
-      q1_target_(make_net(q1_.spec(), 0, "td3-copy", "q1")),
-      q2_target_(make_net(q2_.spec(), 0, "td3-copy", "q2")),
+      critics_(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), args.seed, "td3-q1", "td3-q2",
+               {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}, &pool_),
       actor_opt_(actor_.parameters(), {.lr = o.actor_lr, .max_grad_norm = o.max_grad_norm}),
-      critic_opt_(
-          [&] {
-            auto p = q1_.parameters();
-            for (auto* x : q2_.parameters())
-              p.push_back(x);
-            return p;
-          }(),
-          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
-      pool_(args.threads),
       actor_params_(actor_.parameters()),
-      actor_target_params_(actor_target_.parameters()),
-      q1_params_(q1_.parameters()),
-      q2_params_(q2_.parameters()),
-      q1_target_params_(q1_target_.parameters()),
-      q2_target_params_(q2_target_.parameters()) {
+      actor_target_params_(actor_target_.parameters()) {
   if (obs_dim_ < 1 || latent_dim_ < 0)
     throw Error("td3: bad observation or latent size");
   if (!(o.gamma > 0 && o.gamma <= 1))
@@ -116,10 +101,9 @@ Td3::Td3(const Td3Options& o, const AgentArgs& args)
     throw Error("td3: the actor needs a tanh output (actions live in [-1, 1])");
   }
   nn::copy_parameters(actor_.parameters(), actor_target_.parameters());
-  nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
-  nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
-  // Every network splits its products over the pool where no bit changes (layers.hpp).
-  for (auto* net : {&actor_, &actor_target_, &q1_, &q2_, &q1_target_, &q2_target_})
+  // Every network splits its products over the pool where no bit changes (layers.hpp); the
+  // critics were given it.
+  for (auto* net : {&actor_, &actor_target_})
     net->set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"q", 0}};
   // A scheduled run logs the factor of its rates (a metrics.csv column).
@@ -176,56 +160,31 @@ void Td3::target_actions(bool actor_step) {
   }
 }
 
-// One critic's regression on target_: accumulates its gradients, returns mean (Q - y)^2.
-double Td3::fit_critic(nn::Mlp<float>& critic, MatrixF& grad) {
-  const auto n = static_cast<float>(target_.cols());
-  const MatrixF& q = critic.forward(critic_input_);
-  grad = (2.0f / n) * (q - target_);
-  const double loss = (q - target_).squaredNorm() / static_cast<double>(n);
-  if (&critic == &q1_)
-    q_mean_ = q.mean();
-  critic.backward(grad, {.need_input_grad = false});
-  return loss;
-}
-
 void Td3::update_critics(const TransitionBatch& batch) {
   const Eigen::Index n = batch.size();
   const auto gamma = static_cast<float>(options_.gamma);
-  pool_.run([&] { q1_target_.infer(next_critic_input_, q1_next_); },
-            [&] { q2_target_.infer(next_critic_input_, q2_next_); });
+  critics_.target_values(next_critic_input_);
   // y = r + gamma (1 - terminated) min(Q1', Q2')(s', a'): truncation (terminated = 0) bootstraps.
   target_.resize(1, n);
-  target_.array() =
-      batch.rewards.transpose().array() + gamma * (1.0f - batch.terminated.transpose().array()) *
-                                              q1_next_.array().min(q2_next_.array());
-
-  // loss = mean (Q1 - y)^2 + mean (Q2 - y)^2, the two critics side by side.
+  target_.array() = batch.rewards.transpose().array() +
+                    gamma * (1.0f - batch.terminated.transpose().array()) *
+                        critics_.q1_next().array().min(critics_.q2_next().array());
+  // The two critics regress on it side by side.
   nn::stack_rows(state_, unit_actions_, critic_input_);
-  double loss1 = 0, loss2 = 0;
-  pool_.run(
-      [&] {
-        nn::zero_grad(q1_params_);
-        loss1 = fit_critic(q1_, grad_q_);
-      },
-      [&] {
-        nn::zero_grad(q2_params_);
-        loss2 = fit_critic(q2_, grad_q2_);
-      });
-  critic_loss_ = loss1 + loss2;
-  nn::check_finite(critic_loss_, "critic loss", kName, updates_);
-  critic_opt_.step(&pool_);
+  critic_loss_ = critics_.fit(critic_input_, target_, kName, updates_);
 }
 
 void Td3::update_actor_and_targets() {
   const Eigen::Index n = state_.cols();
   // loss = -mean Q1(s, pi(s)), pi(s) from target_actions(); the gradient reaches the actor
   // through Q1's input only.
-  const MatrixF& q1 = q1_.forward(pi_critic_input_);
+  nn::Mlp<float>& q1_net = critics_.q1();
+  const MatrixF& q1 = q1_net.forward(pi_critic_input_);
   actor_loss_ = -static_cast<double>(q1.mean());
   nn::check_finite(actor_loss_, "actor loss", kName, updates_);
   grad_q_.setConstant(1, n, -1.0f / static_cast<float>(n));
   const nn::BackwardOptions input_only{.need_input_grad = true, .accumulate_param_grads = false};
-  grad_action_ = q1_.backward(grad_q_, input_only).bottomRows(act_dim_);
+  grad_action_ = q1_net.backward(grad_q_, input_only).bottomRows(act_dim_);
   actor_opt_.zero_grad();
   actor_.backward(grad_action_, {.need_input_grad = false});
   // The actor's step in two halves of its values (as SAC's: docs/performance.md), then its
@@ -237,32 +196,17 @@ void Td3::update_actor_and_targets() {
   pool_.run(
       [&] {
         nn::polyak_update(actor_params_, actor_target_params_, tau);
-        nn::polyak_update(q1_params_, q1_target_params_, tau);
+        critics_.polyak_first(tau);
       },
-      [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
+      [&] { critics_.polyak_second(tau); });
 }
 
 MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
+  nn::check_transition_batch(batch, kName, obs_dim_, act_dim_, latent_dim_);
   const Eigen::Index n = batch.size();
-  if (n < 1 || batch.observations.rows() != obs_dim_ || batch.actions.rows() != act_dim_ ||
-      batch.actions.cols() != n || batch.next_observations.rows() != obs_dim_ ||
-      batch.next_observations.cols() != n || batch.rewards.size() != n ||
-      batch.terminated.size() != n || batch.latents.rows() != latent_dim_ ||
-      batch.latents.cols() != n) {
-    throw Error("td3: update() batch has the wrong shapes (observations " +
-                std::to_string(batch.observations.rows()) + "x" + std::to_string(n) +
-                ", next observations " + std::to_string(batch.next_observations.rows()) + "x" +
-                std::to_string(batch.next_observations.cols()) + ", actions " +
-                std::to_string(batch.actions.rows()) + "x" + std::to_string(batch.actions.cols()) +
-                ", rewards " + std::to_string(batch.rewards.size()) + ", terminated " +
-                std::to_string(batch.terminated.size()) + ", latents " +
-                std::to_string(batch.latents.rows()) + "x" + std::to_string(batch.latents.cols()) +
-                "; expected " + std::to_string(obs_dim_) + ", " + std::to_string(act_dim_) +
-                " and " + std::to_string(latent_dim_) + " rows)");
-  }
   const double lr_scale = nn::apply_lr_schedule<float>(
       options_.lr_schedule, updates_,
-      {{&actor_opt_, options_.actor_lr}, {&critic_opt_, options_.critic_lr}});
+      {{&actor_opt_, options_.actor_lr}, {&critics_.optimizer(), options_.critic_lr}});
   nn::stack_rows(batch.observations, batch.latents, state_);
   // z belongs to the episode, so s' shares the latent of s.
   nn::stack_rows(batch.next_observations, batch.latents, next_state_);
@@ -278,7 +222,7 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
   ++updates_;
   metrics_[0].value = critic_loss_;
   metrics_[1].value = actor_loss_;
-  metrics_[2].value = q_mean_;
+  metrics_[2].value = critics_.q_mean();
   if (options_.lr_schedule.linear)
     metrics_.back().value = lr_scale;
   return metrics_;
@@ -286,12 +230,11 @@ MetricsView Td3::update(const TransitionBatch& batch, Rng& rng) {
 
 std::vector<nn::ParameterGroup> Td3::groups() const {
   auto& self = const_cast<Td3&>(*this);
-  return {{"actor", self.actor_.parameters()},
-          {"actor_target", self.actor_target_.parameters()},
-          {"q1", self.q1_.parameters()},
-          {"q2", self.q2_.parameters()},
-          {"q1_target", self.q1_target_.parameters()},
-          {"q2_target", self.q2_target_.parameters()}};
+  std::vector<nn::ParameterGroup> groups{{"actor", self.actor_.parameters()},
+                                         {"actor_target", self.actor_target_.parameters()}};
+  for (auto& g : self.critics_.groups())
+    groups.push_back(std::move(g));
+  return groups;
 }
 
 void Td3::save(std::ostream& out) const {
@@ -300,7 +243,7 @@ void Td3::save(std::ostream& out) const {
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   actor_opt_.save(w, "actor.adam");
-  critic_opt_.save(w, "critic.adam");
+  critics_.optimizer().save(w, "critic.adam");
   w.write(out);
 }
 
@@ -311,13 +254,13 @@ void Td3::load(std::istream& in) {
   // here, every parameter in load_parameter_groups.
   std::string problems = nn::check_update_count(r, "td3");
   problems += actor_opt_.check(r, "actor.adam");
-  problems += critic_opt_.check(r, "critic.adam");
+  problems += critics_.optimizer().check(r, "critic.adam");
   if (!problems.empty()) {
     throw Error(r.source() + ": the saved td3 agent does not match this configuration:" + problems);
   }
   nn::load_parameter_groups(r, groups(), "td3 agent");
   actor_opt_.load(r, "actor.adam");
-  critic_opt_.load(r, "critic.adam");
+  critics_.optimizer().load(r, "critic.adam");
   updates_ = r.integer("td3.updates");
 }
 

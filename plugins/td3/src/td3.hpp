@@ -7,9 +7,10 @@
 
 #include "bcpo/agent.hpp"
 #include "bcpo/config.hpp"
-#include "bcpo/nn/agent_tools.hpp"
+#include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
+#include "bcpo/nn/twin_critic.hpp"
 #include "bcpo/parallel.hpp"
 
 namespace bcpo::td3 {
@@ -47,19 +48,18 @@ class Td3 final : public Agent {
   const Td3Options& options() const { return options_; }
   nn::Mlp<float>& actor() { return actor_; }
   nn::Mlp<float>& target_actor() { return actor_target_; }
-  nn::Mlp<float>& critic1() { return q1_; }
+  nn::Mlp<float>& critic1() { return critics_.q1(); }
   const nn::Adam<float>& actor_optimizer() const { return actor_opt_; }
-  const nn::Adam<float>& critic_optimizer() const { return critic_opt_; }
-  nn::Mlp<float>& critic2() { return q2_; }
-  nn::Mlp<float>& target_critic1() { return q1_target_; }
-  nn::Mlp<float>& target_critic2() { return q2_target_; }
+  const nn::Adam<float>& critic_optimizer() const { return critics_.optimizer(); }
+  nn::Mlp<float>& critic2() { return critics_.q2(); }
+  nn::Mlp<float>& target_critic1() { return critics_.q1_target(); }
+  nn::Mlp<float>& target_critic2() { return critics_.q2_target(); }
 
  private:
   using MatrixF = nn::Matrix<float>;
   // The steps of update(); the comments in td3.cpp say what runs beside what.
   void target_actions(bool actor_step);
   void update_critics(const TransitionBatch& batch);
-  double fit_critic(nn::Mlp<float>& critic, MatrixF& grad);
   void update_actor_and_targets();
   std::vector<nn::ParameterGroup> groups() const;
   nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
@@ -67,20 +67,20 @@ class Td3 final : public Agent {
   Td3Options options_;
   int obs_dim_, latent_dim_, act_dim_;
   nn::ActionScaler scaler_;
-  nn::Mlp<float> actor_, actor_target_, q1_, q2_, q1_target_, q2_target_;
-  nn::Adam<float> actor_opt_, critic_opt_;
-  std::int64_t updates_ = 0;
   WorkerPool pool_;
+  nn::Mlp<float> actor_, actor_target_;
+  nn::TwinCritic critics_;
+  nn::Adam<float> actor_opt_;
+  std::int64_t updates_ = 0;
   // Parameter lists, built once (the hot path allocates nothing).
-  nn::ParameterList<float> actor_params_, actor_target_params_, q1_params_, q2_params_,
-      q1_target_params_, q2_target_params_;
+  nn::ParameterList<float> actor_params_, actor_target_params_;
 
   // Workspaces, sized on the first update.
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
-  MatrixF next_action_, noise_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_;
+  MatrixF next_action_, noise_, target_, grad_q_, grad_action_;
   MatrixF act_input_, act_unit_, act_noise_;
   std::vector<Metric> metrics_;
-  double critic_loss_ = 0, actor_loss_ = 0, q_mean_ = 0;
+  double critic_loss_ = 0, actor_loss_ = 0;
 };
 
 }  // namespace bcpo::td3

@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "agent_checks.hpp"
 #include "message_of.hpp"
 
 #include "archive_edit.hpp"
@@ -33,7 +34,11 @@ using bcpo::TransitionBatch;
 using bcpo::td3::Td3;
 using MatrixF = bcpo::nn::Matrix<float>;
 
+using bcpo::test::act;
+using bcpo::test::act_det;
 using bcpo::test::message_of;
+using bcpo::test::metric;
+using bcpo::test::number_at;
 
 // Small networks keep the tests fast.
 const std::string kSmall = "actor_hidden: [32, 32]\ncritic_hidden: [32, 32]\n";
@@ -44,79 +49,22 @@ AgentArgs args_for(int obs, int latent, BoxSpace box, std::uint64_t seed = 1) {
 
 // Builds a Td3 directly (to reach its networks) from YAML validated against its schema.
 Td3 make_td3(const AgentArgs& args, const std::string& yaml = kSmall) {
-  ConfigNode node = bcpo::parse_yaml("name: td3\n" + yaml, "test.yaml");
-  bcpo::validate_section(node, "agent", bcpo::td3::config_schema(), "agent plugin 'td3'", {"name"});
-  const bcpo::ConfigSection section(node, "agent");
-  return Td3(bcpo::td3::options_from_config(section, args), args);
+  return bcpo::test::plugin_from_yaml(
+      "agent", "td3", bcpo::td3::config_schema(), yaml, [&](const bcpo::ConfigSection& section) {
+        return Td3(bcpo::td3::options_from_config(section, args), args);
+      });
 }
 
 TransitionBatch random_batch(int obs, int latent, int act, int n, Rng& rng, float high = 2) {
-  TransitionBatch b;
-  b.observations.resize(obs, n);
-  b.next_observations.resize(obs, n);
-  b.actions.resize(act, n);
-  b.rewards.resize(n);
-  b.terminated.resize(n);
-  b.latents.resize(latent, n);
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < obs; ++i) {
-      b.observations(i, j) = static_cast<float>(rng.normal());
-      b.next_observations(i, j) = static_cast<float>(rng.normal());
-    }
-    for (int i = 0; i < act; ++i)
-      b.actions(i, j) = static_cast<float>(rng.uniform(-high, high));
-    for (int i = 0; i < latent; ++i)
-      b.latents(i, j) = static_cast<float>(rng.normal());
-    b.rewards[j] = static_cast<float>(rng.normal());
-    b.terminated[j] = rng.uniform() < 0.3 ? 1.0f : 0.0f;
-  }
-  return b;
-}
-
-std::vector<float> act(bcpo::Agent& agent, const std::vector<float>& obs,
-                       const std::vector<float>& z, int act_dim, bool deterministic, Rng& rng) {
-  std::vector<float> a(static_cast<std::size_t>(act_dim));
-  agent.act(obs, z, deterministic, rng, a);
-  return a;
-}
-
-std::vector<float> act_det(bcpo::Agent& agent, const std::vector<float>& obs,
-                           const std::vector<float>& z, int act_dim) {
-  Rng rng(0);
-  return act(agent, obs, z, act_dim, true, rng);
-}
-
-double metric(bcpo::MetricsView m, std::string_view name) {
-  for (const auto& x : m) {
-    if (x.name == name)
-      return x.value;
-  }
-  FAIL("no metric " << name);
-  return 0;
-}
-
-double number_at(const ConfigNode& n, const char* key) {
-  const ConfigNode* v = n.find(key);
-  REQUIRE(v != nullptr);
-  const auto x = bcpo::parse_number(*v);
-  REQUIRE(x.has_value());
-  return *x;
+  return bcpo::test::random_batch(obs, latent, act, n, rng, high, 0.3);
 }
 
 std::vector<MatrixF> values(bcpo::nn::Mlp<float>& net) {
-  std::vector<MatrixF> out;
-  for (auto* p : net.parameters())
-    out.push_back(p->value);
-  return out;
+  return bcpo::test::parameter_values(net);
 }
 
 bool same(bcpo::nn::Mlp<float>& net, const std::vector<MatrixF>& v) {
-  const auto p = net.parameters();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p[i]->value != v[i])
-      return false;
-  }
-  return true;
+  return bcpo::test::same_values(net, v);
 }
 
 // target == (1 - tau) old_target + tau source, parameter by parameter.

@@ -13,6 +13,7 @@
 #include "bcpo/batch.hpp"
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
 #include "bcpo/nn/serialize.hpp"
@@ -253,19 +254,6 @@ class CentroidMiEstimator {
   Eigen::MatrixXd centroids_;
   Eigen::VectorXd counts_, logits_;
 };
-
-// Checks integer records `key` == expected; returns the problems ("" when fine).
-inline std::string check_integer_record(const ArchiveReader& r, const std::string& key,
-                                        std::int64_t expected) {
-  const std::string why = r.check(key, bcpo::nn::kInt64Record, 1, 1);
-  if (!why.empty())
-    return "\n  " + why;
-  if (r.integer(key) != expected) {
-    return "\n  '" + key + "' is " + std::to_string(r.integer(key)) + ", this encoder has " +
-           std::to_string(expected);
-  }
-  return "";
-}
 
 // L2 normalisation of each column (norms floored at 1e-6) and its backward pass.
 inline void normalize_columns(const Matrix<float>& v, Matrix<float>& u, Vector<float>& norms) {
