@@ -1,7 +1,16 @@
 # libbcpo_core: the SDK. The four interfaces, configs, schemas, spaces, contexts and the RNG.
 # It knows no physics engine and no plugin.
 add_library(bcpo_core SHARED
-  src/config.cpp
+  src/config_compose.cpp
+  src/config_emit.cpp
+  src/config_node.cpp
+  src/config_override.cpp
+  src/config_parse.cpp
+  src/config_scalars.cpp
+  src/config_schema.cpp
+  src/config_section.cpp
+  src/config_suggest.cpp
+  src/config_validate.cpp
   src/context.cpp
   src/context_config.cpp
   src/env.cpp
