@@ -37,6 +37,28 @@ constexpr double kHuge = 1e10;
 
 }  // namespace
 
+std::string TaskPhysics::divergence(std::span<const double> qpos,
+                                    std::span<const double> qvel) const {
+  const auto bad = [](double x) { return !std::isfinite(x) || std::abs(x) > kHuge; };
+  for (std::size_t i = 0; i < qpos.size(); ++i) {
+    if (bad(qpos[i]))
+      return "qpos[" + std::to_string(i) + "] = " + std::to_string(qpos[i]);
+  }
+  for (std::size_t i = 0; i < qvel.size(); ++i) {
+    if (bad(qvel[i]))
+      return "qvel[" + std::to_string(i) + "] = " + std::to_string(qvel[i]);
+  }
+  return {};
+}
+
+double TaskPhysics::mass_moment_x() const {
+  const auto& bodies = model().bodies;
+  double x = 0.0;
+  for (std::size_t b = 1; b < bodies.size(); ++b)
+    x += bodies[b].mass * body_pose(static_cast<int>(b)).com[0];
+  return x;
+}
+
 CoordinateEnv::CoordinateEnv(std::string backend, const TaskSpec& spec, const TaskParams& params,
                              PhysicsFactory factory, bool raw_physics)
     : backend_(std::move(backend)),
@@ -65,10 +87,14 @@ CoordinateEnv::CoordinateEnv(std::string backend, const TaskSpec& spec, const Ta
 CoordinateEnv::~CoordinateEnv() = default;
 
 void CoordinateEnv::rebuild(const Context& context) {
-  physics_.reset();  // the old engine goes before the new one is built
-  physics_ = factory_(model_with_context(defaults_, spec_, context));
+  physics_current_ = false;  // until the change succeeded: a failed one is retried at reset
+  if (!physics_ || !physics_->set_context(context)) {
+    physics_.reset();  // the old engine goes before the new one is built
+    physics_ = factory_(model_with_context(defaults_, spec_, context));
+  }
   mass_sum_ = physics_->model().total_mass();
   ++context_applications_;
+  physics_current_ = true;
 }
 
 const Context& CoordinateEnv::context() const {
@@ -88,12 +114,13 @@ double CoordinateEnv::total_mass() const {
 
 void CoordinateEnv::reset(Eigen::VectorXf& observation) {
   phase_ = Phase::ended;  // until the reset succeeded
-  if (!(pending_ == active_)) {
+  if (!physics_current_ || !(pending_ == active_)) {
     rebuild(pending_);
     active_ = pending_;
   }
-  reset_state(spec_, params_, defaults_.qpos0, rng_, qpos_, qvel_);
-  physics_->set_state(qpos_, qvel_);
+  // The engine's qpos0 (MuJoCo's compiled one may differ from the reader's in the last digit).
+  reset_state(spec_, params_, physics_->model().qpos0, rng_, qpos_, qvel_);
+  physics_->reset(qpos_, qvel_);
   physics_->get_state(qpos_, qvel_);  // as the engine holds it (a free root's unit quaternion)
   steps_ = 0;
   terms_ = {};
@@ -104,6 +131,10 @@ void CoordinateEnv::reset(Eigen::VectorXf& observation) {
 }
 
 void CoordinateEnv::set_state(std::span<const double> qpos, std::span<const double> qvel) {
+  if (qpos.size() != qpos_.size() || qvel.size() != qvel_.size()) {
+    throw Error(backend_ + "/" + spec_.name + ": set_state needs " + std::to_string(qpos_.size()) +
+                " qpos and " + std::to_string(qvel_.size()) + " qvel values");
+  }
   physics_->set_state(qpos, qvel);
   physics_->get_state(qpos_, qvel_);
 }
@@ -120,13 +151,8 @@ double CoordinateEnv::forward_position() const {
       return qpos_[0];
     case ForwardFrom::torso_position:
       return physics_->body_pose(torso_).origin[0];
-    case ForwardFrom::center_of_mass: {
-      const auto& bodies = physics_->model().bodies;
-      double x = 0.0;
-      for (std::size_t b = 1; b < bodies.size(); ++b)
-        x += bodies[b].mass * physics_->body_pose(static_cast<int>(b)).com[0];
-      return x / mass_sum_;
-    }
+    case ForwardFrom::center_of_mass:
+      return physics_->mass_moment_x() / mass_sum_;
   }
   return 0.0;
 }
@@ -134,7 +160,7 @@ double CoordinateEnv::forward_position() const {
 void CoordinateEnv::observe(Eigen::VectorXf& observation) const {
   float* out = observation.data();
   out += observe_joint_state(spec_, qpos_, qvel_, out);
-  if (spec_.task == Task::humanoid)
+  if (spec_.task == Task::humanoid && !physics_->observe_com_blocks(out))
     observe_humanoid_blocks(out);
 }
 
@@ -237,16 +263,10 @@ void CoordinateEnv::fail_step(const std::string& what) {
 }
 
 void CoordinateEnv::check_instability() {
-  const auto bad = [](double x) { return !std::isfinite(x) || std::abs(x) > kHuge; };
-  for (std::size_t i = 0; i < qpos_.size() + qvel_.size(); ++i) {
-    const bool is_pos = i < qpos_.size();
-    const double x = is_pos ? qpos_[i] : qvel_[i - qpos_.size()];
-    if (bad(x)) {
-      fail_step(
-          "the simulation became unstable at step " + std::to_string(steps_ + 1) + " (" +
-          (is_pos ? "qpos[" + std::to_string(i) : "qvel[" + std::to_string(i - qpos_.size())) +
-          "] = " + std::to_string(x) + "; context " + info_.context_space.format(active_) + ")");
-    }
+  const std::string why = physics_->divergence(qpos_, qvel_);
+  if (!why.empty()) {
+    fail_step("the simulation became unstable at step " + std::to_string(steps_ + 1) + " (" + why +
+              "; context " + info_.context_space.format(active_) + ")");
   }
 }
 
@@ -265,8 +285,17 @@ void CoordinateEnv::step(std::span<const float> action, StepResult& result) {
   }
   const double sum_sq = clip_action(spec_, backend_, action, ctrl_);
   const double x_before = raw_ ? 0.0 : forward_position();
-  for (int k = 0; k < spec_.frame_skip; ++k)
-    physics_->step(ctrl_);
+  try {
+    for (int k = 0; k < spec_.frame_skip; ++k)
+      physics_->step(ctrl_);
+  } catch (...) {
+    // An engine error (MuJoCo's mju_error) may leave its state half-updated: the episode is over
+    // (raw mode leaves the last episode's ending in later messages, as MuJoCo's env did).
+    phase_ = Phase::ended;
+    if (!raw_)
+      last_terminated_ = true;
+    throw;
+  }
   physics_->get_state(qpos_, qvel_);
   if (raw_) {
     ++steps_;

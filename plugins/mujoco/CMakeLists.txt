@@ -1,7 +1,7 @@
 # The MuJoCo env backend: the six tasks of bcpo_envs simulated by MuJoCo (2.2). The project's
 # MJCF models (envs/mujoco/*.xml), which bcpo_envs embeds as text, are loaded through MuJoCo's
 # virtual file system, so the installed plugin needs no data files.
-set(mujoco_sources src/mujoco_env.cpp src/mujoco_model.cpp)
+set(mujoco_sources src/mujoco_env.cpp src/mujoco_world.cpp src/mujoco_model.cpp)
 
 bcpo_add_plugin(mujoco SOURCES ${mujoco_sources} src/plugin.cpp
   LIBRARIES bcpo_envs mujoco::mujoco)

@@ -2,11 +2,14 @@
 // values on constructed states, the context's effect on the physics, determinism, errors, and
 // loading the built plugin through the registry.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -585,6 +588,80 @@ TEST_CASE("mujoco: raw physics mode follows the same trajectory", "[mujoco]") {
     }
     CHECK(qpos_of(full) == qpos_of(raw));
     CHECK(r.reward == 0.0);
+  }
+}
+
+namespace {
+
+// The MuJoCo world without its own Humanoid blocks and centre of mass: CoordinateEnv computes
+// them from body_pose, actuator_forces and contact_wrench, as it does for the other engines.
+class GenericBlocks final : public bcpo::envs::TaskPhysics {
+ public:
+  GenericBlocks(const bcpo::envs::TaskSpec& spec, const bcpo::envs::TaskModel& model)
+      : world_(spec, model) {}
+  const bcpo::envs::TaskModel& model() const override { return world_.model(); }
+  void set_state(std::span<const double> q, std::span<const double> v) override {
+    world_.set_state(q, v);
+  }
+  void get_state(std::span<double> q, std::span<double> v) const override {
+    world_.get_state(q, v);
+  }
+  void step(std::span<const double> ctrl) override { world_.step(ctrl); }
+  bcpo::envs::BodyPose body_pose(int body) const override { return world_.body_pose(body); }
+  std::span<const double> actuator_forces() const override { return world_.actuator_forces(); }
+  std::array<bcpo::envs::Vec3, 2> contact_wrench(int body) const override {
+    return world_.contact_wrench(body);
+  }
+  bool set_context(const bcpo::Context& context) override { return world_.set_context(context); }
+  void reset(std::span<const double> q, std::span<const double> v) override { world_.reset(q, v); }
+  std::string divergence(std::span<const double> q, std::span<const double> v) const override {
+    return world_.divergence(q, v);
+  }
+
+ private:
+  bcpo::mujoco::MujocoWorld world_;
+};
+
+}  // namespace
+
+TEST_CASE("mujoco: body poses and contact wrenches reproduce MuJoCo's Humanoid blocks",
+          "[mujoco]") {
+  const auto& spec = bcpo::envs::task_spec("humanoid");
+  MujocoEnv native(spec, bcpo::envs::default_params(spec));
+  bcpo::envs::CoordinateEnv generic("mujoco", spec, bcpo::envs::default_params(spec),
+                                    [&spec](const bcpo::envs::TaskModel& model) {
+                                      return std::make_unique<GenericBlocks>(spec, model);
+                                    });
+  for (double kappa : {1.0, 1.7}) {
+    INFO("kappa " << kappa);
+    native.set_context(with(native, "kappa", kappa));
+    generic.set_context(with(generic, "kappa", kappa));
+    native.seed(4);
+    generic.seed(4);
+    Eigen::VectorXf a, b;
+    native.reset(a);
+    generic.reset(b);
+    bcpo::StepResult ra, rb;
+    const std::vector<float> action(17, 0.2f);
+    double contact = 0;
+    for (int t = 0; t < 60 && !ra.done(); ++t) {
+      native.step(action, ra);
+      generic.step(action, rb);
+      REQUIRE(rb.observation.size() == ra.observation.size());
+      // The same physics; the blocks by other arithmetic (the reader's inertia tensors agree
+      // with MuJoCo's to 1e-6). Not the world's cfrc_ext (292-297): mj_rnePostConstraint leaves
+      // it zero, CoordinateEnv puts the reactions there.
+      for (Eigen::Index k = 0; k < ra.observation.size(); ++k) {
+        if (k >= 292 && k < 298)
+          continue;
+        INFO("step " << t << " observation " << k);
+        CHECK(rb.observation[k] == Approx(ra.observation[k]).margin(1e-4).epsilon(1e-4));
+      }
+      CHECK(rb.reward == Approx(ra.reward).epsilon(1e-9));
+      for (Eigen::Index k = 376 - 84; k < 376; ++k)
+        contact += std::abs(ra.observation[k]);
+    }
+    CHECK(contact > 0);  // the feet landed: cfrc_ext was compared where it is not zero
   }
 }
 

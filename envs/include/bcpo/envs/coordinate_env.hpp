@@ -2,9 +2,10 @@
 // The Env of an engine that simulates a task's TaskModel in MuJoCo's generalized coordinates: a
 // backend supplies only its engine behind TaskPhysics ("state in, state out"); CoordinateEnv
 // does everything else once for every such backend: spaces, contexts (a new TaskPhysics per
-// context, built from model_with_context), seeding and reset noise, the observation (Humanoid's
-// com-based per-body blocks included), rewards, health and termination from the task rules, the
-// step contract and the instability check.
+// context, built from model_with_context, unless the engine changes its own in place), seeding
+// and reset noise, the observation (Humanoid's com-based per-body blocks included), rewards,
+// health and termination from the task rules, the step contract, the raw-physics mode and the
+// instability check.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -50,6 +51,30 @@ class TaskPhysics {
   // Contact wrench on a body in the last step, world frame, about its centre of mass:
   // (torque, force).
   virtual std::array<Vec3, 2> contact_wrench(int body) const = 0;
+
+  // Optional hooks; the defaults suit an engine rebuilt per context with no state beyond
+  // (qpos, qvel). MuJoCo overrides them to keep its own arithmetic and checks.
+
+  // Changes the parameters in place for a context and returns true (MuJoCo: the compiled model's
+  // masses, then mj_setConst; model() follows); false: CoordinateEnv builds a new TaskPhysics
+  // from model_with_context.
+  virtual bool set_context(const Context& /*context*/) { return false; }
+  // Starts an episode in this state: an engine with solver state carried from step to step
+  // clears it here (MuJoCo's mj_resetData: warm start, time, warning counters).
+  virtual void reset(std::span<const double> qpos, std::span<const double> qvel) {
+    set_state(qpos, qvel);
+  }
+  // Why the last step diverged ("qpos[3] = inf"), or empty. The default checks every qpos and
+  // qvel value against MuJoCo's mjMAXVAL.
+  virtual std::string divergence(std::span<const double> qpos, std::span<const double> qvel) const;
+  // Sum over the bodies of mass * x of the centre of mass (Humanoid's forward position is it over
+  // the total mass). MuJoCo keeps its own loop over its arrays: the compiler vectorizes that one
+  // (rounded products, then the sum), and the default's fused multiply-adds differ in the last bit.
+  virtual double mass_moment_x() const;
+  // Writes Humanoid's com-based blocks (cinert, cvel, qfrc_actuator, cfrc_ext) from the engine's
+  // own values and returns true; false: CoordinateEnv computes them from body_pose,
+  // actuator_forces and contact_wrench.
+  virtual bool observe_com_blocks(float* /*out*/) const { return false; }
 };
 
 using PhysicsFactory = std::function<std::unique_ptr<TaskPhysics>(const TaskModel&)>;
@@ -71,6 +96,7 @@ class CoordinateEnv : public Env {
   double total_mass() const override;
 
   const TaskSpec& spec() const { return spec_; }
+  const TaskParams& params() const { return params_; }
   bool raw_physics() const { return raw_; }
   int steps() const { return steps_; }
 
@@ -78,16 +104,19 @@ class CoordinateEnv : public Env {
   const TaskPhysics& physics() const { return *physics_; }
   std::span<const double> qpos() const { return qpos_; }
   std::span<const double> qvel() const { return qvel_; }
-  // Sets qpos and qvel of the running episode (as Gymnasium's set_state).
+  // Sets qpos and qvel of the running episode (as Gymnasium's set_state); the sizes must be the
+  // model's nq and nv.
   void set_state(std::span<const double> qpos, std::span<const double> qvel);
   void observe(Eigen::VectorXf& observation) const;
   bool healthy() const;
   const RewardTerms& last_reward_terms() const { return terms_; }
-  // How often the physics was rebuilt for a new context.
+  // How often the physics was rebuilt (or changed in place) for a new context.
   int context_applications() const { return context_applications_; }
 
  protected:
   void apply_context(const Context& context) override { pending_ = context; }
+  // For a backend's test hooks into its engine (MuJoCo's mjData).
+  TaskPhysics& mutable_physics() { return *physics_; }
 
  private:
   enum class Phase { before_first_reset, running, ended };
@@ -106,6 +135,7 @@ class CoordinateEnv : public Env {
   EnvInfo info_;
   const TaskModel& defaults_;  // the model at the default context
   std::unique_ptr<TaskPhysics> physics_;
+  bool physics_current_ = false;  // physics_ simulates active_ (false after a failed change)
   std::vector<double> qpos_, qvel_, ctrl_;
   int torso_ = -1;
   double mass_sum_ = 0.0;
