@@ -21,6 +21,7 @@ add_library(bcpo_algorithms STATIC
   src/run_folder.cpp
   src/run_model.cpp
   src/slurm.cpp
+  src/sufficiency_estimate.cpp
   src/train_options.cpp
   src/train_progress.cpp
   src/trainer.cpp

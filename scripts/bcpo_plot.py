@@ -613,8 +613,11 @@ def plot_mi(np, plt, groups, out_dir):
                 continue
             mi = finite_xy(np, m.get("step", []), m["mi_estimate"])
             fano = finite_xy(np, m.get("step", []), m["fano_bound"])
+            # Runs with train.mi_heldout_every also log the estimate on held-out episodes.
+            heldout = finite_xy(np, m.get("step", []), m["mi_heldout"]) if "mi_heldout" in m \
+                else ([], [])
             if len(mi[0]) or len(fano[0]):
-                series.append((run, mi, fano))
+                series.append((run, mi, fano, heldout))
         if series:
             panels.append((label, series))
     if not panels:
@@ -622,10 +625,17 @@ def plot_mi(np, plt, groups, out_dir):
         return None
     fig, axes = subplot_grid(plt, len(panels), width=5.5, height=4.0)
     cmap = plt.get_cmap("tab10")
+    with_heldout = 0
     for ax, (label, series) in zip(axes, panels):
-        for i, (run, mi, fano) in enumerate(series):
+        for i, (run, mi, fano, heldout) in enumerate(series):
             color = cmap(i % 10)
-            ax.plot(mi[0], mi[1], color=color, label=f"I(C;Z) estimate, {run.seed_label()}")
+            ax.plot(mi[0], mi[1], color=color,
+                    label=f"I(C;Z) in-sample, {run.seed_label()}" if len(heldout[0])
+                    else f"I(C;Z) estimate, {run.seed_label()}")
+            if len(heldout[0]):
+                with_heldout += 1
+                ax.plot(heldout[0], heldout[1], color=color, linestyle=":", linewidth=2,
+                        label=f"I(C;Z) held-out, {run.seed_label()}")
             ax.plot(fano[0], fano[1], color=color, linestyle="--",
                     label=f"Fano bound, {run.seed_label()}")
         ax.set_xlabel("environment steps")
@@ -633,6 +643,8 @@ def plot_mi(np, plt, groups, out_dir):
         ax.set_title(label, fontsize="medium")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small")
+    if with_heldout:
+        print(f"plot: mi_vs_fano.png shows the held-out I(C;Z) estimate of {with_heldout} run(s)")
     return save(fig, out_dir, "mi_vs_fano.png")
 
 

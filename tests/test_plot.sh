@@ -37,7 +37,8 @@ make_run() {
   } >"$dir/config.yaml"
   local bcpo_header="" mi=0
   if [ -n "$encoder" ] && [ "$encoder" != dr ]; then
-    bcpo_header=",beta,window,encoder_loss,encoder_kl,mi_estimate,fano_bound"
+    # With a held-out estimate beside the in-sample one (train.mi_heldout_every).
+    bcpo_header=",beta,window,encoder_loss,encoder_kl,mi_estimate,fano_bound,mi_heldout"
     mi=1
   fi
   awk -v seed="$seed" -v off="$offset" -v mi="$mi" -v hdr="$bcpo_header" 'BEGIN {
@@ -46,10 +47,10 @@ make_run() {
     for (i = 1; i <= 60; i++) {
       step = i * 100; ret = off + 200 * (1 - exp(-i / 20)) + 20 * rand()
       k = 1 + rand(); line = step "," i "," ret ",100," k ",5000," (i > 5 ? step - 500 : 0)
-      if (i <= 5) { line = line ","; if (mi) line = line ",,,,,," }
+      if (i <= 5) { line = line ","; if (mi) line = line ",,,,,,," }
       else {
         line = line "," 1 / i
-        if (mi) line = line ",0.01,8," 1 / i "," 0.5 + rand() * 0.1 "," log(1 + i / 10) "," 0.8
+        if (mi) line = line ",0.01,8," 1 / i "," 0.5 + rand() * 0.1 "," log(1 + i / 10) ",0.8," 0.8 * log(1 + i / 10)
       }
       print line
     }
@@ -117,6 +118,8 @@ check_png() {
 for figure in learning_curves ood_vs_context embedding mi_vs_fano sim2sim performance_profile; do
   check_png "$out/$figure.png"
 done
+echo "$log" | grep -qF "mi_vs_fano.png shows the held-out I(C;Z) estimate of 2 run(s)" ||
+  fail "the I(C;Z) figure does not show the runs' held-out estimates"
 
 # --groups (what bcpo report passes): the groups and labels of the file, not the config names.
 printf '{"groups": [{"label": "cell A", "runs": ["%s", "%s"]}, {"label": "cell B", "runs": ["%s"]}]}\n' \

@@ -170,6 +170,28 @@ TEST_CASE("resume: the encoder's update credit (encoder_updates_per_steps) trave
   check_same_run(whole, cut);
 }
 
+TEST_CASE("resume: the held-out split and its estimate (train.mi_heldout_every) travel too") {
+  // One episode in 3 held out of the encoder's batches, the sufficiency check on their estimate.
+  const std::string heldout = kRun + " train.mi_heldout_every=3 train.sufficiency_estimate=heldout";
+  const fs::path whole = temp_dir("whole_heldout"), cut = temp_dir("sigterm_heldout");
+  REQUIRE(run(heldout + " --out '" + whole.string() + "'").exit_code == 0);
+  fs::create_directories(cut);
+  const pid_t pid = start(heldout + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  ::kill(pid, SIGTERM);
+  INFO(read(cut / "log.txt"));
+  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+  // The estimate is in metrics.csv beside the in-sample one, and it is a number.
+  const std::string metrics = read(whole / "metrics.csv");
+  const std::string header = metrics.substr(0, metrics.find('\n'));
+  CHECK_THAT(header, Contains(",mi_estimate,fano_bound,mi_heldout,"));
+  CHECK_THAT(read(whole / "summary.json"), !Contains("\"mi_heldout\": null"));
+}
+
 TEST_CASE("resume: the policy kept for train.final_policy best travels in the checkpoint") {
   // Evaluations from step 200 on: the first checkpoint (after step 400) already holds a kept
   // policy, which the resumed run must restore at its end exactly as the uninterrupted one does.

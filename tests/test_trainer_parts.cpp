@@ -9,7 +9,12 @@
 #include <vector>
 
 #include "bcpo/context_bins.hpp"
+#include "bcpo/encoder_schedule.hpp"
 #include "bcpo/metrics_log.hpp"
+#include "bcpo/nn/window_encoder.hpp"
+#include "bcpo/replay.hpp"
+#include "bcpo/rng.hpp"
+#include "bcpo/sufficiency_estimate.hpp"
 #include "bcpo/train_progress.hpp"
 #include "run_command.hpp"
 
@@ -160,4 +165,262 @@ TEST_CASE("durations read as hours, minutes and seconds") {
   CHECK(bcpo::format_duration(42.4) == "42s");
   CHECK(bcpo::format_duration(185) == "3m05s");
   CHECK(bcpo::format_duration(3720) == "1h02m");
+}
+
+namespace {
+
+// Eight Gaussian clusters in d dimensions: means at `separation` times random unit directions
+// (fixed by the seed), unit variance (and a share `outliers` of each cluster's points drawn with
+// 8 times the spread, for heavy tails).
+struct Clusters {
+  int dims;
+  double separation;
+  double outliers = 0;
+  std::vector<Eigen::VectorXd> means;
+
+  Clusters(int d, double sep, double outlier_share = 0) : dims(d), separation(sep) {
+    outliers = outlier_share;
+    bcpo::Rng rng(17);
+    for (int j = 0; j < 8; ++j) {
+      Eigen::VectorXd u(d);
+      for (int i = 0; i < d; ++i)
+        u[i] = rng.normal();
+      means.push_back(separation * u.normalized());
+    }
+  }
+  void sample(int per_bin, bcpo::Rng& rng, Eigen::MatrixXf& z, Eigen::VectorXi& bins) const {
+    z.resize(dims, 8 * per_bin);
+    bins.resize(8 * per_bin);
+    for (int j = 0; j < 8; ++j) {
+      for (int k = 0; k < per_bin; ++k) {
+        const int c = j * per_bin + k;
+        const double spread = rng.uniform() < outliers ? 8.0 : 1.0;
+        for (int i = 0; i < dims; ++i)
+          z(i, c) =
+              static_cast<float>(means[static_cast<std::size_t>(j)][i] + spread * rng.normal());
+        bins[c] = j;
+      }
+    }
+  }
+  // log p(z | j) up to a constant shared by every j.
+  double log_density(const Eigen::VectorXd& z, int j) const {
+    const double d2 = (z - means[static_cast<std::size_t>(j)]).squaredNorm();
+    const double inner = std::log(1 - outliers) - d2 / 2;
+    if (outliers == 0)
+      return inner;
+    const double outer = std::log(outliers) - dims * std::log(8.0) - d2 / (2 * 64.0);
+    const double top = std::max(inner, outer);
+    return top + std::log(std::exp(inner - top) + std::exp(outer - top));
+  }
+  // I(C; Z) = log 8 + E[log p(c | z)], by Monte Carlo with the true densities.
+  double true_mi() const {
+    bcpo::Rng rng(99);
+    Eigen::MatrixXf z;
+    Eigen::VectorXi bins;
+    sample(4000, rng, z, bins);
+    double sum = 0;
+    for (Eigen::Index b = 0; b < z.cols(); ++b) {
+      const Eigen::VectorXd x = z.col(b).cast<double>();
+      double top = -INFINITY;
+      std::vector<double> l(8);
+      for (int j = 0; j < 8; ++j)
+        top = std::max(top, l[static_cast<std::size_t>(j)] = log_density(x, j));
+      double s = 0;
+      for (double v : l)
+        s += std::exp(v - top);
+      sum += l[static_cast<std::size_t>(bins[b])] - top - std::log(s);
+    }
+    return std::log(8.0) + sum / static_cast<double>(z.cols());
+  }
+};
+
+bcpo::SufficiencyEstimate estimate(const Clusters& clusters, std::uint64_t seed) {
+  bcpo::Rng rng(seed);
+  Eigen::MatrixXf train, heldout;
+  Eigen::VectorXi train_bins, heldout_bins;
+  clusters.sample(128, rng, train, train_bins);
+  clusters.sample(128, rng, heldout, heldout_bins);
+  bcpo::HeldOutMiEstimator estimator;
+  return estimator(train, train_bins, heldout, heldout_bins, 8);
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the held-out bound on I(C, Z) is close to the truth on Gaussian clusters, latent 2 to 30") {
+  const double entropy = std::log(8.0);
+  for (int dims : {2, 8, 30}) {
+    for (double separation : {0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0}) {
+      const Clusters clusters(dims, separation);
+      const double truth = clusters.true_mi();
+      const bcpo::SufficiencyEstimate e = estimate(clusters, 5);
+      INFO("latent " << dims << ", separation " << separation << ": truth " << truth
+                     << " nats, estimate " << e.mi << " (tau " << e.temperature << ")");
+      CHECK(e.mi <= e.entropy + 1e-12);
+      CHECK(e.entropy <= entropy + 1e-12);
+      if (truth > 0.2)
+        CHECK(std::abs(e.mi - truth) <= std::max(0.05, 0.1 * truth));
+      if (truth > 0.5)
+        CHECK(e.mi > 0);
+    }
+  }
+}
+
+TEST_CASE("the held-out bound does not collapse where the in-sample centroid estimate reads 0") {
+  // Humanoid's case (latent 30): the bins' centroids on a line, as an ordered context gives
+  // them, and the spread within a bin in one direction only. The shared isotropic variance is
+  // then 30 times too small along that direction, each window nearer a neighbouring centroid
+  // costs tens of nats, and the in-sample estimate (CentroidMiEstimator, tau = 1) is clamped to
+  // 0 while 88% of the windows are nearest their own centroid. The fitted tau tempers it.
+  const int dims = 30;
+  for (double separation : {1.0, 2.0, 3.0}) {
+    bcpo::Rng rng(5);
+    const auto sample = [&](Eigen::MatrixXf& z, Eigen::VectorXi& bins) {
+      z.setZero(dims, 8 * 128);
+      bins.resize(8 * 128);
+      for (int b = 0; b < 8 * 128; ++b) {
+        bins[b] = b / 128;
+        z(0, b) = static_cast<float>(separation * bins[b] + rng.normal());
+      }
+    };
+    Eigen::MatrixXf train, heldout;
+    Eigen::VectorXi train_bins, heldout_bins;
+    sample(train, train_bins);
+    sample(heldout, heldout_bins);
+    // The truth: only the first coordinate depends on the bin.
+    bcpo::Rng mc(9);
+    double sum = 0;
+    const int n = 40000;
+    for (int t = 0; t < n; ++t) {
+      const auto j = static_cast<int>(mc.below(8));
+      const double x = separation * j + mc.normal();
+      std::vector<double> l(8);
+      double top = -INFINITY;
+      for (int c = 0; c < 8; ++c)
+        top = std::max(top, l[static_cast<std::size_t>(c)] = -std::pow(x - separation * c, 2) / 2);
+      double z = 0;
+      for (double v : l)
+        z += std::exp(v - top);
+      sum += l[static_cast<std::size_t>(j)] - top - std::log(z);
+    }
+    const double truth = std::log(8.0) + sum / n;
+    const bcpo::SufficiencyEstimate e =
+        bcpo::HeldOutMiEstimator()(train, train_bins, heldout, heldout_bins, 8);
+    bcpo::nn::CentroidMiEstimator in_sample;
+    const bcpo::nn::CentroidEstimate old = in_sample(train, train_bins, 8);
+    INFO("separation " << separation << ": truth " << truth << ", held-out " << e.mi << " (tau "
+                       << e.temperature << "), in-sample " << old.mi << " (accuracy "
+                       << old.accuracy << ")");
+    CHECK(old.mi < 0.05);  // the collapse this estimator exists for
+    CHECK(std::abs(e.mi - truth) <= std::max(0.05, 0.1 * truth));
+    CHECK(e.temperature < 0.2);
+  }
+}
+
+TEST_CASE("the held-out bound: no information gives about 0, never below 0 or above H") {
+  const Clusters clusters(8, 0.0);
+  const bcpo::SufficiencyEstimate e = estimate(clusters, 3);
+  CHECK(e.mi >= 0);
+  CHECK(e.mi < 0.05);
+  // Empty inputs and a held-out bin without training windows.
+  bcpo::HeldOutMiEstimator estimator;
+  Eigen::MatrixXf none(4, 0);
+  Eigen::VectorXi no_bins(0);
+  CHECK(estimator(none, no_bins, none, no_bins, 8).mi == 0);
+  Eigen::MatrixXf train = Eigen::MatrixXf::Zero(2, 2), heldout = Eigen::MatrixXf::Zero(2, 2);
+  train(0, 1) = 5;
+  heldout(0, 1) = 5;
+  Eigen::VectorXi train_bins(2), heldout_bins(2);
+  train_bins << 0, 1;
+  heldout_bins << 0, 3;  // bin 3 has no class: left out
+  const bcpo::SufficiencyEstimate one = estimator(train, train_bins, heldout, heldout_bins, 4);
+  CHECK(one.entropy == 0);
+  CHECK(one.mi == 0);
+  CHECK(one.accuracy == 1);
+}
+
+namespace {
+
+// An encoder that records which episodes its update batches come from (each episode's
+// observations carry its id) and encodes a window as its context value (so the held-out
+// estimate has something to find).
+class SpyEncoder final : public bcpo::Encoder {
+ public:
+  int latent_dim() const override { return 1; }
+  int window_length() const override { return 2; }
+  bool trainable() const override { return true; }
+  void encode(const bcpo::WindowBatch& windows, const Eigen::MatrixXf&, Eigen::MatrixXf& mean,
+              Eigen::MatrixXf& log_std) override {
+    mean = windows.steps.row(1);  // s_0[1], the context value
+    log_std = Eigen::MatrixXf::Zero(1, windows.size());
+  }
+  bcpo::EncoderUpdate update(const bcpo::EncoderBatch& batch, double, bcpo::Rng&) override {
+    for (Eigen::Index b = 0; b < batch.windows.size(); ++b)
+      trained_on.push_back(static_cast<std::int64_t>(batch.windows.steps(0, b)));
+    return bcpo::EncoderUpdate{0.0, 0.0, 0.5, {}};
+  }
+  void save(std::ostream&) const override {}
+  void load(std::istream&) override {}
+  std::vector<std::int64_t> trained_on;
+};
+
+class FlatSampler final : public bcpo::ContextSampler {
+ public:
+  bcpo::Context sample(bcpo::Rng& rng) override { return bcpo::Context{{rng.uniform(0.75, 2.0)}}; }
+  void observe(const bcpo::Context&, double) override {}
+  double probability(const bcpo::Context&) const override { return 0.8; }
+  void save(std::ostream&) const override {}
+  void load(std::istream&) override {}
+};
+
+}  // namespace
+
+TEST_CASE("held-out episodes never enter an encoder batch, and their estimate is logged") {
+  bcpo::TrainOptions options;
+  options.encoder_batch_size = 64;
+  options.recent_episodes = 40;
+  options.encoder_pretrain_steps = 10;
+  options.encoder_updates = 5;
+  options.mi_heldout_every = 4;
+  const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
+  FlatSampler sampler;
+  bcpo::ReplayBuffer buffer(2, 1, 100000);
+  auto spy = std::make_shared<SpyEncoder>();
+  bcpo::EncoderSchedule::Setup setup;
+  setup.observation_dim = 2;
+  setup.action_dim = 1;
+  setup.seed = 3;
+  setup.encoder_name = "spy";
+  bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
+  bcpo::Rng rng(1);
+  const auto add_episode = [&] {
+    const bcpo::Context c = sampler.sample(rng);
+    const std::int64_t id = buffer.begin_episode(c, 0.8);
+    const std::vector<float> obs{static_cast<float>(id), static_cast<float>(c.values[0])};
+    const std::vector<float> action{0.0f};
+    for (int t = 0; t < 5; ++t)
+      buffer.add(obs, action, 0.0, obs, false);
+    buffer.end_episode();
+  };
+  for (int e = 0; e < 30; ++e)
+    add_episode();
+  schedule.start_learning(0);
+  for (int e = 0; e < 50; ++e) {
+    add_episode();
+    schedule.after_episode(5, 1000 + e);
+  }
+  REQUIRE_FALSE(spy->trained_on.empty());
+  std::size_t held = 0, seen = 0;
+  for (std::int64_t id = 0; id < 80; ++id)
+    held += schedule.held_out(id) ? 1 : 0;
+  CHECK(held == 20);  // exactly one in four
+  for (std::int64_t id : spy->trained_on)
+    seen += schedule.held_out(id) ? 1 : 0;
+  CHECK(seen == 0);
+  CHECK(spy->trained_on.size() == (10 + 50 * 5) * 64u);
+  // z is the context itself here: the held-out windows identify their bins.
+  CHECK(schedule.mi_heldout() > 1.5);
+  CHECK(schedule.mi_heldout() <= std::log(8.0) + 1e-9);
+  const std::vector<std::string> columns = schedule.column_names();
+  CHECK(std::find(columns.begin(), columns.end(), "mi_heldout") != columns.end());
 }

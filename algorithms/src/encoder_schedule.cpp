@@ -31,6 +31,11 @@ EncoderSchedule::EncoderSchedule(const TrainOptions& options, std::shared_ptr<En
     window_ = encoder_->window_length();
     trainable_ = encoder_->trainable();
   }
+  if (options_.mi_heldout_every > 0) {
+    heldout_offset_ = static_cast<std::int64_t>(
+        Rng::derive(setup_.seed, "heldout-episodes")
+            .below(static_cast<std::uint64_t>(options_.mi_heldout_every)));
+  }
   if (setup_.auto_window && !setup_.rebuild)
     throw Error("encoder.auto_window needs the trainer to rebuild the encoder (no registry)");
 }
@@ -124,13 +129,51 @@ void EncoderSchedule::update(int updates, double beta) {
   updates_ += updates;
   ++version_;  // every cached encoding is stale now
   beta_ = beta;
+  if (options_.mi_heldout_every > 0)
+    estimate_heldout();
+}
+
+void EncoderSchedule::estimate_heldout() {
+  // The classifier's windows: O_k of this inner loop's training episodes; the estimate's: O_k of
+  // as many of the newest held-out episodes. Both encoded with the encoder as it is now (means).
+  std::vector<std::int64_t> heldout_ids;
+  for (std::size_t i = buffer_.episode_count(); i-- > 0 && heldout_ids.size() < recent_.size();) {
+    const std::int64_t id = buffer_.episode_id(i);
+    if (held_out(id) && buffer_.length_of(id) > 0)
+      heldout_ids.push_back(id);
+  }
+  const auto encode = [&](const std::vector<std::int64_t>& ids, Eigen::MatrixXf& means,
+                          Eigen::VectorXi& bins) {
+    const auto n = static_cast<Eigen::Index>(ids.size());
+    const int obs_dim = setup_.observation_dim, act_dim = setup_.action_dim;
+    estimate_windows_.steps.resize(static_cast<Eigen::Index>(window_) * (2 * obs_dim + act_dim), n);
+    estimate_windows_.mask.resize(window_, n);
+    estimate_contexts_.resize(static_cast<Eigen::Index>(space_.size()), n);
+    bins.resize(n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const std::int64_t id = ids[static_cast<std::size_t>(j)];
+      buffer_.fill_window(id, window_, window_, estimate_windows_, j);
+      space_.normalize_into(buffer_.context_of(id), estimate_contexts_.col(j).data());
+      bins[j] = bins_.of(buffer_.context_of(id));
+    }
+    if (n > 0)
+      encoder_->encode(estimate_windows_, estimate_contexts_, means, estimate_log_std_);
+  };
+  std::vector<std::int64_t> train_ids;
+  for (const RecentEpisode& e : recent_)
+    train_ids.push_back(e.id);
+  encode(train_ids, train_means_, train_bins_);
+  encode(heldout_ids, heldout_means_, heldout_bins_);
+  heldout_ = heldout_ids.empty() ? SufficiencyEstimate{std::numeric_limits<double>::quiet_NaN()}
+                                 : heldout_estimator_(train_means_, train_bins_, heldout_means_,
+                                                      heldout_bins_, bins_.count());
 }
 
 void EncoderSchedule::check_update(const EncoderUpdate& result) {
   update_checked_ = true;
   if (!std::isnan(result.mi_estimate))
     return;
-  if (setup_.auto_window) {
+  if (setup_.auto_window && !options_.sufficiency_heldout) {
     throw Error(fmt::format(
         "encoder '{}': encoder.auto_window grows the window while the I(C;Z) estimate stays "
         "under the Fano bound, but this encoder's update() reports no estimate "
@@ -149,9 +192,10 @@ void EncoderSchedule::check_update(const EncoderUpdate& result) {
 }
 
 void EncoderSchedule::check_sufficiency(std::int64_t step) {
-  if (std::isnan(mi_estimate_))
+  const double estimate = checked_estimate();
+  if (std::isnan(estimate))
     return;
-  below_bound_ = mi_estimate_ < fano_bound_ ? below_bound_ + 1 : 0;
+  below_bound_ = estimate < fano_bound_ ? below_bound_ + 1 : 0;
   if (below_bound_ < options_.window_patience)
     return;
   const bool grow = setup_.auto_window && window_ < setup_.max_window;
@@ -161,11 +205,11 @@ void EncoderSchedule::check_sufficiency(std::int64_t step) {
   if (!warned_window_) {
     if (setup_.warn) {
       setup_.warn(fmt::format(
-          "warning: step {}: the I(C;Z) estimate ({:.3f} nats) stayed below the Fano bound "
+          "warning: step {}: the {}I(C;Z) estimate ({:.3f} nats) stayed below the Fano bound "
           "({:.3f} nats: {} context bins, delta {}) for {} episodes with a window of k = {}; "
           "the window may not carry enough information about the context{}",
-          step, mi_estimate_, fano_bound_, bins_.count(), options_.fano_delta, below_bound_,
-          window_, advice));
+          step, options_.sufficiency_heldout ? "held-out " : "", estimate, fano_bound_,
+          bins_.count(), options_.fano_delta, below_bound_, window_, advice));
     }
     warned_window_ = true;
   }
@@ -193,7 +237,7 @@ void EncoderSchedule::collect_recent_episodes() {
        i-- > 0 && static_cast<int>(recent_.size()) < options_.recent_episodes;) {
     const std::int64_t id = buffer_.episode_id(i);
     const int length = buffer_.length_of(id);
-    if (length == 0)
+    if (length == 0 || held_out(id))
       continue;
     const Context& context = buffer_.context_of(id);
     const double then = buffer_.sampler_probability_of(id);
@@ -202,8 +246,13 @@ void EncoderSchedule::collect_recent_episodes() {
     recent_.push_back(
         {id, length, bins_.of(context), static_cast<float>(std::clamp(w, 1.0 - eps, 1.0 + eps))});
   }
-  if (recent_.empty())
-    throw Error("trainer: no episode with a step to train the encoder on");
+  if (recent_.empty()) {
+    throw Error(options_.mi_heldout_every > 0
+                    ? "trainer: no episode with a step to train the encoder on (one in " +
+                          std::to_string(options_.mi_heldout_every) +
+                          " is held out: train.mi_heldout_every)"
+                    : "trainer: no episode with a step to train the encoder on");
+  }
   recent_contexts_.resize(static_cast<Eigen::Index>(space_.size()),
                           static_cast<Eigen::Index>(recent_.size()));
   for (std::size_t j = 0; j < recent_.size(); ++j) {
@@ -306,6 +355,8 @@ std::vector<std::string> EncoderSchedule::column_names() const {
   if (updates_ == 0)
     return {};
   std::vector<std::string> names{"beta", "window", "ib_loss", "ib_kl", "mi_estimate", "fano_bound"};
+  if (options_.mi_heldout_every > 0)
+    names.emplace_back("mi_heldout");
   for (const auto& name : metric_names_)
     names.push_back("encoder_" + name);
   return names;
@@ -317,6 +368,8 @@ std::vector<std::string> EncoderSchedule::row_cells() const {
   std::vector<std::string> cells{format_metric(beta_),        std::to_string(window_),
                                  format_metric(loss_),        format_metric(rate_),
                                  format_metric(mi_estimate_), format_metric(fano_bound_)};
+  if (options_.mi_heldout_every > 0)
+    cells.push_back(format_metric(heldout_.mi));
   for (double v : metrics_)
     cells.push_back(format_metric(v));
   return cells;
@@ -339,6 +392,8 @@ void EncoderSchedule::save(nn::ArchiveWriter& out) const {
   out.add_number("mi_estimate", mi_estimate_);
   out.add_number("encoder_loss", loss_);
   out.add_number("encoder_rate", rate_);
+  if (options_.mi_heldout_every > 0)
+    out.add_number("mi_heldout", heldout_.mi);
   out.add_bytes("encoder_metric_names", join_lines(metric_names_));
   out.add("encoder_metrics", column(metrics_));
   cache_.save(out);
@@ -365,6 +420,8 @@ void EncoderSchedule::load(const nn::ArchiveReader& in, const std::string& file)
   mi_estimate_ = in.number("mi_estimate");
   loss_ = in.number("encoder_loss");
   rate_ = in.number("encoder_rate");
+  heldout_ = SufficiencyEstimate{in.has("mi_heldout") ? in.number("mi_heldout")
+                                                      : std::numeric_limits<double>::quiet_NaN()};
   metric_names_ = split_lines(in.bytes("encoder_metric_names"));
   metrics_ = read_column(in, "encoder_metrics");
   metric_sums_.assign(metrics_.size(), 0.0);

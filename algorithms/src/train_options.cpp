@@ -32,10 +32,12 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // final_policy: before it, the run's last policy was its result.
   // snapshot_every: before it, runs kept no snapshots.
   // encoder_updates_per_steps: before it, N_enc ran after every episode.
-  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
-                                               {"final_policy", "last", "last"},
-                                               {"snapshot_every", "0", "0"},
-                                               {"encoder_updates_per_steps", "0", "0"}};
+  // mi_heldout_every, sufficiency_estimate: before them, no episode was held out and the check
+  // read the encoder's in-sample estimate.
+  static const std::vector<LaterTrainKey> keys{
+      {"flush_denormals", "false", "true"}, {"final_policy", "last", "last"},
+      {"snapshot_every", "0", "0"},         {"encoder_updates_per_steps", "0", "0"},
+      {"mi_heldout_every", "0", "0"},       {"sufficiency_estimate", "in_sample", "in_sample"}};
   return keys;
 }
 
@@ -123,6 +125,16 @@ ConfigSchema train_schema() {
             "episodes the I(C;Z) estimate may stay below the Fano bound before a warning (and "
             "encoder.auto_window)")
       .at_least(1);
+  s.integer("mi_heldout_every", 0,
+            "n: one episode in n (a seeded choice, every n-th id) never enters the encoder's "
+            "batches; I(C;Z) is also estimated on their windows (metrics.csv mi_heldout) with a "
+            "classifier fit on the training windows and a fitted temperature (0: off)")
+      .at_least(0);
+  s.string("sufficiency_estimate", "in_sample",
+           "the I(C;Z) estimate the window-sufficiency warning and encoder.auto_window act on: "
+           "the encoder's own on its training batches (in_sample), or the one on held-out "
+           "episodes (heldout, needs mi_heldout_every >= 2)")
+      .one_of({"in_sample", "heldout"});
   return s;
 }
 
@@ -174,6 +186,18 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.mi_bins = train.count("mi_bins");
   o.fano_delta = train.number("fano_delta");
   o.window_patience = train.count("window_patience");
+  o.mi_heldout_every = train.integer("mi_heldout_every");
+  o.sufficiency_heldout = train.string("sufficiency_estimate") == "heldout";
+  if (o.mi_heldout_every == 1) {
+    train.fail("mi_heldout_every",
+               "1 would hold every episode out of the encoder's batches: take n >= 2 (one "
+               "episode in n held out), or 0 for none");
+  }
+  if (o.sufficiency_heldout && o.mi_heldout_every < 2) {
+    train.fail("sufficiency_estimate",
+               "heldout needs episodes held out of the encoder's batches: set "
+               "train.mi_heldout_every to n >= 2 (one episode in n)");
+  }
   if (o.batch_size > o.warmup_steps && o.warmup_steps < o.total_steps) {
     train.fail("batch_size", "a batch of " + std::to_string(o.batch_size) +
                                  " is larger than the buffer's content at the first update (" +

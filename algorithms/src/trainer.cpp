@@ -197,9 +197,13 @@ void Trainer::collect_step() {
 void Trainer::end_warmup() {
   learning_ = true;
   summary_.warmup_end_step = step_;
-  enter_phase(Phase::encoder_update);
-  encoder_.start_learning(step_);
-  enter_phase(Phase::collecting);
+  if (encoder_.trainable()) {
+    enter_phase(Phase::encoder_update);
+    encoder_.start_learning(step_);
+    enter_phase(Phase::collecting);
+  } else {
+    encoder_.start_learning(step_);
+  }
   if (encoder_.trainable() && options_.encoder_pretrain_steps > 0 && log_) {
     log_(
         fmt::format("step {}: warm-up over ({} episodes); encoder pretrained for {} updates, "
@@ -232,7 +236,8 @@ void Trainer::finish_episode() {
   buffer_.end_episode();
   episode_open_ = false;
   ++episodes_;
-  if (learning_) {
+  // Only a trainable encoder's inner loop counts as encoder time (summary.json's phases).
+  if (learning_ && encoder_.trainable()) {
     enter_phase(Phase::encoder_update);
     const bool window_grew = encoder_.after_episode(episode_length_, step_);
     enter_phase(Phase::collecting);
@@ -316,7 +321,7 @@ void Trainer::report_progress(double now) {
   p.episodes = episodes_;
   p.elapsed_seconds = now;
   p.last_return = last_return_;
-  p.mi_estimate = encoder_.mi_estimate();
+  p.mi_estimate = encoder_.checked_estimate();
   p.fano_bound = encoder_.fano_bound();
   p.beta = encoder_.beta();
   progress_.report(p, summary_.updates);
@@ -545,6 +550,7 @@ void Trainer::write_summary() const {
   }
   json << "},\n";
   json << "  \"mi_estimate\": " << json_number(encoder_.mi_estimate(), 10) << ",\n";
+  json << "  \"mi_heldout\": " << json_number(encoder_.mi_heldout(), 10) << ",\n";
   json << "  \"fano_bound\": " << json_number(encoder_.fano_bound(), 10) << ",\n";
   json << "  \"eval_returns\": [";
   for (std::size_t i = 0; i < chosen.returns.size(); ++i) {

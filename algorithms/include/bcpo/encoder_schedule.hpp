@@ -11,6 +11,9 @@
 //  - the sufficiency check: the I(C;Z) estimate over the context bins against their Fano bound;
 //    below it for `window_patience` episodes, a warning and, with `encoder.auto_window`, the
 //    encoder rebuilt with a doubled window and pretrained again;
+//  - with `mi_heldout_every` n, one episode in n held out of every encoder batch, and I(C;Z)
+//    estimated on their windows after each inner loop (HeldOutMiEstimator), the estimate the
+//    sufficiency check reads with `sufficiency_estimate: heldout`;
 //  - z of the agent's minibatches (LatentCache for window encoders, the context for the oracle).
 //
 // The trainer tells it when learning starts and when an episode ends, and asks it for z. Every
@@ -30,6 +33,7 @@
 #include "bcpo/latent_cache.hpp"
 #include "bcpo/nn/serialize.hpp"
 #include "bcpo/replay.hpp"
+#include "bcpo/sufficiency_estimate.hpp"
 #include "bcpo/train_options.hpp"
 
 namespace bcpo {
@@ -82,6 +86,16 @@ class EncoderSchedule {
   // Diagnostics: the last inner loop's averages (NaN: not reported), the bound, the bins.
   double beta() const { return beta_; }
   double mi_estimate() const { return mi_estimate_; }
+  // The held-out estimate of the last inner loop (NaN: none held out, or none yet).
+  double mi_heldout() const { return heldout_.mi; }
+  // The estimate the sufficiency check reads.
+  double checked_estimate() const {
+    return options_.sufficiency_heldout ? heldout_.mi : mi_estimate_;
+  }
+  // Whether the episode of buffer id `id` is held out of the encoder's batches.
+  bool held_out(std::int64_t id) const {
+    return options_.mi_heldout_every > 0 && (id + heldout_offset_) % options_.mi_heldout_every == 0;
+  }
   double fano_bound() const { return fano_bound_; }
   int num_bins() const { return bins_.count(); }
   // Whether metrics.csv has encoder columns once the first update ran.
@@ -104,6 +118,7 @@ class EncoderSchedule {
   void grow_window(std::int64_t step);
   void collect_recent_episodes();
   void build_batch();
+  void estimate_heldout();
 
   const TrainOptions& options_;
   std::shared_ptr<Encoder> encoder_;
@@ -137,6 +152,14 @@ class EncoderSchedule {
   std::vector<RecentEpisode> recent_;
   Eigen::MatrixXf recent_contexts_;  // normalized, a column per recent episode
   EncoderBatch batch_;
+
+  // The held-out estimate: the first of every mi_heldout_every ids, from a seeded offset.
+  std::int64_t heldout_offset_ = 0;
+  HeldOutMiEstimator heldout_estimator_;
+  SufficiencyEstimate heldout_{std::numeric_limits<double>::quiet_NaN()};
+  WindowBatch estimate_windows_;
+  Eigen::MatrixXf estimate_contexts_, train_means_, heldout_means_, estimate_log_std_;
+  Eigen::VectorXi train_bins_, heldout_bins_;
 
   // The last inner loop, averaged (EncoderUpdate's typed fields; NaN: not reported).
   std::vector<std::string> metric_names_;

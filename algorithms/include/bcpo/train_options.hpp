@@ -47,6 +47,8 @@ struct TrainOptions {
   int mi_bins = 8;
   double fano_delta = 0.1;
   int window_patience = 20;
+  std::int64_t mi_heldout_every = 0;  // n: one episode in n held out of the encoder's batches
+  bool sufficiency_heldout = false;   // sufficiency_estimate: heldout
 
   // Reads the validated `train` section; cross-key problems are ConfigErrors with the key.
   static TrainOptions from_config(const ConfigNode& root);
