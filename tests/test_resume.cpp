@@ -107,6 +107,22 @@ void check_same_run(const fs::path& a, const fs::path& b) {
   CHECK(read(a / "eval.csv") == read(b / "eval.csv"));
 }
 
+// `args` run whole into `whole`, and into `cut` stopped by SIGTERM at its first checkpoint and
+// resumed: the two runs must end the same.
+void check_sigterm_resume(const std::string& args, const fs::path& whole, const fs::path& cut) {
+  REQUIRE(run(args + " --out '" + whole.string() + "'").exit_code == 0);
+  fs::create_directories(cut);
+  const pid_t pid = start(args + " --out '" + cut.string() + "'", cut / "log.txt");
+  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
+  ::kill(pid, SIGTERM);
+  INFO(read(cut / "log.txt"));
+  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
+  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  check_same_run(whole, cut);
+}
+
 }  // namespace
 
 TEST_CASE(
@@ -157,34 +173,14 @@ TEST_CASE("resume: the encoder's update credit (encoder_updates_per_steps) trave
   // N_enc per 170 steps: the credit left over at a checkpoint decides the next episode's updates.
   const std::string per_steps = kRun + " train.encoder_updates_per_steps=170";
   const fs::path whole = temp_dir("whole_credit"), cut = temp_dir("sigterm_credit");
-  REQUIRE(run(per_steps + " --out '" + whole.string() + "'").exit_code == 0);
-  fs::create_directories(cut);
-  const pid_t pid = start(per_steps + " --out '" + cut.string() + "'", cut / "log.txt");
-  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
-  ::kill(pid, SIGTERM);
-  INFO(read(cut / "log.txt"));
-  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
-  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
-  INFO(resumed.output);
-  REQUIRE(resumed.exit_code == 0);
-  check_same_run(whole, cut);
+  check_sigterm_resume(per_steps, whole, cut);
 }
 
 TEST_CASE("resume: the held-out split and its estimate (train.mi_heldout_every) travel too") {
   // One episode in 3 held out of the encoder's batches, the sufficiency check on their estimate.
   const std::string heldout = kRun + " train.mi_heldout_every=3 train.sufficiency_estimate=heldout";
   const fs::path whole = temp_dir("whole_heldout"), cut = temp_dir("sigterm_heldout");
-  REQUIRE(run(heldout + " --out '" + whole.string() + "'").exit_code == 0);
-  fs::create_directories(cut);
-  const pid_t pid = start(heldout + " --out '" + cut.string() + "'", cut / "log.txt");
-  REQUIRE(wait_for(cut / "checkpoint.bcpo", pid));
-  ::kill(pid, SIGTERM);
-  INFO(read(cut / "log.txt"));
-  REQUIRE(wait_exit(pid) == 128 + SIGTERM);
-  const Result resumed = run("train --resume '" + cut.string() + "' --quiet");
-  INFO(resumed.output);
-  REQUIRE(resumed.exit_code == 0);
-  check_same_run(whole, cut);
+  check_sigterm_resume(heldout, whole, cut);
   // The estimate is in metrics.csv beside the in-sample one, and it is a number.
   const std::string metrics = read(whole / "metrics.csv");
   const std::string header = metrics.substr(0, metrics.find('\n'));

@@ -15,6 +15,19 @@ extern char** environ;
 
 namespace bcpo {
 
+namespace {
+
+// posix_spawn's argv: pointers into `argv`'s strings, then a null.
+std::vector<char*> spawn_arguments(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const auto& a : argv)
+    args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  return args;
+}
+
+}  // namespace
+
 ProcessResult run_process(const std::vector<std::string>& argv) {
   ProcessResult result;
   int out_pipe[2], err_pipe[2];
@@ -30,10 +43,7 @@ ProcessResult run_process(const std::vector<std::string>& argv) {
     result.exit_code = 127;
     return result;
   }
-  std::vector<char*> args;
-  for (const auto& a : argv)
-    args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
+  std::vector<char*> args = spawn_arguments(argv);
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
   posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
@@ -89,10 +99,7 @@ ProcessResult run_process(const std::vector<std::string>& argv) {
 
 pid_t start_process(const std::filesystem::path& program, const std::vector<std::string>& argv,
                     bool own_process_group, const std::string& what) {
-  std::vector<char*> args;
-  for (const auto& a : argv)
-    args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
+  std::vector<char*> args = spawn_arguments(argv);
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
   posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
