@@ -14,14 +14,18 @@
 //     density at collection) clipped to [1 - importance_clip, 1 + importance_clip], beta annealed
 //     linearly from beta_start to beta_end over `beta_anneal_steps` steps after warm-up. With
 //     `encoder_updates_per_steps` T > 0: N_enc per T environment steps instead, each episode
-//     getting its share by its length (the remainder carried to the next episode).
+//     getting its share by its length (the remainder carried to the next episode). The encoder's
+//     side of the loop lives in EncoderSchedule (encoder_schedule.hpp).
 //  4. z of a minibatch is recomputed with the current encoder, never stored: the encodings
 //     (mu, log sigma) of stored windows are cached per episode with the encoder's version and
-//     recomputed only when the encoder changed since (or the episode's window grew).
-//  5. Diagnostics per episode in metrics.csv: beta, window k, L_IB, KL, the I(C;Z) estimate over
-//     the context bins and the Fano bound (1 - delta) log N - log 2. When the estimate stays
-//     below the bound for `window_patience` episodes a warning is logged and, with
-//     `encoder.auto_window: true`, the encoder is rebuilt with a doubled window and pretrained.
+//     recomputed only when the encoder changed since (or the episode's window grew):
+//     LatentCache (latent_cache.hpp).
+//  5. Diagnostics per episode in metrics.csv (MetricsLog, metrics_log.hpp): beta, window k, L_IB,
+//     KL, the I(C;Z) estimate over the context bins (context_bins.hpp), with
+//     `mi_heldout_every` also the estimate on held-out episodes, and the Fano bound
+//     (1 - delta) log N - log 2. When the checked estimate stays below the bound for
+//     `window_patience` episodes a warning is logged and, with `encoder.auto_window: true`, the
+//     encoder is rebuilt with a doubled window and pretrained.
 //
 // Evaluations every `eval_every` steps on `eval_episodes` contexts drawn once from the training
 // distribution (deterministic policy, z = the encoder mean); at the end, also over the context
