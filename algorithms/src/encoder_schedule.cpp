@@ -136,7 +136,8 @@ void EncoderSchedule::update(int updates, double beta) {
 void EncoderSchedule::estimate_heldout() {
   // The classifier's windows: O_k of this inner loop's training episodes; the estimate's: O_k of
   // as many of the newest held-out episodes. Both encoded with the encoder as it is now (means).
-  std::vector<std::int64_t> heldout_ids;
+  std::vector<std::int64_t>& heldout_ids = heldout_ids_;
+  heldout_ids.clear();
   for (std::size_t i = buffer_.episode_count(); i-- > 0 && heldout_ids.size() < recent_.size();) {
     const std::int64_t id = buffer_.episode_id(i);
     if (held_out(id) && buffer_.length_of(id) > 0)
@@ -159,7 +160,8 @@ void EncoderSchedule::estimate_heldout() {
     if (n > 0)
       encoder_->encode(estimate_windows_, estimate_contexts_, means, estimate_log_std_);
   };
-  std::vector<std::int64_t> train_ids;
+  std::vector<std::int64_t>& train_ids = train_ids_;
+  train_ids.clear();
   for (const RecentEpisode& e : recent_)
     train_ids.push_back(e.id);
   encode(train_ids, train_means_, train_bins_);

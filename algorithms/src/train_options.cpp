@@ -227,28 +227,35 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   return o;
 }
 
-namespace {
-
-// The window keys a window encoder declares (bcpo/nn/window_encoder.hpp), read against each
-// other: with auto_window the window grows from `window` to `max_window`, never shrinks.
-void check_window_keys(const ConfigNode& resolved) {
+WindowKeys window_keys(const ConfigNode& resolved) {
+  WindowKeys keys;
   const ConfigNode* section = resolved.find("encoder");
   if (section == nullptr)
-    return;
+    return keys;
+  const auto integer = [&](const char* key) {
+    const ConfigNode* value = section->find(key);
+    return value ? static_cast<int>(parse_integer(*value).value_or(0)) : 0;
+  };
   const ConfigNode* auto_window = section->find("auto_window");
-  const ConfigNode* window = section->find("window");
-  const ConfigNode* max_window = section->find("max_window");
-  if (auto_window == nullptr || auto_window->text() != "true" || window == nullptr ||
-      max_window == nullptr)
-    return;
-  const auto k = parse_integer(*window), k_max = parse_integer(*max_window);
-  if (k && k_max && *k_max < *k) {
-    ConfigSection(*section, "encoder")
+  keys.window = integer("window");
+  keys.auto_window = auto_window != nullptr && auto_window->text() == "true";
+  keys.max_window = integer("max_window");
+  return keys;
+}
+
+namespace {
+
+// Read against each other: with auto_window the window grows from `window` to `max_window`,
+// never shrinks.
+void check_window_keys(const ConfigNode& resolved) {
+  const WindowKeys keys = window_keys(resolved);
+  if (keys.auto_window && keys.window > 0 && keys.max_window > 0 && keys.max_window < keys.window) {
+    ConfigSection(*resolved.find("encoder"), "encoder")
         .fail("max_window",
               fmt::format("{} is below encoder.window = {}: with encoder.auto_window: true the "
                           "window grows from window up to max_window; raise max_window to at "
                           "least {}, or set auto_window: false",
-                          *k_max, *k, *k));
+                          keys.max_window, keys.window, keys.window));
   }
 }
 
@@ -277,13 +284,7 @@ TrainOptions validate_run(const ConfigNode& resolved, const RunComponents& run) 
     // The encoder's minibatch of windows (with as many positives for InfoNCE) at the longest
     // window the run may reach: what the trainer itself allocates; the encoder's activations
     // come on top.
-    int k = run.encoder->window_length();
-    if (const ConfigNode* section = resolved.find("encoder")) {
-      const ConfigNode* auto_window = section->find("auto_window");
-      const ConfigNode* max_window = section->find("max_window");
-      if (auto_window && auto_window->text() == "true" && max_window)
-        k = std::max(k, static_cast<int>(parse_integer(*max_window).value_or(0)));
-    }
+    const int k = std::max(run.encoder->window_length(), window_keys(resolved).longest());
     const EnvInfo& info = run.env->info();
     const double step_floats = 2.0 * static_cast<double>(info.observation_space.dim()) +
                                static_cast<double>(info.action_space.dim()) +

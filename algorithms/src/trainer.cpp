@@ -33,19 +33,6 @@ std::string encoder_name(const ConfigNode& config) {
   return name ? name->text() : std::string();
 }
 
-// Window encoders declare auto_window / max_window (validated, defaults filled in).
-bool config_auto_window(const ConfigNode& config) {
-  const ConfigNode* section = config.find("encoder");
-  const ConfigNode* auto_window = section ? section->find("auto_window") : nullptr;
-  return auto_window && auto_window->text() == "true";
-}
-
-int config_max_window(const ConfigNode& config) {
-  const ConfigNode* section = config.find("encoder");
-  const ConfigNode* max_window = section ? section->find("max_window") : nullptr;
-  return max_window ? static_cast<int>(*parse_integer(*max_window)) : 0;
-}
-
 }  // namespace
 
 Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
@@ -72,7 +59,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
       encoder_(
           options_, std::move(run_.encoder), run_.context_space, *run_.sampler, buffer_,
           EncoderSchedule::Setup{obs_dim_, act_dim_, seed_, encoder_name(config_),
-                                 config_auto_window(config_), config_max_window(config_),
+                                 window_keys(config_).auto_window, window_keys(config_).max_window,
                                  registry_ ? EncoderSchedule::RebuildEncoder([this](int window) {
                                    return rebuild_encoder(window);
                                  })
@@ -288,14 +275,17 @@ void Trainer::write_metrics_row() {
 void Trainer::flush_metrics(bool final) {
   // The header names the agent's and the encoder's metrics, known after their first updates;
   // rows wait until then (or until the end of a run too short to update).
-  const bool names_known =
-      !metric_names_.empty() && !(encoder_.expects_updates() && encoder_.updates() == 0);
-  MetricsHeader header;
-  for (const auto& f : run_.context_space.features())
-    header.context_features.push_back(f.name);
-  header.agent_metrics = metric_names_;
-  header.encoder_columns = encoder_.column_names();
-  metrics_.flush(header, final || names_known);
+  const bool ready =
+      final || (!metric_names_.empty() && !(encoder_.expects_updates() && encoder_.updates() == 0));
+  // Built once, when the names are known: the columns never change after the header.
+  if (ready && !metrics_header_) {
+    metrics_header_.emplace();
+    for (const auto& f : run_.context_space.features())
+      metrics_header_->context_features.push_back(f.name);
+    metrics_header_->agent_metrics = metric_names_;
+    metrics_header_->encoder_columns = encoder_.column_names();
+  }
+  metrics_.flush(metrics_header_ ? *metrics_header_ : MetricsHeader{}, ready);
 }
 
 EvalResult Trainer::evaluate() {

@@ -3,6 +3,7 @@
 // encoder's window keys), in one place, as each plugin keeps config_schema() beside
 // options_from_config(). `bcpo train`, `bcpo config check`, `bcpo grid` and the Trainer all read
 // a run's options through validate_run, so a config one of them accepts, all of them accept.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,6 +54,18 @@ struct TrainOptions {
   // Reads the validated `train` section; cross-key problems are ConfigErrors with the key.
   static TrainOptions from_config(const ConfigNode& root);
 };
+
+// The window keys a window encoder declares (bcpo/nn/window_encoder.hpp) as a resolved config
+// holds them: `encoder.window`, `encoder.auto_window`, `encoder.max_window` (0 / false when the
+// encoder has none, e.g. dr and oracle).
+struct WindowKeys {
+  int window = 0;
+  bool auto_window = false;
+  int max_window = 0;
+  // The longest window the run may reach.
+  int longest() const { return auto_window ? std::max(window, max_window) : window; }
+};
+WindowKeys window_keys(const ConfigNode& resolved);
 
 // Every check `bcpo train` makes of a resolved run before it writes anything, and its train
 // options: the cross-key checks of TrainOptions::from_config, those between the train section and

@@ -219,6 +219,7 @@ class Trainer {
   KeptPolicy best_policy_;
 
   MetricsLog metrics_;
+  std::optional<MetricsHeader> metrics_header_;  // once the metric names are known
   ProgressReporter progress_;
   // Checkpoints: at the first episode end at or after each multiple of checkpoint_every, at a
   // stop request and at the end (checkpoint.bcpo in the run folder).
