@@ -694,3 +694,63 @@ TEST_CASE("bcpo eval --z-from evaluates with z pinned to another context's") {
   CHECK(no_z.exit_code == 1);
   CHECK_THAT(no_z.output, Contains("no latent z") && Contains("no z to pin"));
 }
+
+TEST_CASE("encoder.window_start: z is the empty window's until then, then O_k's from that step") {
+  Built b = build("kl", {"encoder.window_start=3"});
+  REQUIRE(b.run.window_start == 3);
+  const auto& info = b.run.eval_env->info();
+  const int obs_dim = static_cast<int>(info.observation_space.dim());
+  const int act_dim = static_cast<int>(info.action_space.dim());
+  bcpo::ContextualPolicy policy(b.run.agent.get(), b.run.encoder.get(), b.run.context_space,
+                                obs_dim, act_dim, b.run.window_start);
+  bcpo::Rng rng(4);
+  const bcpo::Context context = b.run.context_space.defaults();
+  policy.begin(context, false, rng);
+  const std::vector<float> empty_z(policy.latent().begin(), policy.latent().end());
+  // Steps with distinct observations, so that any recorded step moves z.
+  bcpo::WindowBatch expected;
+  const int k = policy.window_length();
+  expected.steps.setZero(k * (2 * obs_dim + act_dim), 1);
+  expected.mask.setZero(k, 1);
+  std::vector<float> obs(static_cast<std::size_t>(obs_dim)),
+      action(static_cast<std::size_t>(act_dim));
+  for (int t = 0; t < 3 + k + 2; ++t) {
+    for (int i = 0; i < obs_dim; ++i)
+      obs[static_cast<std::size_t>(i)] = 0.1f * static_cast<float>(t + i);
+    action[0] = 0.5f - 0.1f * static_cast<float>(t);
+    std::vector<float> next = obs;
+    next[0] += 0.05f;
+    policy.record(obs, action, next);
+    const std::vector<float> z(policy.latent().begin(), policy.latent().end());
+    if (t < 3) {
+      CHECK(z == empty_z);
+      CHECK_FALSE(policy.window_full());
+    } else if (t < 3 + k) {
+      CHECK(z != empty_z);
+      const int slot = t - 3;
+      float* out = expected.steps.data() + slot * (2 * obs_dim + act_dim);
+      std::copy(obs.begin(), obs.end(), out);
+      std::copy(action.begin(), action.end(), out + obs_dim);
+      std::copy(next.begin(), next.end(), out + obs_dim + act_dim);
+      expected.mask(slot, 0) = 1.0f;
+    }
+    CHECK(policy.window_full() == (t + 1 >= 3 + k));
+  }
+  // The final z is the encoder's mean of steps 3 .. 3 + k - 1.
+  Eigen::MatrixXf contexts(static_cast<Eigen::Index>(b.run.context_space.size()), 1), mean, log_std;
+  b.run.context_space.normalize_into(context, contexts.data());
+  b.run.encoder->encode(expected, contexts, mean, log_std);
+  for (int d = 0; d < policy.latent_dim(); ++d)
+    CHECK(policy.latent()[static_cast<std::size_t>(d)] == mean(d, 0));
+}
+
+TEST_CASE("encoder.window_start past an episode's end is refused, naming the key") {
+  try {
+    build("kl", {"encoder.window_start=57"});  // 57 + 5 steps > env.max_steps = 60
+    FAIL("no error");
+  } catch (const bcpo::ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("encoder.window_start") && Contains("60"));
+  }
+  CHECK(build("kl", {"encoder.window_start=55"}).run.window_start == 55);
+  CHECK(build("dr").run.window_start == 0);
+}

@@ -3,6 +3,7 @@
 // test_resume.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "bcpo/context_bins.hpp"
 #include "bcpo/encoder_schedule.hpp"
+#include "bcpo/latent_cache.hpp"
 #include "bcpo/metrics_log.hpp"
 #include "bcpo/nn/window_encoder.hpp"
 #include "bcpo/replay.hpp"
@@ -423,4 +425,103 @@ TEST_CASE("held-out episodes never enter an encoder batch, and their estimate is
   CHECK(schedule.mi_heldout() <= std::log(8.0) + 1e-9);
   const std::vector<std::string> columns = schedule.column_names();
   CHECK(std::find(columns.begin(), columns.end(), "mi_heldout") != columns.end());
+}
+
+namespace {
+
+// Records the step index (each observation's first value) that begins every window it is
+// given, for updates and for encodings, and the first step of each positive window.
+class WindowStartSpy final : public bcpo::Encoder {
+ public:
+  int latent_dim() const override { return 1; }
+  int window_length() const override { return 3; }
+  bool trainable() const override { return true; }
+  bool needs_positives() const override { return true; }
+  void encode(const bcpo::WindowBatch& windows, const Eigen::MatrixXf&, Eigen::MatrixXf& mean,
+              Eigen::MatrixXf& log_std) override {
+    record(windows, encoded_from);
+    mean = Eigen::MatrixXf::Zero(1, windows.size());
+    log_std = Eigen::MatrixXf::Zero(1, windows.size());
+  }
+  bcpo::EncoderUpdate update(const bcpo::EncoderBatch& batch, double, bcpo::Rng&) override {
+    record(batch.windows, trained_from);
+    record(batch.positives, positives_from);
+    return bcpo::EncoderUpdate{0.0, 0.0, 0.5, {}};
+  }
+  void save(std::ostream&) const override {}
+  void load(std::istream&) override {}
+  std::vector<int> trained_from, encoded_from, positives_from;
+
+ private:
+  static void record(const bcpo::WindowBatch& windows, std::vector<int>& into) {
+    for (Eigen::Index b = 0; b < windows.size(); ++b) {
+      if (windows.mask(0, b) > 0)
+        into.push_back(static_cast<int>(windows.steps(0, b)));
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("encoder.window_start: every window the schedule builds starts that many steps in") {
+  bcpo::TrainOptions options;
+  options.encoder_batch_size = 32;
+  options.recent_episodes = 20;
+  options.encoder_pretrain_steps = 4;
+  options.encoder_updates = 3;
+  options.partial_windows = 0.5;  // partial windows start there too
+  options.mi_heldout_every = 3;   // and the held-out estimate's
+  const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
+  FlatSampler sampler;
+  bcpo::ReplayBuffer buffer(2, 1, 100000);
+  auto spy = std::make_shared<WindowStartSpy>();
+  bcpo::EncoderSchedule::Setup setup;
+  setup.observation_dim = 2;
+  setup.action_dim = 1;
+  setup.seed = 5;
+  setup.encoder_name = "spy";
+  setup.window_start = 4;
+  bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
+  bcpo::Rng rng(2);
+  const auto add_episode = [&] {
+    const bcpo::Context c = sampler.sample(rng);
+    buffer.begin_episode(c, 0.8);
+    const std::vector<float> action{0.0f};
+    for (int t = 0; t < 12; ++t) {
+      const std::vector<float> obs{static_cast<float>(t), static_cast<float>(c.values[0])};
+      buffer.add(obs, action, 0.0, obs, false);
+    }
+    buffer.end_episode();
+  };
+  for (int e = 0; e < 20; ++e)
+    add_episode();
+  schedule.start_learning(0);
+  for (int e = 0; e < 10; ++e) {
+    add_episode();
+    schedule.after_episode(12, 1000 + e);
+  }
+  REQUIRE_FALSE(spy->trained_from.empty());
+  REQUIRE_FALSE(spy->encoded_from.empty());  // the held-out estimate's encodings
+  REQUIRE_FALSE(spy->positives_from.empty());
+  const auto all_equal = [](const std::vector<int>& v, int value) {
+    return std::all_of(v.begin(), v.end(), [&](int x) { return x == value; });
+  };
+  CHECK(all_equal(spy->trained_from, 4));
+  CHECK(all_equal(spy->encoded_from, 4));
+  // Positives of a 12-step episode: a later window of the same one, from step 4 + 3 = 7 on.
+  CHECK(std::all_of(spy->positives_from.begin(), spy->positives_from.end(),
+                    [](int first) { return first >= 7 && first <= 9; }));
+
+  // The agent's z: the latent cache encodes the same window.
+  spy->encoded_from.clear();
+  bcpo::LatentCache cache(2, 1, 1);
+  for (std::size_t i = 0; i < buffer.episode_count(); ++i)
+    cache.add_episode(buffer.episode_id(i));
+  bcpo::ReplaySample sample;
+  bcpo::Rng replay_rng(3), latent_rng(4);
+  buffer.sample(16, replay_rng, sample);
+  Eigen::MatrixXf latents;
+  cache.fill(sample, buffer, *spy, 3, 4, 1, space, false, latent_rng, latents);
+  REQUIRE_FALSE(spy->encoded_from.empty());
+  CHECK(all_equal(spy->encoded_from, 4));
 }

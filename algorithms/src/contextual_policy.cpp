@@ -9,7 +9,7 @@
 namespace bcpo {
 
 ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space,
-                                   int observation_dim, int action_dim)
+                                   int observation_dim, int action_dim, int window_start)
     : agent_(agent),
       encoder_(encoder),
       space_(&space),
@@ -17,9 +17,13 @@ ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const Context
       action_dim_(action_dim) {
   if (agent_ == nullptr)
     throw Error("ContextualPolicy: no agent");
+  if (window_start < 0)
+    throw Error(fmt::format("ContextualPolicy: a window start of {} steps", window_start));
   if (encoder_ != nullptr) {
     latent_dim_ = encoder_->latent_dim();
     window_ = encoder_->window_length();
+    if (window_ > 0)
+      window_start_ = window_start;
   }
   const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;
   window_batch_.steps.setZero(window_ * step_size, 1);
@@ -84,8 +88,8 @@ void ContextualPolicy::act(std::span<const float> observation, bool deterministi
 
 void ContextualPolicy::record(std::span<const float> observation, std::span<const float> action,
                               std::span<const float> next_observation) {
-  const int t = recorded_++;
-  if (latent_dim_ == 0 || t >= window_)
+  const int t = recorded_++ - window_start_;
+  if (latent_dim_ == 0 || t < 0 || t >= window_)
     return;
   // The step's slot in the flattened window: (s, a, s').
   const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;

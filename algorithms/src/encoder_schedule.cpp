@@ -140,7 +140,7 @@ void EncoderSchedule::estimate_heldout() {
   heldout_ids.clear();
   for (std::size_t i = buffer_.episode_count(); i-- > 0 && heldout_ids.size() < recent_.size();) {
     const std::int64_t id = buffer_.episode_id(i);
-    if (held_out(id) && buffer_.length_of(id) > 0)
+    if (held_out(id) && buffer_.length_of(id) > setup_.window_start)
       heldout_ids.push_back(id);
   }
   const auto encode = [&](const std::vector<std::int64_t>& ids, Eigen::MatrixXf& means,
@@ -153,7 +153,7 @@ void EncoderSchedule::estimate_heldout() {
     bins.resize(n);
     for (Eigen::Index j = 0; j < n; ++j) {
       const std::int64_t id = ids[static_cast<std::size_t>(j)];
-      buffer_.fill_window(id, window_, window_, estimate_windows_, j);
+      buffer_.fill_window(id, window_, window_, estimate_windows_, j, setup_.window_start);
       space_.normalize_into(buffer_.context_of(id), estimate_contexts_.col(j).data());
       bins[j] = bins_.of(buffer_.context_of(id));
     }
@@ -265,7 +265,7 @@ void EncoderSchedule::collect_recent_episodes() {
 
 void EncoderSchedule::build_batch() {
   const int batch = options_.encoder_batch_size;
-  const int k = window_;
+  const int k = window_, start = setup_.window_start;
   const int obs_dim = setup_.observation_dim, act_dim = setup_.action_dim;
   const Eigen::Index step_rows = static_cast<Eigen::Index>(k) * (2 * obs_dim + act_dim);
   EncoderBatch& e = batch_;
@@ -294,14 +294,14 @@ void EncoderSchedule::build_batch() {
     int steps = k;
     if (k > 1 && options_.partial_windows > 0 && encoder_rng_.uniform() < options_.partial_windows)
       steps = 1 + static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(k - 1)));
-    buffer_.fill_window(id, k, steps, e.windows, b);
+    buffer_.fill_window(id, k, steps, e.windows, b, start);
     const int bin = episode.bin;
     if (positives) {
-      if (length >= 2 * k) {
-        // Another window of the same episode, disjoint from O_k: the same dynamics.
-        const int first =
-            k +
-            static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(length - 2 * k + 1)));
+      if (length >= start + 2 * k) {
+        // Another window of the same episode, after O_k: the same dynamics.
+        const int first = start + k +
+                          static_cast<int>(encoder_rng_.below(
+                              static_cast<std::uint64_t>(length - start - 2 * k + 1)));
         buffer_.fill_window(id, k, k, e.positives, b, first);
       } else {
         // A short episode: O_k of another recent episode of the same context bin, if any.
@@ -313,7 +313,7 @@ void EncoderSchedule::build_batch() {
             break;
           }
         }
-        buffer_.fill_window(other, k, k, e.positives, b);
+        buffer_.fill_window(other, k, k, e.positives, b, start);
       }
     }
     e.contexts.col(b) = recent_contexts_.col(static_cast<Eigen::Index>(pick));
@@ -333,8 +333,8 @@ void EncoderSchedule::fill_latents(ReplaySample& sample, const ReplayBuffer& buf
     return;
   }
   if (window_ > 0) {
-    cache_.fill(sample, buffer, *encoder_, window_, version_, space_, sample_latent, latent_rng_,
-                latents);
+    cache_.fill(sample, buffer, *encoder_, window_, setup_.window_start, version_, space_,
+                sample_latent, latent_rng_, latents);
     return;
   }
   // Window-free encoders (oracle) see the context, normalized over the train range; z is the

@@ -208,7 +208,7 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
   policy_.begin(context, /*sample=*/false, unused_);
   double total = 0;
   for (long long t = 0;; ++t) {
-    if (until_window_full && policy_.steps_recorded() >= policy_.window_length())
+    if (until_window_full && policy_.window_full())
       break;
     if (t >= step_limit_) {
       throw Error(
@@ -231,13 +231,13 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
 
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
                           const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed,
-                          std::span<const float> pinned_latent) {
+                          std::span<const float> pinned_latent, int window_start) {
   if (episodes < 1)
     throw Error(fmt::format("evaluation: episodes must be >= 1, got {}", episodes));
   const EnvInfo& info = env.info();
   const int observation_dim = static_cast<int>(info.observation_space.dim());
   const int action_dim = static_cast<int>(info.action_space.dim());
-  ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim);
+  ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim, window_start);
   if (!pinned_latent.empty())
     policy.pin_latent(pinned_latent);
 
@@ -275,12 +275,12 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
 
 std::vector<float> mean_latent_at(Env& env, Agent& agent, Encoder* encoder,
                                   const ContextSpace& space, const Context& context, int episodes,
-                                  std::uint64_t seed) {
+                                  std::uint64_t seed, int window_start) {
   if (episodes < 1)
     throw Error(fmt::format("mean_latent_at: episodes must be >= 1, got {}", episodes));
   const EnvInfo& info = env.info();
   ContextualPolicy policy(&agent, encoder, space, static_cast<int>(info.observation_space.dim()),
-                          static_cast<int>(info.action_space.dim()));
+                          static_cast<int>(info.action_space.dim()), window_start);
   if (policy.latent_dim() == 0)
     throw Error("the run's encoder has no latent z (latent_dim 0): there is no z to pin");
   Rng rng = Rng::derive(seed, "mean-latent");

@@ -1,5 +1,6 @@
 #include "bcpo/latent_cache.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "checkpoint_io.hpp"
@@ -16,8 +17,9 @@ void LatentCache::add_episode(std::int64_t id) {
 }
 
 void LatentCache::fill(const ReplaySample& sample, const ReplayBuffer& buffer, Encoder& encoder,
-                       int window, std::int64_t version, const ContextSpace& space,
-                       bool sample_latent, Rng& rng, Eigen::MatrixXf& latents) {
+                       int window, int window_start, std::int64_t version,
+                       const ContextSpace& space, bool sample_latent, Rng& rng,
+                       Eigen::MatrixXf& latents) {
   const auto batch = static_cast<int>(sample.episode_ids.size());
   const std::int64_t oldest = buffer.episode_id(0);
   while (!entries_.empty() && first_id_ < oldest) {
@@ -28,7 +30,7 @@ void LatentCache::fill(const ReplaySample& sample, const ReplayBuffer& buffer, E
   for (int b = 0; b < batch; ++b) {
     const std::int64_t id = sample.episode_ids[b];
     Entry& e = entry(id);
-    const int want = std::min(window, buffer.length_of(id));
+    const int want = std::clamp(buffer.length_of(id) - window_start, 0, window);
     if (e.version != version || e.steps != want) {
       e.version = version;
       e.steps = want;  // marks it pending, so a repeated id is encoded once
@@ -42,7 +44,7 @@ void LatentCache::fill(const ReplaySample& sample, const ReplayBuffer& buffer, E
     stale_windows_.mask.resize(window, n);
     stale_contexts_.resize(static_cast<Eigen::Index>(space.size()), n);
     for (Eigen::Index j = 0; j < n; ++j) {
-      buffer.fill_window(stale_ids_[j], window, window, stale_windows_, j);
+      buffer.fill_window(stale_ids_[j], window, window, stale_windows_, j, window_start);
       space.normalize_into(buffer.context_of(stale_ids_[j]), stale_contexts_.col(j).data());
     }
     encoder.encode(stale_windows_, stale_contexts_, stale_mean_, stale_log_std_);

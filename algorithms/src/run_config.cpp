@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 
+#include <fmt/format.h>
+
 #include "bcpo/context_config.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/io.hpp"
@@ -217,6 +219,19 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
     run.encoder = memoized(memo ? &memo->encoders : nullptr, encoder_key,
                            [&] { return registry.make_encoder(*encoder, args, "encoder"); });
     latent_dim = run.encoder->latent_dim();
+    // Read by the trainer and every evaluation, not by the encoder (its schema declares it).
+    if (const ConfigNode* start = encoder->find("window_start");
+        start != nullptr && run.encoder->window_length() > 0) {
+      run.window_start = static_cast<int>(parse_integer(*start).value_or(0));
+      const int last = run.window_start + run.encoder->window_length();
+      if (info.max_steps > 0 && last > info.max_steps) {
+        throw ConfigError(fmt::format(
+            "{}: key 'encoder.window_start': a window of {} steps from step {} ends at step {}, "
+            "past an episode of {} (env time limit {} steps)",
+            start->location().str(), run.encoder->window_length(), run.window_start, last,
+            info.task, info.max_steps));
+      }
+    }
   }
   if (ConfigNode* agent = root.find("agent")) {
     AgentArgs args{static_cast<int>(info.observation_space.dim()),

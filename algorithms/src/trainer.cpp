@@ -60,6 +60,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
           options_, std::move(run_.encoder), run_.context_space, *run_.sampler, buffer_,
           EncoderSchedule::Setup{obs_dim_, act_dim_, seed_, encoder_name(config_),
                                  window_keys(config_).auto_window, window_keys(config_).max_window,
+                                 run_.window_start,
                                  registry_ ? EncoderSchedule::RebuildEncoder([this](int window) {
                                    return rebuild_encoder(window);
                                  })
@@ -86,10 +87,12 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
 }
 
 void Trainer::make_policies() {
-  policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(),
-                                               run_.context_space, obs_dim_, act_dim_);
-  eval_policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(),
-                                                    run_.context_space, obs_dim_, act_dim_);
+  policy_ =
+      std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(), run_.context_space,
+                                         obs_dim_, act_dim_, run_.window_start);
+  eval_policy_ =
+      std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(), run_.context_space,
+                                         obs_dim_, act_dim_, run_.window_start);
 }
 
 void Trainer::warn(const std::string& message) {
@@ -479,7 +482,7 @@ void Trainer::evaluate_grid_at_end() {
   const GridSummary grid =
       evaluate_grid(*run_.eval_env, *run_.agent, encoder_.encoder(), run_.context_space,
                     make_context_grid(run_.context_space, options_.eval_grid),
-                    options_.eval_grid_episodes, seed_);
+                    options_.eval_grid_episodes, seed_, {}, run_.window_start);
   summary_.grid = grid;
   summary_.in_dist_return = grid.in_dist_return;
   summary_.ood_return = grid.ood_return;

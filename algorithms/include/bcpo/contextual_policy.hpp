@@ -6,6 +6,8 @@
 // - Window encoders (kl, infonce; window_length() = k > 0): while t < k the encoder reads the
 //   partial window of the steps so far (zero-padded, masked; at t = 0 an empty window); from
 //   t = k on, z is that of the full window O_k and stays fixed for the rest of the episode.
+//   With a window start m (encoder.window_start), O_k is steps m .. m + k - 1: z is the empty
+//   window's until step m, then the partial window's as above.
 // - Window-free encoders (oracle): z from the episode's true context, normalized over the train
 //   range. dr and a missing encoder: z is empty.
 // - z is the mean of q(z | O) when `sample` is false (evaluation); otherwise mu + sigma * eps with
@@ -27,10 +29,13 @@ class ContextualPolicy {
  public:
   // `encoder` may be null (no z). The pointers must outlive this object.
   ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space, int observation_dim,
-                   int action_dim);
+                   int action_dim, int window_start = 0);
 
   int latent_dim() const { return latent_dim_; }
   int window_length() const { return window_; }
+  int window_start() const { return window_start_; }
+  // Whether z is final for this episode (O_k recorded whole; always for window-free encoders).
+  bool window_full() const { return recorded_ >= window_start_ + window_; }
 
   // Starts an episode at `context`; draws the episode's eps from `rng` when `sample`.
   void begin(const Context& context, bool sample, Rng& rng);
@@ -63,7 +68,7 @@ class ContextualPolicy {
   Agent* agent_;
   Encoder* encoder_;
   const ContextSpace* space_;
-  int observation_dim_, action_dim_, latent_dim_ = 0, window_ = 0;
+  int observation_dim_, action_dim_, latent_dim_ = 0, window_ = 0, window_start_ = 0;
   bool sample_ = false, pinned_ = false;
   int recorded_ = 0;
   WindowBatch window_batch_;  // one column

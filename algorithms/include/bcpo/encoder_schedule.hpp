@@ -50,6 +50,7 @@ class EncoderSchedule {
     std::string encoder_name;  // for messages
     bool auto_window = false;  // encoder.auto_window
     int max_window = 0;        // encoder.max_window
+    int window_start = 0;      // encoder.window_start: O_k is steps window_start ..
     RebuildEncoder rebuild;    // needed with auto_window
     Report log;                // progress lines (may be empty)
     Report warn;               // warnings for summary.json (recorded once each)

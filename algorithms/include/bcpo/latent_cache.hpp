@@ -26,11 +26,12 @@ class LatentCache {
   // A slot for a new episode of the buffer (ids arrive in order).
   void add_episode(std::int64_t id);
   // z of every sample of `sample` into `latents` (latent_dim x B): the stale entries of this batch
-  // encoded in one call with `encoder` (window k, at `version`), then mu (+ sigma * eps when
-  // `sample_latent`, eps from `rng`) read from the cache. Entries of evicted episodes are dropped.
+  // encoded in one call with `encoder` (window k from step `window_start`, at `version`), then mu
+  // (+ sigma * eps when `sample_latent`, eps from `rng`) read from the cache. Entries of evicted
+  // episodes are dropped.
   void fill(const ReplaySample& sample, const ReplayBuffer& buffer, Encoder& encoder, int window,
-            std::int64_t version, const ContextSpace& space, bool sample_latent, Rng& rng,
-            Eigen::MatrixXf& latents);
+            int window_start, std::int64_t version, const ContextSpace& space, bool sample_latent,
+            Rng& rng, Eigen::MatrixXf& latents);
 
   // Saved in checkpoints, so that a resumed run uses the very numbers the uninterrupted one does.
   void save(nn::ArchiveWriter& out) const;

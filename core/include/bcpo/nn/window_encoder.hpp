@@ -38,6 +38,12 @@ inline void declare_window_encoder_keys(ConfigSchema& s) {
             "trainer: double k (up to max_window) when the I(C;Z) estimate stays below the "
             "Fano bound");
   s.integer("max_window", 40, "trainer: the largest k auto_window may reach").at_least(1);
+  s.integer("window_start", 0,
+            "trainer: O_k starts this many steps after the reset (the policy acts on the empty "
+            "window's z until then), to skip a reset transient that looks the same in every "
+            "context")
+      .at_least(0)
+      .at_most(100000);
   s.number("max_grad_norm", 0.0, "clip the global gradient norm (0: off)").at_least(0);
   declare_mlp_keys(s, "", {512, 512, 128}, Norm::layernorm, Activation::gelu, "encoder trunk");
 }
