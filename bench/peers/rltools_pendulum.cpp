@@ -1,8 +1,9 @@
 // The RLtools side of bench/rltools_peer.sh: SAC or TD3 on RLtools' own Pendulum, with the
 // sizes bcpo's side is given (compile-time in RLtools: -DPEER_SAC or -DPEER_TD3, -DPEER_HIDDEN,
-// -DPEER_BATCH, -DPEER_STEPS, -DPEER_WARMUP). Not part of the build: it needs an RLtools clone
-// (header-only) and is compiled by the script. Times the training loop alone, then runs a
-// deterministic evaluation (not timed with it) and prints one JSON line.
+// -DPEER_BATCH, -DPEER_STEPS, -DPEER_WARMUP; -DRL_TOOLS_BACKEND_ENABLE_OPENBLAS for the OpenBLAS
+// build). Not part of the build: it needs an RLtools clone (header-only) and is compiled by the
+// script. Times the training loop alone, then runs a deterministic evaluation (not timed with
+// it) and prints one JSON line, with the BLAS kernels that ran.
 #if defined(RL_TOOLS_BACKEND_ENABLE_OPENBLAS)
 // What RLtools' BLAS benchmark targets define: the layers go through cblas_sgemm.
 #define RL_TOOLS_NN_DISABLE_GENERIC_FORWARD_BACKWARD
@@ -37,6 +38,19 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+
+#if defined(RL_TOOLS_BACKEND_ENABLE_OPENBLAS)
+// Which kernels OpenBLAS picked at load time (OPENBLAS_CORETYPE overrides its CPU detection):
+// printed so that a table says what the peer actually ran.
+extern "C" char* openblas_get_corename(void);
+static const char* blas_kernels() {
+  return openblas_get_corename();
+}
+#else
+static const char* blas_kernels() {
+  return "none (RLtools' generic CPU kernels)";
+}
+#endif
 
 #ifndef PEER_HIDDEN
 #define PEER_HIDDEN 64
@@ -140,11 +154,12 @@ int main(int argc, char** argv) {
   rlt::evaluate(device, env, ui, actor, result, rng, mode);
   const double eval_seconds = seconds_since(eval_start);
   std::printf(
-      "{\"algorithm\": \"%s\", \"hidden\": %d, \"batch\": %d, \"steps\": %ld, "
+      "{\"algorithm\": \"%s\", \"blas_kernels\": \"%s\", \"hidden\": %d, \"batch\": %d, \"steps\": "
+      "%ld, "
       "\"train_seconds\": %.4f, \"steps_per_second\": %.1f, \"eval_seconds\": %.4f, "
       "\"final_eval_return\": %.2f}\n",
-      kAlgorithm, PEER_HIDDEN, PEER_BATCH, steps, train_seconds, steps / train_seconds,
-      eval_seconds, static_cast<double>(result.returns_mean));
+      kAlgorithm, blas_kernels(), PEER_HIDDEN, PEER_BATCH, steps, train_seconds,
+      steps / train_seconds, eval_seconds, static_cast<double>(result.returns_mean));
   rlt::free(device, actor);
   rlt::free(device, state);
   return 0;
