@@ -107,6 +107,15 @@ add_test(NAME "archive: archive-runs keeps a grid's results without weights, and
 set_tests_properties("archive: archive-runs keeps a grid's results without weights, and the copy is done"
   PROPERTIES LABELS "unit;integration" TIMEOUT 120)
 
+# The docs cannot go stale silently: every relative link and image of README.md, CHANGELOG.md and
+# docs/ resolves (anchors to a heading), every configs/ path and backticked repository path they
+# name exists, and the README stays under 120 lines with no paragraph over 80 words. Debian's
+# python3, standard library only; it reads the source tree, so it needs nothing built.
+add_test(NAME "docs: every link, image and repository path of the README and docs/ exists"
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/tests/docs/check_docs.py" "${PROJECT_SOURCE_DIR}")
+set_tests_properties("docs: every link, image and repository path of the README and docs/ exists"
+  PROPERTIES LABELS "unit;docs" TIMEOUT 60)
+
 bcpo_add_test(test_resume SOURCES test_resume.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
