@@ -9,6 +9,7 @@ inline constexpr const char* kVersion = "0.1.0";
 // Bumped whenever a change to an SDK header alters what a compiled plugin sees (a virtual
 // function, a struct layout, a factory signature). The registry refuses a plugin built against
 // another number before it calls anything else in it.
-inline constexpr std::uint32_t kPluginApiVersion = 7;  // 7: AgentArgs::planned_updates
+// 8: the layouts of nn::Adam, nn::Linear and WorkerPool (changed under 7 without a bump)
+inline constexpr std::uint32_t kPluginApiVersion = 8;
 
 }  // namespace bcpo
