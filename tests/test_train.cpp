@@ -245,6 +245,13 @@ TEST_CASE("bcpo train refuses train and encoder keys that contradict each other"
                              Contains("train.encoder_updates = 0"));
     CHECK_FALSE(fs::exists(dir / "metrics.csv"));
   }
+  SECTION("update blocks without per-steps updates") {
+    const Result r = run(config + "'encoder={name: kl}' train.encoder_update_blocks=true");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output,
+               Contains("train.encoder_update_blocks") && Contains("encoder_updates_per_steps"));
+    CHECK_FALSE(fs::exists(dir / "metrics.csv"));
+  }
 }
 
 TEST_CASE("bcpo train will not overwrite a run unless told to") {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -524,4 +525,91 @@ TEST_CASE("encoder.window_start: every window the schedule builds starts that ma
   cache.fill(sample, buffer, *spy, 3, 4, 1, space, false, latent_rng, latents);
   REQUIRE_FALSE(spy->encoded_from.empty());
   CHECK(all_equal(spy->encoded_from, 4));
+}
+
+TEST_CASE("encoder update blocks: per-steps updates wait for a whole N_enc, none are lost") {
+  const auto updates_by_episode = [](bool blocks) {
+    bcpo::TrainOptions options;
+    options.encoder_batch_size = 8;
+    options.recent_episodes = 10;
+    options.encoder_pretrain_steps = 0;
+    options.encoder_updates = 10;
+    options.encoder_updates_per_steps = 100;  // 10 updates per 100 steps
+    options.encoder_update_blocks = blocks;
+    const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
+    FlatSampler sampler;
+    bcpo::ReplayBuffer buffer(2, 1, 100000);
+    auto spy = std::make_shared<SpyEncoder>();
+    bcpo::EncoderSchedule::Setup setup;
+    setup.observation_dim = 2;
+    setup.action_dim = 1;
+    setup.encoder_name = "spy";
+    bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
+    bcpo::Rng rng(6);
+    std::vector<std::int64_t> counts;
+    schedule.start_learning(0);
+    for (int e = 0; e < 8; ++e) {
+      const bcpo::Context c = sampler.sample(rng);
+      buffer.begin_episode(c, 0.8);
+      const std::vector<float> obs{0.0f, static_cast<float>(c.values[0])}, action{0.0f};
+      for (int t = 0; t < 30; ++t)
+        buffer.add(obs, action, 0.0, obs, false);
+      buffer.end_episode();
+      const std::int64_t before = schedule.updates();
+      schedule.after_episode(30, 30 * (e + 1));
+      counts.push_back(schedule.updates() - before);
+    }
+    return counts;
+  };
+  // 30-step episodes: 3 updates each, or 12 after every fourth episode (its 120 steps).
+  CHECK(updates_by_episode(false) == std::vector<std::int64_t>{3, 3, 3, 3, 3, 3, 3, 3});
+  CHECK(updates_by_episode(true) == std::vector<std::int64_t>{0, 0, 0, 12, 0, 0, 0, 12});
+}
+
+TEST_CASE(
+    "train.encoder_window_shift: training windows start 0..n steps after O_k, O_k elsewhere") {
+  bcpo::TrainOptions options;
+  options.encoder_batch_size = 64;
+  options.recent_episodes = 20;
+  options.encoder_pretrain_steps = 4;
+  options.encoder_updates = 3;
+  options.encoder_window_shift = 2;
+  options.mi_heldout_every = 3;
+  const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
+  FlatSampler sampler;
+  bcpo::ReplayBuffer buffer(2, 1, 100000);
+  auto spy = std::make_shared<WindowStartSpy>();
+  bcpo::EncoderSchedule::Setup setup;
+  setup.observation_dim = 2;
+  setup.action_dim = 1;
+  setup.seed = 8;
+  setup.encoder_name = "spy";
+  setup.window_start = 1;
+  bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
+  bcpo::Rng rng(9);
+  const auto add_episode = [&] {
+    const bcpo::Context c = sampler.sample(rng);
+    buffer.begin_episode(c, 0.8);
+    const std::vector<float> action{0.0f};
+    for (int t = 0; t < 12; ++t) {
+      const std::vector<float> obs{static_cast<float>(t), static_cast<float>(c.values[0])};
+      buffer.add(obs, action, 0.0, obs, false);
+    }
+    buffer.end_episode();
+  };
+  for (int e = 0; e < 20; ++e)
+    add_episode();
+  schedule.start_learning(0);
+  for (int e = 0; e < 5; ++e) {
+    add_episode();
+    schedule.after_episode(12, 1000 + e);
+  }
+  const std::set<int> starts(spy->trained_from.begin(), spy->trained_from.end());
+  CHECK(starts == std::set<int>{1, 2, 3});  // every shift 0..2 from step 1, and no other
+  // The held-out estimate reads O_k itself.
+  const std::set<int> estimated(spy->encoded_from.begin(), spy->encoded_from.end());
+  CHECK(estimated == std::set<int>{1});
+  // A positive follows its own window: from its start + k on.
+  CHECK(std::all_of(spy->positives_from.begin(), spy->positives_from.end(),
+                    [](int first) { return first >= 4 && first <= 9; }));
 }

@@ -83,6 +83,10 @@ int EncoderSchedule::updates_after_episode(int length) {
   // termination (Hopper, Humanoid) short episodes would each get all N_enc. Integer credit keeps
   // the count exact over the run: floor(N_enc x (steps of the episodes so far) / T).
   update_credit_ += static_cast<std::int64_t>(options_.encoder_updates) * length;
+  // In blocks, the updates wait until a whole N_enc is due: every inner loop makes the agent's
+  // cached z stale, and re-encoding it after each short episode cost more than the updates.
+  if (options_.encoder_update_blocks && update_credit_ < options_.encoder_updates * period)
+    return 0;
   const std::int64_t updates = update_credit_ / period;
   update_credit_ -= updates * period;
   return static_cast<int>(updates);
@@ -294,14 +298,20 @@ void EncoderSchedule::build_batch() {
     int steps = k;
     if (k > 1 && options_.partial_windows > 0 && encoder_rng_.uniform() < options_.partial_windows)
       steps = 1 + static_cast<int>(encoder_rng_.below(static_cast<std::uint64_t>(k - 1)));
-    buffer_.fill_window(id, k, steps, e.windows, b, start);
+    // A shifted window: more distinct windows per episode than O_k alone (the same dynamics).
+    int window_first = start;
+    if (options_.encoder_window_shift > 0) {
+      window_first += static_cast<int>(
+          encoder_rng_.below(static_cast<std::uint64_t>(options_.encoder_window_shift) + 1));
+    }
+    buffer_.fill_window(id, k, steps, e.windows, b, window_first);
     const int bin = episode.bin;
     if (positives) {
-      if (length >= start + 2 * k) {
-        // Another window of the same episode, after O_k: the same dynamics.
-        const int first = start + k +
+      if (length >= window_first + 2 * k) {
+        // Another window of the same episode, after the sample's: the same dynamics.
+        const int first = window_first + k +
                           static_cast<int>(encoder_rng_.below(
-                              static_cast<std::uint64_t>(length - start - 2 * k + 1)));
+                              static_cast<std::uint64_t>(length - window_first - 2 * k + 1)));
         buffer_.fill_window(id, k, k, e.positives, b, first);
       } else {
         // A short episode: O_k of another recent episode of the same context bin, if any.

@@ -34,10 +34,16 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // encoder_updates_per_steps: before it, N_enc ran after every episode.
   // mi_heldout_every, sufficiency_estimate: before them, no episode was held out and the check
   // read the encoder's in-sample estimate.
-  static const std::vector<LaterTrainKey> keys{
-      {"flush_denormals", "false", "true"}, {"final_policy", "last", "last"},
-      {"snapshot_every", "0", "0"},         {"encoder_updates_per_steps", "0", "0"},
-      {"mi_heldout_every", "0", "0"},       {"sufficiency_estimate", "in_sample", "in_sample"}};
+  // encoder_update_blocks: before it, per-steps updates ran after every episode by its length.
+  // encoder_window_shift: before it, the encoder trained on O_k itself only.
+  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
+                                               {"final_policy", "last", "last"},
+                                               {"snapshot_every", "0", "0"},
+                                               {"encoder_updates_per_steps", "0", "0"},
+                                               {"mi_heldout_every", "0", "0"},
+                                               {"sufficiency_estimate", "in_sample", "in_sample"},
+                                               {"encoder_update_blocks", "false", "false"},
+                                               {"encoder_window_shift", "0", "0"}};
   return keys;
 }
 
@@ -94,7 +100,18 @@ ConfigSchema train_schema() {
             "steps); T > 0 runs N_enc per T environment steps, each episode getting its share by "
             "its length (for tasks whose episodes end early: Hopper, Walker2d, Humanoid)")
       .at_least(0);
+  s.boolean("encoder_update_blocks", false,
+            "with encoder_updates_per_steps T > 0: run the N_enc updates of each T steps "
+            "together, after the episode that completes them, instead of a share after every "
+            "episode (z cached for the agent's batches then stays valid for T steps instead of "
+            "one episode)");
   s.integer("encoder_batch_size", 256, "windows per encoder update").at_least(2);
+  s.integer("encoder_window_shift", 0,
+            "n: each encoder sample's window starts 0..n steps (uniformly) after O_k's start, "
+            "so an episode gives n + 1 distinct training windows instead of one (the policy "
+            "still acts on O_k); 0: O_k only")
+      .at_least(0)
+      .at_most(100000);
   s.integer("recent_episodes", 100, "M: encoder batches come from the newest M episodes")
       .at_least(1);
   s.number("importance_clip", 0.2,
@@ -175,6 +192,8 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.encoder_pretrain_steps = train.integer("encoder_pretrain_steps");
   o.encoder_updates = train.count("encoder_updates");
   o.encoder_updates_per_steps = train.integer("encoder_updates_per_steps");
+  o.encoder_update_blocks = train.boolean("encoder_update_blocks");
+  o.encoder_window_shift = static_cast<int>(train.integer("encoder_window_shift"));
   o.encoder_batch_size = train.count("encoder_batch_size");
   o.recent_episodes = train.count("recent_episodes");
   o.importance_clip = train.number("importance_clip");
@@ -223,6 +242,12 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
                fmt::format("runs train.encoder_updates = 0 encoder updates per {} steps: set "
                            "train.encoder_updates above 0, or encoder_updates_per_steps to 0",
                            o.encoder_updates_per_steps));
+  }
+  if (o.encoder_update_blocks && o.encoder_updates_per_steps == 0) {
+    train.fail("encoder_update_blocks",
+               "groups the updates of train.encoder_updates_per_steps steps, which is 0 (N_enc "
+               "after every episode): set encoder_updates_per_steps, or encoder_update_blocks to "
+               "false");
   }
   return o;
 }

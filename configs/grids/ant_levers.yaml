@@ -5,22 +5,19 @@
 #   k10        the config as it is (the baseline, with the held-out episodes)
 #   start10    the window starts 10 steps (0.5 s) after the reset: after the drop onto the legs,
 #              which gravity makes the same at every mass (encoder.window_start)
-#   start20    the same, 20 steps (1 s) in
 #   k40        a 40-step window from the reset (the drop and 1.5 s after it)
-#   updates10  10 encoder updates per episode instead of 50 (less to learn each window by heart)
-#   beta1      beta annealed to 1 instead of 0.1 (a tighter bottleneck)
+# More levers, chosen after this grid's first run: configs/grids/ant_levers_more.yaml.
 #   bcpo grid configs/grids/ant_levers.yaml
-#   bcpo embed runs/grids/ant_levers/<lever>/seed0 --grid ood   # the probe R^2 of kappa from z
+#   bcpo embed runs/grids/ant_levers/<cell>/seed0 --grid ood   # the probe R^2 of kappa from z
+#   (each lever's cell folder is named in runs/grids/ant_levers/grid.json)
 name: ant_levers
 configs: [../ant_bcpo_k10.yaml]
 zip:
   lever:
-    labels: [k10, start10, start20, k40, updates10, beta1]
-    encoder.window_start: [0, 10, 20, 0, 0, 0]
-    encoder.window: [10, 10, 10, 40, 10, 10]
-    train.encoder_updates: [50, 50, 50, 50, 10, 50]
-    train.beta_end: [0.1, 0.1, 0.1, 0.1, 0.1, 1.0]
+    labels: [start10, k10, k40]
+    encoder.window_start: [10, 0, 0]
+    encoder.window: [10, 10, 40]
 seeds: [0]
 overrides: {train.total_steps: 200000, train.checkpoint_every: 25000, train.mi_heldout_every: 5}
 max_retries: 1
-launcher: {name: local, jobs: 2}
+launcher: {name: local, jobs: 1}

@@ -37,6 +37,8 @@ struct TrainOptions {
   std::int64_t encoder_pretrain_steps = 1000;
   int encoder_updates = 50;
   std::int64_t encoder_updates_per_steps = 0;  // 0: N_enc per episode; T: N_enc per T steps
+  bool encoder_update_blocks = false;          // with T: the N_enc of each T steps together
+  int encoder_window_shift = 0;  // n: training windows start 0..n steps after O_k's start
   int encoder_batch_size = 256;
   int recent_episodes = 100;
   double importance_clip = 0.2;
