@@ -295,6 +295,40 @@ TEST_CASE("grid: the slurm launcher section is checked key by key, with file and
   CHECK_THAT(script, !Contains("--account") && !Contains("--qos"));
 }
 
+TEST_CASE("grid: launcher.KEY=VALUE from the command line changes the launcher, nothing else") {
+  const fs::path dir = temp_dir("launcher_overrides");
+  const fs::path file = write(dir / "g.yaml", "name: g\nconfigs: [" BCPO_SOURCE_DIR
+                                              "/configs/cartpole_sac.yaml]\n"
+                                              "launcher: {name: local, jobs: 2}\n");
+  CHECK(bcpo::load_grid(file).launcher.jobs == 2);
+  CHECK(bcpo::load_grid(file, {"launcher.jobs=1"}).launcher.jobs == 1);
+  // Another launcher starts from its own defaults: the file's local keys do not carry over.
+  const bcpo::Grid slurm = bcpo::load_grid(
+      file, {"launcher.name=slurm", "launcher.partition=cpu", "launcher.time=02:00:00"});
+  CHECK(slurm.launcher.name == "slurm");
+  CHECK(slurm.launcher.slurm.partition == "cpu");
+  CHECK(slurm.launcher.slurm.time == "02:00:00");
+  CHECK_THAT(bcpo::test::message_of<std::exception>([&] {
+               bcpo::load_grid(file, {"launcher.name=slurm", "launcher.jobs=2"});
+             }),
+             Contains("unknown key 'launcher.jobs'"));
+  CHECK_THAT(bcpo::test::message_of<std::exception>(
+                 [&] { bcpo::load_grid(file, {"train.total_steps=10"}); }),
+             Contains("train.total_steps=10") && Contains("only launcher.KEY=VALUE"));
+  CHECK_THAT(
+      bcpo::test::message_of<std::exception>([&] { bcpo::load_grid(file, {"launcher.name=pbs"}); }),
+      Contains("unknown launcher 'pbs'"));
+  // Through the command: the dry run lists the same runs, with the launcher it would use.
+  const auto r = bcpo::test::run_command("'" BCPO_EXE "' grid '" + file.string() +
+                                         "' launcher.jobs=1 --dry-run");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  const auto bad =
+      bcpo::test::run_command("'" BCPO_EXE "' grid '" + file.string() + "' agent.lr=1 --dry-run");
+  CHECK(bad.exit_code != 0);
+  CHECK_THAT(bad.output, Contains("only launcher.KEY=VALUE"));
+}
+
 TEST_CASE("grid: slurm arrays list the runs to submit and split at MaxArraySize") {
   using bcpo::slurm::split_arrays;
   CHECK(bcpo::slurm::array_ranges({0, 1, 2, 3, 5, 7, 8, 9}) == "0-3,5,7-9");

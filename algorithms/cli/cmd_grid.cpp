@@ -262,6 +262,7 @@ int launch_local(const Grid& grid, int jobs) {
 
 struct GridArgs {
   std::string file;
+  std::vector<std::string> launcher_overrides;  // launcher.KEY=VALUE after the grid file
   bool dry_run = false;
   bool table_only = false;  // --table-only: write grid.json, run nothing
   int jobs = 0;
@@ -275,7 +276,7 @@ struct GridArgs {
 int run_grid(const GridArgs& a) {
   if (a.file.empty())
     throw Error("bcpo grid: give a grid file (bcpo grid GRID.yaml), or a subcommand: status");
-  Grid grid = load_grid(a.file);
+  Grid grid = load_grid(a.file, a.launcher_overrides);
   const auto start = std::chrono::steady_clock::now();
   validate(grid);
   const double seconds =
@@ -487,6 +488,9 @@ const RegisterCommand command{
     [](CLI::App& app) -> Action {
       auto a = std::make_shared<GridArgs>();
       app.add_option("grid_file", a->file, "Grid file (configs/grids/*.yaml)");
+      app.add_option("launcher_overrides", a->launcher_overrides,
+                     "launcher.KEY=VALUE: the grid file's launcher changed for this call (e.g. "
+                     "launcher.name=slurm launcher.partition=cpu launcher.time=02:00:00)");
       app.add_flag("--dry-run", a->dry_run,
                    "Validate every run and list them (folder, overrides); run nothing");
       app.add_flag("--table-only", a->table_only,

@@ -286,12 +286,43 @@ std::vector<std::string> GridRun::train_overrides() const {
   return all;
 }
 
-Grid load_grid(const fs::path& file) {
+namespace {
+
+void apply_launcher_overrides(ConfigNode& root, const std::vector<std::string>& overrides) {
+  constexpr std::string_view kPrefix = "launcher.";
+  for (const std::string& o : overrides) {
+    if (o.rfind(kPrefix, 0) != 0 || o.find('=') == std::string::npos) {
+      throw ConfigError(fmt::format(
+          "bcpo grid: override '{}': only launcher.KEY=VALUE may be given on the command line "
+          "(what the runs train with belongs in the grid file, so that the file says what ran)",
+          o));
+    }
+  }
+  const ConfigNode* section = root.find("launcher");
+  const ConfigNode* name = section != nullptr ? section->find("name") : nullptr;
+  const std::string file_name = name != nullptr ? name->text() : "local";
+  for (const std::string& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    const std::string value = o.substr(o.find('=') + 1);
+    // Another launcher: the file's launcher keys (of the other kind) do not carry over.
+    if (key == "launcher.name" && value != file_name) {
+      apply_override(root, "launcher={name: " + value + "}");
+      break;
+    }
+  }
+  for (const std::string& o : overrides)
+    apply_override(root, o);
+}
+
+}  // namespace
+
+Grid load_grid(const fs::path& file, const std::vector<std::string>& launcher_overrides) {
   std::error_code ec;
   const std::optional<std::string> text = read_text_file(file);
   if (!text)
     throw ConfigError(file.string() + ": grid file not found (or not a readable file)");
   ConfigNode root = parse_yaml(*text, file.string());
+  apply_launcher_overrides(root, launcher_overrides);
   validate_section(root, "", grid_schema(), "grid file");
   const ConfigSection cfg(root, "");
   Grid grid;

@@ -76,7 +76,12 @@ struct Grid {
 
 // Reads and expands a grid file (strict: unknown keys, empty axes, zip lists of unequal length,
 // a duplicate folder are ConfigErrors with file:line).
-Grid load_grid(const std::filesystem::path& file);
+// `launcher_overrides`: `launcher.KEY=VALUE` assignments from the command line, applied to the
+// file's launcher section (a different `launcher.name` starts from that launcher's defaults,
+// since the two launchers take different keys); any other key is refused: the runs are what the
+// file says.
+Grid load_grid(const std::filesystem::path& file,
+               const std::vector<std::string>& launcher_overrides = {});
 
 // grid.json: the expanded table. write_grid_json replaces it atomically.
 void write_grid_json(const Grid& grid);
