@@ -138,8 +138,8 @@ void EncoderSchedule::update(int updates, double beta) {
 }
 
 void EncoderSchedule::estimate_heldout() {
-  // The classifier's windows: O_k of this inner loop's training episodes; the estimate's: O_k of
-  // as many of the newest held-out episodes. Both encoded with the encoder as it is now (means).
+  // O_k of the newest held-out episodes (as many as the inner loop has training episodes), encoded
+  // with the encoder as it is now (means).
   std::vector<std::int64_t>& heldout_ids = heldout_ids_;
   heldout_ids.clear();
   for (std::size_t i = buffer_.episode_count(); i-- > 0 && heldout_ids.size() < recent_.size();) {
@@ -164,15 +164,55 @@ void EncoderSchedule::estimate_heldout() {
     if (n > 0)
       encoder_->encode(estimate_windows_, estimate_contexts_, means, estimate_log_std_);
   };
-  std::vector<std::int64_t>& train_ids = train_ids_;
-  train_ids.clear();
-  for (const RecentEpisode& e : recent_)
-    train_ids.push_back(e.id);
-  encode(train_ids, train_means_, train_bins_);
+  // The classifier is fit on held-out windows too, in 5 folds (fit on four, scored on the
+  // fifth): an encoder can map the windows it trained on to codes of their own episodes and
+  // still order new windows by context, so a classifier fit on its training windows read 0 nats
+  // on Hopper where a probe of z on new episodes read R^2 0.93.
   encode(heldout_ids, heldout_means_, heldout_bins_);
-  heldout_ = heldout_ids.empty() ? SufficiencyEstimate{std::numeric_limits<double>::quiet_NaN()}
-                                 : heldout_estimator_(train_means_, train_bins_, heldout_means_,
-                                                      heldout_bins_, bins_.count());
+  const auto m = static_cast<Eigen::Index>(heldout_ids.size());
+  constexpr Eigen::Index kFolds = 5;
+  if (m < 2 * kFolds) {
+    heldout_ = SufficiencyEstimate{std::numeric_limits<double>::quiet_NaN()};
+    return;
+  }
+  // The bound pooled over the folds: H(C) of every held-out window less the mean of the folds'
+  // cross-entropies (a fold's own H would be that of its few windows).
+  SufficiencyEstimate total{0.0};
+  total.accuracy = total.temperature = 0;
+  Eigen::VectorXd counts = Eigen::VectorXd::Zero(bins_.count());
+  for (Eigen::Index j = 0; j < m; ++j)
+    counts[heldout_bins_[j]] += 1;
+  for (Eigen::Index c = 0; c < counts.size(); ++c) {
+    if (counts[c] > 0)
+      total.entropy -=
+          counts[c] / static_cast<double>(m) * std::log(counts[c] / static_cast<double>(m));
+  }
+  double cross_entropy = 0;
+  for (Eigen::Index fold = 0; fold < kFolds; ++fold) {
+    const Eigen::Index scored = (m - fold + kFolds - 1) / kFolds;  // columns fold, fold + 5, ...
+    train_means_.resize(heldout_means_.rows(), m - scored);
+    train_bins_.resize(m - scored);
+    estimate_means_.resize(heldout_means_.rows(), scored);
+    estimate_bins_.resize(scored);
+    for (Eigen::Index j = 0, fit = 0, score = 0; j < m; ++j) {
+      if (j % kFolds == fold) {
+        estimate_means_.col(score) = heldout_means_.col(j);
+        estimate_bins_[score++] = heldout_bins_[j];
+      } else {
+        train_means_.col(fit) = heldout_means_.col(j);
+        train_bins_[fit++] = heldout_bins_[j];
+      }
+    }
+    const SufficiencyEstimate e = heldout_estimator_(train_means_, train_bins_, estimate_means_,
+                                                     estimate_bins_, bins_.count());
+    const double share = static_cast<double>(scored) / static_cast<double>(m);
+    cross_entropy += share * e.cross_entropy;
+    total.accuracy += share * e.accuracy;
+    total.temperature += share * e.temperature;
+  }
+  total.cross_entropy = cross_entropy;
+  total.mi = std::clamp(total.entropy - cross_entropy, 0.0, total.entropy);
+  heldout_ = total;
 }
 
 void EncoderSchedule::check_update(const EncoderUpdate& result) {

@@ -121,6 +121,7 @@ SufficiencyEstimate HeldOutMiEstimator::operator()(const Eigen::MatrixXf& train_
     }
   }
   out.temperature = best_tau;
+  out.cross_entropy = best_ce;
   out.mi = std::clamp(out.entropy - best_ce, 0.0, out.entropy);
   return out;
 }

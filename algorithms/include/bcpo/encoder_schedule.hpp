@@ -159,9 +159,10 @@ class EncoderSchedule {
   HeldOutMiEstimator heldout_estimator_;
   SufficiencyEstimate heldout_{std::numeric_limits<double>::quiet_NaN()};
   WindowBatch estimate_windows_;
-  Eigen::MatrixXf estimate_contexts_, train_means_, heldout_means_, estimate_log_std_;
-  Eigen::VectorXi train_bins_, heldout_bins_;
-  std::vector<std::int64_t> train_ids_, heldout_ids_;  // reused by every estimate
+  Eigen::MatrixXf estimate_contexts_, train_means_, heldout_means_, estimate_means_,
+      estimate_log_std_;
+  Eigen::VectorXi train_bins_, heldout_bins_, estimate_bins_;
+  std::vector<std::int64_t> heldout_ids_;  // reused by every estimate
 
   // The last inner loop, averaged (EncoderUpdate's typed fields; NaN: not reported).
   std::vector<std::string> metric_names_;

@@ -17,10 +17,11 @@
 namespace bcpo {
 
 struct SufficiencyEstimate {
-  double mi = 0;           // nats, in [0, entropy]
-  double entropy = 0;      // H(C) of the held-out bins, nats
-  double accuracy = 0;     // held-out windows whose nearest centroid is their own bin
-  double temperature = 1;  // the tau that maximised the bound
+  double mi = 0;             // nats, in [0, entropy]
+  double entropy = 0;        // H(C) of the held-out bins, nats
+  double accuracy = 0;       // held-out windows whose nearest centroid is their own bin
+  double temperature = 1;    // the tau that maximised the bound
+  double cross_entropy = 0;  // E[-log q(c | z)] over the scored windows at that tau, nats
 };
 
 class HeldOutMiEstimator {
