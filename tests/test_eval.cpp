@@ -431,6 +431,26 @@ TEST_CASE("bcpo embed with a window encoder, refused for dr") {
   CHECK_FALSE(fs::exists(dr / "embedding.csv"));
 }
 
+TEST_CASE("bcpo embed --actions sampled: training-like episodes, files of their own") {
+  const fs::path kl = model_dir("embed_sampled", "kl");
+  REQUIRE(run_cli("embed '" + kl.string() + "' --episodes 2").exit_code == 0);
+  const Result r = run_cli("embed '" + kl.string() + "' --episodes 2 --actions sampled");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto mean_rows = read_csv(kl / "embedding.csv");
+  const auto sampled_rows = read_csv(kl / "embedding_sampled.csv");
+  REQUIRE(sampled_rows.size() == mean_rows.size());
+  // Sampled actions make other windows, so other z; the same call again gives the same ones.
+  CHECK(sampled_rows != mean_rows);
+  CHECK_THAT(read(kl / "embedding_sampled_summary.json"), Contains("+sampled"));
+  REQUIRE(run_cli("embed '" + kl.string() + "' --episodes 2 --actions sampled").exit_code == 0);
+  CHECK(read_csv(kl / "embedding_sampled.csv") == sampled_rows);
+
+  const Result bad = run_cli("embed '" + kl.string() + "' --actions noisy");
+  CHECK(bad.exit_code != 0);
+  CHECK_THAT(bad.output, Contains("--actions") && Contains("noisy"));
+}
+
 TEST_CASE("write_eval_csv: the backend, a column per feature, values to 6 significant digits") {
   const bcpo::ContextSpace space = cartpole_space();
   bcpo::GridSummary summary;

@@ -33,13 +33,16 @@ std::string encoder_name(const ConfigNode& config) {
   return name != nullptr && name->is_scalar() ? name->text() : std::string("?");
 }
 
-int run_embed(const GridRunOptions& o) {
+// --actions sampled: the episodes act as in training (sampled actions and z), and z is the mean
+// of q over those windows, what the held-out I(C;Z) estimate reads; its files get a suffix.
+int run_embed(const GridRunOptions& o, bool sampled_actions) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
   const std::filesystem::path dir = output_folder(o);
   // Both outputs are checked before the episodes run: neither is replaced unless both can be.
-  const std::filesystem::path csv = dir / "embedding.csv";
-  const std::filesystem::path summary = dir / "embedding_summary.json";
+  const std::string stem = sampled_actions ? "embedding_sampled" : "embedding";
+  const std::filesystem::path csv = dir / (stem + ".csv");
+  const std::filesystem::path summary = dir / (stem + "_summary.json");
   check_replaceable(csv);
   check_replaceable(summary);
   RunModel model = load_run_model(o.run_dir, o.snapshot);
@@ -73,7 +76,7 @@ int run_embed(const GridRunOptions& o) {
     text += fmt::format(",z{}", i);
   text += '\n';
 
-  PolicyEpisodes runner(env, policy);
+  PolicyEpisodes runner(env, policy, sampled_actions);
   std::size_t rows = 0;
   const Eigen::Index total_rows = static_cast<Eigen::Index>(grid.size() * episode_seeds.size());
   Eigen::MatrixXd contexts(total_rows, static_cast<Eigen::Index>(space.size()));
@@ -94,7 +97,10 @@ int run_embed(const GridRunOptions& o) {
       const auto row = static_cast<Eigen::Index>(rows);
       for (std::size_t j = 0; j < point.context.values.size(); ++j)
         contexts(row, static_cast<Eigen::Index>(j)) = point.context.values[j];
-      const std::span<const float> z = policy.latent();
+      const std::span<const float> z =
+          sampled_actions ? std::span<const float>(policy.latent_mean().data(),
+                                                   static_cast<std::size_t>(policy.latent_dim()))
+                          : policy.latent();
       for (std::size_t j = 0; j < z.size(); ++j) {
         text += fmt::format(",{:.7g}", z[j]);
         latents(row, static_cast<Eigen::Index>(j)) = z[j];
@@ -109,7 +115,8 @@ int run_embed(const GridRunOptions& o) {
     names.push_back(f.name);
   const EmbeddingStats stats = embedding_stats(contexts, latents, point_of_row, names);
   write_file_atomically(csv, text);
-  write_file_atomically(summary, embedding_stats_json(stats, o.grid));
+  write_file_atomically(
+      summary, embedding_stats_json(stats, sampled_actions ? o.grid + "+sampled" : o.grid));
   fmt::print("embedding_csv: {}\nrows: {} ({} points x {} episodes)\nlatent_dim: {}\n",
              csv.string(), rows, grid.size(), o.episodes, policy.latent_dim());
   const auto number = [](double x) { return std::isfinite(x) ? fmt::format("{:.3f}", x) : "n/a"; };
@@ -127,9 +134,16 @@ const RegisterCommand command{
     "embed", "Write the encoder's latent z over a grid of contexts (RUN_DIR/embedding.csv)",
     [](CLI::App& app) -> Action {
       auto o = std::make_shared<GridRunOptions>();
+      auto actions = std::make_shared<std::string>("mean");
       o->episodes = 20;
       add_grid_run_options(app, *o);
-      return [o]() -> int { return run_embed(*o); };
+      app.add_option("--actions", *actions,
+                     "mean: the deterministic policy, as in evaluation; sampled: sampled actions "
+                     "and z, as in training (z is then q's mean over those windows; files "
+                     "embedding_sampled.csv and embedding_sampled_summary.json)")
+          ->check(CLI::IsMember({"mean", "sampled"}))
+          ->capture_default_str();
+      return [o, actions]() -> int { return run_embed(*o, *actions == "sampled"); };
     }};
 
 }  // namespace

@@ -165,9 +165,8 @@ void EncoderSchedule::estimate_heldout() {
       encoder_->encode(estimate_windows_, estimate_contexts_, means, estimate_log_std_);
   };
   // The classifier is fit on held-out windows too, in 5 folds (fit on four, scored on the
-  // fifth): an encoder can map the windows it trained on to codes of their own episodes and
-  // still order new windows by context, so a classifier fit on its training windows read 0 nats
-  // on Hopper where a probe of z on new episodes read R^2 0.93.
+  // fifth), so that neither it nor its score rests on windows the encoder trained on (codes it
+  // may have learned by heart).
   encode(heldout_ids, heldout_means_, heldout_bins_);
   const auto m = static_cast<Eigen::Index>(heldout_ids.size());
   constexpr Eigen::Index kFolds = 5;

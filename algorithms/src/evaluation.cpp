@@ -192,20 +192,23 @@ double GridResult::stddev() const {
   return std::sqrt(sum / static_cast<double>(returns.size()));
 }
 
-PolicyEpisodes::PolicyEpisodes(Env& env, ContextualPolicy& policy)
+PolicyEpisodes::PolicyEpisodes(Env& env, ContextualPolicy& policy, bool sampled)
     : env_(env),
       policy_(policy),
+      sampled_(sampled),
       // A runaway guard: an env must end its episodes by its own time limit.
       step_limit_(env.info().max_steps > 0 ? static_cast<long long>(env.info().max_steps) + 1
                                            : 100'000'000LL),
-      unused_(0),
+      rng_(0),
       action_(static_cast<std::size_t>(env.info().action_space.dim())) {}
 
 double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool until_window_full) {
   env_.set_context(context);
   env_.seed(seed);
   env_.reset(observation_);
-  policy_.begin(context, /*sample=*/false, unused_);
+  if (sampled_)
+    rng_ = Rng::derive(seed, "sampled-actions");
+  policy_.begin(context, /*sample=*/sampled_, rng_);
   double total = 0;
   for (long long t = 0;; ++t) {
     if (until_window_full && policy_.window_full())
@@ -216,7 +219,7 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
     }
     const std::span<const float> obs(observation_.data(),
                                      static_cast<std::size_t>(observation_.size()));
-    policy_.act(obs, /*deterministic=*/true, unused_, action_);
+    policy_.act(obs, /*deterministic=*/!sampled_, rng_, action_);
     env_.step(action_, result_);
     total += result_.reward;
     policy_.record(obs, action_,

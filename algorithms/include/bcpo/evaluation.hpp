@@ -33,16 +33,19 @@ namespace bcpo {
 // One episode of the deterministic policy (z = the encoder mean) at `context`, from `seed`.
 // With `until_window_full`, stops once the encoder's window is full (bcpo embed). Returns the
 // undiscounted return; throws when the env runs past its time limit without ending the episode.
+// With `sampled`, the policy acts as in training instead: sampled actions and a sampled z, both
+// drawn from a stream of `seed` (the windows the encoder and the agent train on).
 class PolicyEpisodes {
  public:
-  PolicyEpisodes(Env& env, ContextualPolicy& policy);
+  PolicyEpisodes(Env& env, ContextualPolicy& policy, bool sampled = false);
   double run(const Context& context, std::uint64_t seed, bool until_window_full = false);
 
  private:
   Env& env_;
   ContextualPolicy& policy_;
+  bool sampled_;
   long long step_limit_;
-  Rng unused_;  // deterministic actions draw nothing
+  Rng rng_;  // the sampled actions' and z's stream (deterministic actions draw nothing)
   Eigen::VectorXf observation_;
   StepResult result_;
   std::vector<float> action_;
