@@ -462,6 +462,51 @@ class WindowStartSpy final : public bcpo::Encoder {
   }
 };
 
+// Twelve-step episodes whose observations carry their step index (s[0] = t) and context, and
+// an encoder schedule over them whose encoder records where its windows start.
+struct StepIndexedRun {
+  bcpo::ContextSpace space{std::vector<bcpo::ContextFeature>{real_feature("kappa", 0.75, 2.0)}};
+  FlatSampler sampler;
+  bcpo::ReplayBuffer buffer{2, 1, 100000};
+  std::shared_ptr<WindowStartSpy> spy = std::make_shared<WindowStartSpy>();
+  bcpo::EncoderSchedule schedule;
+  bcpo::Rng rng;
+
+  // `options` must outlive the run (the schedule reads it).
+  StepIndexedRun(const bcpo::TrainOptions& options, int window_start, std::uint64_t seed)
+      : schedule(options, spy, space, sampler, buffer, setup(window_start, seed)), rng(seed + 1) {}
+
+  static bcpo::EncoderSchedule::Setup setup(int window_start, std::uint64_t seed) {
+    bcpo::EncoderSchedule::Setup s;
+    s.observation_dim = 2;
+    s.action_dim = 1;
+    s.seed = seed;
+    s.encoder_name = "spy";
+    s.window_start = window_start;
+    return s;
+  }
+  void add_episode() {
+    const bcpo::Context c = sampler.sample(rng);
+    buffer.begin_episode(c, 0.8);
+    const std::vector<float> action{0.0f};
+    for (int t = 0; t < 12; ++t) {
+      const std::vector<float> obs{static_cast<float>(t), static_cast<float>(c.values[0])};
+      buffer.add(obs, action, 0.0, obs, false);
+    }
+    buffer.end_episode();
+  }
+  // `warmup` episodes, then `learning` ones each followed by the schedule's inner loop.
+  void train(int warmup, int learning) {
+    for (int e = 0; e < warmup; ++e)
+      add_episode();
+    schedule.start_learning(0);
+    for (int e = 0; e < learning; ++e) {
+      add_episode();
+      schedule.after_episode(12, 1000 + e);
+    }
+  }
+};
+
 }  // namespace
 
 TEST_CASE("encoder.window_start: every window the schedule builds starts that many steps in") {
@@ -472,35 +517,9 @@ TEST_CASE("encoder.window_start: every window the schedule builds starts that ma
   options.encoder_updates = 3;
   options.partial_windows = 0.5;  // partial windows start there too
   options.mi_heldout_every = 3;   // and the held-out estimate's
-  const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
-  FlatSampler sampler;
-  bcpo::ReplayBuffer buffer(2, 1, 100000);
-  auto spy = std::make_shared<WindowStartSpy>();
-  bcpo::EncoderSchedule::Setup setup;
-  setup.observation_dim = 2;
-  setup.action_dim = 1;
-  setup.seed = 5;
-  setup.encoder_name = "spy";
-  setup.window_start = 4;
-  bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
-  bcpo::Rng rng(2);
-  const auto add_episode = [&] {
-    const bcpo::Context c = sampler.sample(rng);
-    buffer.begin_episode(c, 0.8);
-    const std::vector<float> action{0.0f};
-    for (int t = 0; t < 12; ++t) {
-      const std::vector<float> obs{static_cast<float>(t), static_cast<float>(c.values[0])};
-      buffer.add(obs, action, 0.0, obs, false);
-    }
-    buffer.end_episode();
-  };
-  for (int e = 0; e < 20; ++e)
-    add_episode();
-  schedule.start_learning(0);
-  for (int e = 0; e < 10; ++e) {
-    add_episode();
-    schedule.after_episode(12, 1000 + e);
-  }
+  StepIndexedRun run(options, 4, 5);
+  run.train(20, 10);
+  const auto& spy = run.spy;
   REQUIRE_FALSE(spy->trained_from.empty());
   REQUIRE_FALSE(spy->encoded_from.empty());  // the held-out estimate's encodings
   REQUIRE_FALSE(spy->positives_from.empty());
@@ -516,13 +535,13 @@ TEST_CASE("encoder.window_start: every window the schedule builds starts that ma
   // The agent's z: the latent cache encodes the same window.
   spy->encoded_from.clear();
   bcpo::LatentCache cache(2, 1, 1);
-  for (std::size_t i = 0; i < buffer.episode_count(); ++i)
-    cache.add_episode(buffer.episode_id(i));
+  for (std::size_t i = 0; i < run.buffer.episode_count(); ++i)
+    cache.add_episode(run.buffer.episode_id(i));
   bcpo::ReplaySample sample;
   bcpo::Rng replay_rng(3), latent_rng(4);
-  buffer.sample(16, replay_rng, sample);
+  run.buffer.sample(16, replay_rng, sample);
   Eigen::MatrixXf latents;
-  cache.fill(sample, buffer, *spy, 3, 4, 1, space, false, latent_rng, latents);
+  cache.fill(sample, run.buffer, *spy, 3, 4, 1, run.space, false, latent_rng, latents);
   REQUIRE_FALSE(spy->encoded_from.empty());
   CHECK(all_equal(spy->encoded_from, 4));
 }
@@ -575,35 +594,9 @@ TEST_CASE(
   options.encoder_updates = 3;
   options.encoder_window_shift = 2;
   options.mi_heldout_every = 3;
-  const bcpo::ContextSpace space({real_feature("kappa", 0.75, 2.0)});
-  FlatSampler sampler;
-  bcpo::ReplayBuffer buffer(2, 1, 100000);
-  auto spy = std::make_shared<WindowStartSpy>();
-  bcpo::EncoderSchedule::Setup setup;
-  setup.observation_dim = 2;
-  setup.action_dim = 1;
-  setup.seed = 8;
-  setup.encoder_name = "spy";
-  setup.window_start = 1;
-  bcpo::EncoderSchedule schedule(options, spy, space, sampler, buffer, setup);
-  bcpo::Rng rng(9);
-  const auto add_episode = [&] {
-    const bcpo::Context c = sampler.sample(rng);
-    buffer.begin_episode(c, 0.8);
-    const std::vector<float> action{0.0f};
-    for (int t = 0; t < 12; ++t) {
-      const std::vector<float> obs{static_cast<float>(t), static_cast<float>(c.values[0])};
-      buffer.add(obs, action, 0.0, obs, false);
-    }
-    buffer.end_episode();
-  };
-  for (int e = 0; e < 20; ++e)
-    add_episode();
-  schedule.start_learning(0);
-  for (int e = 0; e < 5; ++e) {
-    add_episode();
-    schedule.after_episode(12, 1000 + e);
-  }
+  StepIndexedRun run(options, 1, 8);
+  run.train(20, 5);
+  const auto& spy = run.spy;
   const std::set<int> starts(spy->trained_from.begin(), spy->trained_from.end());
   CHECK(starts == std::set<int>{1, 2, 3});  // every shift 0..2 from step 1, and no other
   // The held-out estimate reads O_k itself.
