@@ -144,8 +144,9 @@ ConfigSchema train_schema() {
       .at_least(1);
   s.integer("mi_heldout_every", 0,
             "n: one episode in n (a seeded choice, every n-th id) never enters the encoder's "
-            "batches; I(C;Z) is also estimated on their windows (metrics.csv mi_heldout) with a "
-            "classifier fit on the training windows and a fitted temperature (0: off)")
+            "batches; I(C;Z) is also estimated on their windows (metrics.csv mi_heldout), a "
+            "classifier fit on four fifths of them and scored on the fifth, with a fitted "
+            "temperature (0: off)")
       .at_least(0);
   s.string("sufficiency_estimate", "in_sample",
            "the I(C;Z) estimate the window-sufficiency warning and encoder.auto_window act on: "

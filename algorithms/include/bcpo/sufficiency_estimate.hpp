@@ -1,9 +1,10 @@
 #pragma once
 // A lower bound on I(C; Z) from windows the encoder never trained on (seed, section 5: the
 // sufficiency check). The classifier q(c | z) is a Gaussian one over the context bins, fit on the
-// encodings of training windows: centroids m_j (the mean of mu per bin), one pooled isotropic
-// variance s^2, priors p_j (the bins' training frequencies); on the held-out encodings the
-// Barber-Agakov bound
+// encodings it is given as training windows (EncoderSchedule gives it four fifths of the
+// held-out episodes and scores the fifth, in 5 folds): centroids m_j (the mean of mu per bin), one
+// pooled isotropic variance s^2, priors p_j (the bins' training frequencies); on the held-out
+// encodings the Barber-Agakov bound
 //     I(C; Z) >= H(C) + E[log q(c | z)],   q_tau(j | z) = softmax_j(log p_j - tau ||z - m_j||^2 / 2
 //     s^2)
 // holds for every q. Its inverse temperature tau is fit on the held-out windows (one parameter:
