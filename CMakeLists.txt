@@ -13,6 +13,7 @@ option(BCPO_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 option(BCPO_WITH_MUJOCO "Build the MuJoCo physics backend" ON)
 option(BCPO_WITH_BULLET "Build the Bullet physics backend" ON)
 option(BCPO_WITH_BOX2D "Build the Box2D physics backend" ON)
+option(BCPO_WITH_TENSORBOARD "Write TensorBoard event files (needs libprotobuf-dev, protobuf-compiler)" ON)
 option(BCPO_BUILD_TESTS "Build the Catch2 tests" ON)
 option(BCPO_FUZZ "Build the libFuzzer targets of tests/fuzz/ (clang; scripts/fuzz.sh)" OFF)
 option(BCPO_SANITIZE "Build everything with AddressSanitizer and UBSan (scripts/sanitize.sh)" OFF)
@@ -52,6 +53,16 @@ if(BCPO_WITH_BULLET)
 endif()
 if(BCPO_WITH_BOX2D)
   find_package(box2d 2.4 REQUIRED)
+endif()
+# TensorBoard event files need libprotobuf and protoc; without them the build goes on and
+# train.tensorboard: true is a config error saying so.
+if(BCPO_WITH_TENSORBOARD)
+  find_package(Protobuf)
+  if(NOT Protobuf_FOUND OR NOT Protobuf_PROTOC_EXECUTABLE)
+    message(WARNING "libprotobuf-dev or protobuf-compiler not found: building without "
+      "TensorBoard event files (scripts/install-deps.sh installs both)")
+    set(BCPO_WITH_TENSORBOARD OFF)
+  endif()
 endif()
 
 # Warnings for the project's own targets.

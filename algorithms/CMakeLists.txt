@@ -22,6 +22,8 @@ add_library(bcpo_algorithms STATIC
   src/run_model.cpp
   src/slurm.cpp
   src/sufficiency_estimate.cpp
+  src/tensorboard_log.cpp
+  src/tfrecord.cpp
   src/train_options.cpp
   src/train_progress.cpp
   src/trainer.cpp
@@ -29,6 +31,34 @@ add_library(bcpo_algorithms STATIC
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
 target_include_directories(bcpo_algorithms PUBLIC include)
 target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE fmt::fmt bcpo_warnings)
+
+# TensorBoard event files (train.tensorboard) through Debian's libprotobuf: the messages are
+# compiled from proto/ at build time. Without protobuf the same interface refuses with what to
+# install (src/tensorboard_unavailable.cpp). The top-level CMakeLists.txt looks for protobuf.
+if(BCPO_WITH_TENSORBOARD)
+  set(proto_out "${CMAKE_CURRENT_BINARY_DIR}/proto")
+  file(MAKE_DIRECTORY "${proto_out}")
+  set(proto_sources "")
+  foreach(name tensorboard_event tensorboard_hparams)
+    set(proto_file "${CMAKE_CURRENT_SOURCE_DIR}/proto/${name}.proto")
+    add_custom_command(
+      OUTPUT "${proto_out}/${name}.pb.cc" "${proto_out}/${name}.pb.h"
+      COMMAND protobuf::protoc --cpp_out "${proto_out}" -I "${CMAKE_CURRENT_SOURCE_DIR}/proto"
+        "${proto_file}"
+      DEPENDS "${proto_file}" protobuf::protoc
+      COMMENT "protoc ${name}.proto" VERBATIM)
+    list(APPEND proto_sources "${proto_out}/${name}.pb.cc")
+  endforeach()
+  add_library(bcpo_tensorboard_proto STATIC ${proto_sources})
+  target_include_directories(bcpo_tensorboard_proto SYSTEM PUBLIC "${proto_out}")
+  target_link_libraries(bcpo_tensorboard_proto PUBLIC protobuf::libprotobuf)
+  set_target_properties(bcpo_tensorboard_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_sources(bcpo_algorithms PRIVATE src/tensorboard_events.cpp)
+  target_link_libraries(bcpo_algorithms PRIVATE bcpo_tensorboard_proto)
+  # The generated code is not ours: no -Wall -Wextra on it, and its headers stay private here.
+else()
+  target_sources(bcpo_algorithms PRIVATE src/tensorboard_unavailable.cpp)
+endif()
 set_target_properties(bcpo_algorithms PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # One file per subcommand: a new subcommand is a new cli/cmd_<name>.cpp.

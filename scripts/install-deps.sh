@@ -26,6 +26,7 @@ packages=(
   catch2
   libcli11-dev
   libspdlog-dev libfmt-dev
+  libprotobuf-dev protobuf-compiler
   python3 python3-matplotlib python3-numpy python3-yaml
 )
 if $with_slurm; then

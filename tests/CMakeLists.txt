@@ -143,3 +143,18 @@ add_dependencies(test_slurm bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_
 add_test(NAME slurm_cluster_stop
   COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh" stop "${BCPO_SLURM_TEST_DIR}")
 set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm_cluster LABELS slurm)
+
+# TensorBoard event files: framing, writer, the trainer's log and `bcpo tb`.
+bcpo_add_test(test_tensorboard SOURCES test_tensorboard.cpp LIBRARIES bcpo_algorithms)
+target_compile_definitions(test_tensorboard PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_tensorboard bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_kl)
+if(BCPO_WITH_TENSORBOARD)
+  # A second reader of the event files, with the standard library alone (its own CRC-32C and
+  # protobuf wire decoding), over a run stopped and resumed.
+  add_test(NAME "tensorboard: a stopped and resumed run's log reads whole with a standard-library reader"
+    COMMAND bash "${PROJECT_SOURCE_DIR}/tests/tensorboard/run_and_check.sh" "$<TARGET_FILE:bcpo>"
+      "${PROJECT_SOURCE_DIR}")
+  set_tests_properties("tensorboard: a stopped and resumed run's log reads whole with a standard-library reader"
+    PROPERTIES LABELS "unit;integration" TIMEOUT 120)
+endif()

@@ -9,6 +9,7 @@
 #include "bcpo/run_config.hpp"
 #include "bcpo/train_options.hpp"
 #include "run_command.hpp"
+#include "tensorboard_points.hpp"
 
 #include <array>
 #include <chrono>
@@ -105,6 +106,15 @@ void check_same_run(const fs::path& a, const fs::path& b) {
   CHECK(read(a / "model" / "encoder.state") == read(b / "model" / "encoder.state"));
   CHECK(metrics_without_timing(a / "metrics.csv") == metrics_without_timing(b / "metrics.csv"));
   CHECK(read(a / "eval.csv") == read(b / "eval.csv"));
+  // The TensorBoard log too: the resumed run cut its file back to the checkpoint and appended,
+  // so no step is written twice and the points are the uninterrupted run's.
+  if (bcpo::tensorboard::available()) {
+    std::vector<std::string> stops;
+    const auto resumed = bcpo::test::tensorboard_points(b, &stops);
+    CHECK(resumed == bcpo::test::tensorboard_points(a));
+    CHECK(stops == std::vector<std::string>{""});  // one file, whole records only
+    CHECK_FALSE(resumed.empty());
+  }
 }
 
 // `args` run whole into `whole`, and into `cut` stopped by SIGTERM at its first checkpoint and

@@ -62,6 +62,8 @@ void MetricsLog::flush(const MetricsHeader& header, bool header_ready) {
     for (std::size_t i = 0; i < header_encoder_columns_; ++i)
       cell(i < r.encoder.size() ? r.encoder[i] : std::string());
     out << '\n';
+    if (listener_)
+      listener_(header, r);
   }
   pending_.clear();
   if (!out)

@@ -11,6 +11,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
 #include "bcpo/parallel.hpp"
+#include "bcpo/tensorboard_events.hpp"
 
 namespace bcpo {
 
@@ -36,14 +37,17 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // read the encoder's in-sample estimate.
   // encoder_update_blocks: before it, per-steps updates ran after every episode by its length.
   // encoder_window_shift: before it, the encoder trained on O_k itself only.
-  static const std::vector<LaterTrainKey> keys{{"flush_denormals", "false", "true"},
-                                               {"final_policy", "last", "last"},
-                                               {"snapshot_every", "0", "0"},
-                                               {"encoder_updates_per_steps", "0", "0"},
-                                               {"mi_heldout_every", "0", "0"},
-                                               {"sufficiency_estimate", "in_sample", "in_sample"},
-                                               {"encoder_update_blocks", "false", "false"},
-                                               {"encoder_window_shift", "0", "0"}};
+  // tensorboard: before it, runs wrote no event files (its default depends on the build).
+  static const std::vector<LaterTrainKey> keys{
+      {"flush_denormals", "false", "true"},
+      {"final_policy", "last", "last"},
+      {"snapshot_every", "0", "0"},
+      {"encoder_updates_per_steps", "0", "0"},
+      {"mi_heldout_every", "0", "0"},
+      {"sufficiency_estimate", "in_sample", "in_sample"},
+      {"encoder_update_blocks", "false", "false"},
+      {"encoder_window_shift", "0", "0"},
+      {"tensorboard", "false", tensorboard::available() ? "true" : "false"}};
   return keys;
 }
 
@@ -69,7 +73,13 @@ ConfigSchema train_schema() {
   s.boolean("flush_denormals", true,
             "the networks' updates flush subnormal floats (< 1.2e-38) to zero, as -Ofast "
             "builds do: on x86 each operation on one costs ~100 cycles (docs/performance.md)");
-  s.number("log_every_seconds", 10.0, "seconds between progress lines").greater_than(0);
+  s.number("log_every_seconds", 10.0,
+           "seconds between progress lines (and between flushes of the TensorBoard log)")
+      .greater_than(0);
+  s.boolean("tensorboard", tensorboard::available(),
+            "write TensorBoard event files in <run>/tb/ as the run goes: metrics.csv's columns, "
+            "the evaluations, the config and its hyperparameters (docs/plots.md; default: true "
+            "on a build with libprotobuf)");
   s.integer("eval_every", 5000, "environment steps between evaluations (0: only at the end)")
       .at_least(0);
   s.integer("eval_episodes", 10, "episodes per evaluation").at_least(1);
@@ -190,6 +200,9 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
   o.eval_grid = train.string("eval_grid");
   o.eval_grid_episodes = train.count("eval_grid_episodes");
   o.log_every_seconds = train.number("log_every_seconds");
+  o.tensorboard = train.boolean("tensorboard");
+  if (o.tensorboard && !tensorboard::available())
+    train.fail("tensorboard", std::string(tensorboard::kBuildHint) + "; or set it to false");
   o.encoder_pretrain_steps = train.integer("encoder_pretrain_steps");
   o.encoder_updates = train.count("encoder_updates");
   o.encoder_updates_per_steps = train.integer("encoder_updates_per_steps");

@@ -68,12 +68,17 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
                                  log_, [this](const std::string& message) { warn(message); }}),
       eval_seed_(Rng::derive(seed_, "eval-env").next_u64()),
       metrics_(dir_ / "metrics.csv"),
+      tensorboard_(dir_, options_.tensorboard, options_.log_every_seconds,
+                   [this](const std::string& message) { warn(message); }),
       progress_(log_, options_.log_every_seconds) {
   if (!run_.agent) {
     throw ConfigError(config_.location().str() +
                       ": the config has no 'agent' section; training "
                       "needs one (e.g. agent: {name: sac})");
   }
+  metrics_.set_row_listener([this](const MetricsHeader& header, const MetricsRow& row) {
+    tensorboard_.add_row(header, row);
+  });
   Rng eval_contexts = Rng::derive(seed_, "eval-contexts");
   for (int i = 0; i < options_.eval_episodes; ++i)
     eval_contexts_.push_back(sample_context(eval_contexts));
@@ -370,8 +375,12 @@ TrainSummary Trainer::run() {
 }
 
 TrainSummary Trainer::run_loop() {
-  if (resumed_)
+  if (resumed_) {
     metrics_.truncate_to_checkpoint();
+    tensorboard_.resume();
+  } else {
+    tensorboard_.start(config_);
+  }
   write_file_atomically(dir_ / "config.yaml", to_yaml(config_));
   if (!resumed_) {
     // An --overwrite run's snapshots are its own, not a mixture with the run it replaces.
@@ -406,6 +415,7 @@ TrainSummary Trainer::run_loop() {
       enter_phase(Phase::evaluation);
       summary_.evaluations.push_back(evaluate());
       consider_for_final_policy(summary_.evaluations.back());
+      tensorboard_.add_evaluation(step_, summary_.evaluations.back().mean());
       if (log_) {
         log_(fmt::format("step {}/{}: evaluation return {:.1f}", step_, options_.total_steps,
                          summary_.evaluations.back().mean()));
@@ -418,6 +428,7 @@ TrainSummary Trainer::run_loop() {
     }
     if (progress_.due(now))
       report_progress(now);
+    tensorboard_.maybe_flush(now);
     if (!episode_open_) {
       enter_phase(Phase::saving);
       if (stop_ != nullptr && stop_->load() != 0) {
@@ -437,6 +448,7 @@ TrainSummary Trainer::run_loop() {
     report_progress(elapsed_seconds());
   enter_phase(Phase::evaluation);
   summary_.evaluations.push_back(evaluate());
+  tensorboard_.add_evaluation(step_, summary_.evaluations.back().mean());
   const std::optional<KeptPolicy> last_policy = settle_final_policy();
   enter_phase(Phase::grid_evaluation);
   evaluate_grid_at_end();
@@ -449,7 +461,11 @@ TrainSummary Trainer::run_loop() {
   save_run_model(dir_, config_, *run_.agent, encoder_.encoder());
   if (last_policy)  // the checkpoint trains on from the last state
     load_policy(*last_policy, "the last policy");
-  write_checkpoint();          // a finished run can be extended: --resume with a larger total_steps
+  write_checkpoint();  // a finished run can be extended: --resume with a larger total_steps
+  // After the checkpoint: an extended run cuts these end records off and writes its own.
+  tensorboard_.finish(step_, summary_.final_evaluation.mean(),
+                      options_.eval_grid_episodes > 0 ? &summary_.grid : nullptr,
+                      run_.context_space, to_yaml(config_));
   enter_phase(Phase::saving);  // the time of the saves above, into phase_seconds
   write_summary();
   if (log_) {

@@ -24,12 +24,14 @@ namespace {
 // halfway through resume, after some state was restored; the format check refuses it first).
 constexpr std::int64_t kCheckpointFormat = 3;  // 3: the encoder's typed loss and rate
 
-// The config text without the budget, which a resume may extend, and the thread count, which
-// changes no result (train.total_steps and train.threads: no other section has these keys).
+// The config text without the budget, which a resume may extend, the thread count, which
+// changes no result, and the TensorBoard switch, which changes no result either (train's
+// total_steps, threads and tensorboard: no other section has these keys).
 std::vector<std::string> comparable_config(const std::string& yaml) {
   std::vector<std::string> lines;
   for (auto& line : split_lines(yaml)) {
-    if (line.rfind("  total_steps:", 0) != 0 && line.rfind("  threads:", 0) != 0)
+    if (line.rfind("  total_steps:", 0) != 0 && line.rfind("  threads:", 0) != 0 &&
+        line.rfind("  tensorboard:", 0) != 0)
       lines.push_back(line);
   }
   return lines;
@@ -45,6 +47,7 @@ void Trainer::write_checkpoint() {
   out.add_bytes("sampler", state_of(*run_.sampler));
   encoder_.save(out);
   metrics_.save(out);
+  tensorboard_.save(out);
   buffer_.save(out, "replay");
   save_rng(out, "rng.env", env_rng_);
   save_rng(out, "rng.actions", action_rng_);
@@ -111,7 +114,8 @@ void Trainer::resume(const fs::path& file) {
     if (a != b) {
       throw Error(file.string() + ": written by another config (line " + std::to_string(i + 1) +
                   " of the resolved config: checkpoint '" + a + "', this run '" + b +
-                  "'); only train.total_steps (and train.threads) may change on resume");
+                  "'); only train.total_steps (and train.threads, train.tensorboard) may change "
+                  "on resume");
     }
   }
   const std::int64_t step = in.integer("step");
@@ -127,6 +131,7 @@ void Trainer::resume(const fs::path& file) {
   ReplayBuffer buffer(obs_dim_, act_dim_, options_.buffer_capacity);
   buffer.load(in, "replay");
   metrics_.load(in);
+  tensorboard_.load(in);
 
   buffer_ = std::move(buffer);
   load_rng(in, "rng.env", env_rng_);

@@ -8,6 +8,7 @@
 // the file back to its size at the checkpoint, so that no row is written twice.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,10 @@ class MetricsLog {
  public:
   explicit MetricsLog(std::filesystem::path file);
 
+  // Called with each row as it is written to the file (the TensorBoard log's feed).
+  using RowListener = std::function<void(const MetricsHeader&, const MetricsRow&)>;
+  void set_row_listener(RowListener listener) { listener_ = std::move(listener); }
+
   // steps/s of a row at wall time `now` and step `step`, since the previous row.
   double row_rate(double now, std::int64_t step);
   void add(MetricsRow row);
@@ -47,6 +52,7 @@ class MetricsLog {
 
  private:
   std::filesystem::path file_;
+  RowListener listener_;
   std::vector<MetricsRow> pending_;
   bool header_written_ = false;
   std::size_t header_encoder_columns_ = 0;

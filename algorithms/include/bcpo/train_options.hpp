@@ -32,6 +32,7 @@ struct TrainOptions {
   std::string eval_grid = "ood";
   int eval_grid_episodes = 3;
   double log_every_seconds = 10.0;
+  bool tensorboard = false;  // <run>/tb/ event files (tensorboard_log.hpp)
 
   // The encoder schedule (trainable encoders only).
   std::int64_t encoder_pretrain_steps = 1000;

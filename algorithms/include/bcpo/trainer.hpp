@@ -39,7 +39,8 @@
 //
 // Output, in the run folder: config.yaml (the resolved config), metrics.csv (a row per training
 // episode), summary.json (totals and the final evaluation), model/ (run_model.hpp), eval.csv;
-// with `snapshot_every`, snapshots/step_<S>/ (model/'s files) at each multiple S of it.
+// with `snapshot_every`, snapshots/step_<S>/ (model/'s files) at each multiple S of it; with
+// `tensorboard`, tb/ (TensorBoard event files, tensorboard_log.hpp).
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -58,6 +59,7 @@
 #include "bcpo/replay.hpp"
 #include "bcpo/run_config.hpp"
 #include "bcpo/run_folder.hpp"
+#include "bcpo/tensorboard_log.hpp"
 #include "bcpo/train_options.hpp"
 #include "bcpo/train_progress.hpp"
 
@@ -220,6 +222,7 @@ class Trainer {
 
   MetricsLog metrics_;
   std::optional<MetricsHeader> metrics_header_;  // once the metric names are known
+  TensorBoardLog tensorboard_;                   // fed by metrics_ as its rows are written
   ProgressReporter progress_;
   // Checkpoints: at the first episode end at or after each multiple of checkpoint_every, at a
   // stop request and at the end (checkpoint.bcpo in the run folder).
