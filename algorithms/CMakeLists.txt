@@ -73,3 +73,12 @@ install(TARGETS bcpo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 target_compile_definitions(bcpo PRIVATE BCPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BCPO_INSTALL_BINDIR="${CMAKE_INSTALL_BINDIR}" BCPO_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}")
 install(FILES "${PROJECT_SOURCE_DIR}/scripts/bcpo_plot.py" DESTINATION "${CMAKE_INSTALL_DATADIR}/bcpo")
+
+# The Python package (algorithms/python): built when python3-dev and pybind11-dev are found.
+option(BCPO_WITH_PYTHON "Build the bcpo Python package (needs python3-dev, pybind11-dev)" ON)
+set(BCPO_PYTHON_BUILT OFF)
+if(BCPO_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
+set(BCPO_PYTHON_BUILT ${BCPO_PYTHON_BUILT} PARENT_SCOPE)
+set(BCPO_PYTHON_EXECUTABLE "${BCPO_PYTHON_EXECUTABLE}" PARENT_SCOPE)

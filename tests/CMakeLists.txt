@@ -158,3 +158,12 @@ if(BCPO_WITH_TENSORBOARD)
   set_tests_properties("tensorboard: a stopped and resumed run's log reads whole with a standard-library reader"
     PROPERTIES LABELS "unit;integration" TIMEOUT 120)
 endif()
+
+# The Python package, with Debian's pytest (ctest label `python`).
+if(BCPO_PYTHON_BUILT)
+  add_test(NAME "python: pytest tests/python"
+    COMMAND "${BCPO_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+      "${PROJECT_SOURCE_DIR}/tests/python")
+  set_tests_properties("python: pytest tests/python" PROPERTIES LABELS "python" TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endif()

@@ -1,0 +1,23 @@
+"""BCPO from Python: the framework's contextual environments on every engine, over the same
+C++ objects as the `bcpo` command line (docs/python.md).
+
+    import bcpo
+    env = bcpo.make("hopper", backend="mujoco", context={"kappa": 1.5})
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+"""
+from ._bcpo import ConfigError, ContextError, Error, PluginError, plugin_api_version
+from ._bcpo import version as __version__
+from .env import Env, make
+from .spaces import Box
+
+
+def plugins():
+    """The plugins the registry finds, as dicts: name, kind, version, description, library."""
+    from ._bcpo import plugins as _plugins
+
+    return _plugins()
+
+
+__all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "make",
+           "plugins", "plugin_api_version"]

@@ -1,0 +1,127 @@
+"""One contextual environment with Gymnasium 1.x semantics (written from Gymnasium's documented
+API; gymnasium itself is not required)."""
+import numpy as np
+
+from . import _bcpo
+from .spaces import Box
+
+_UINT64 = np.iinfo(np.uint64).max
+
+
+class Env:
+    """A task on a physics backend, its context hidden from the agent unless
+    `visible_context` (then the context, normalized to [-1, 1] over its training range as the
+    oracle sees it, is appended to each observation).
+
+    reset(seed=None, options=None) -> (obs, info); options={"context": {"kappa": 1.5}} sets the
+    context from the next episode on (the context= of make() until then). step(action) ->
+    (obs, reward, terminated, truncated, info). info["context"] holds the episode's context."""
+
+    metadata = {"render_modes": []}
+    render_mode = None
+
+    def __init__(self, task, backend="mujoco", context=None, visible_context=False, seed=None,
+                 **env_keys):
+        self._env = _bcpo.Env(task, backend, env_keys)
+        info = self._env.info()
+        self.task, self.backend = info["task"], info["backend"]
+        self.context_features = info["context_features"]
+        self.max_episode_steps = info["max_steps"]
+        self.dt = info["dt"]
+        self.visible_context = bool(visible_context)
+        low, high = info["observation_low"], info["observation_high"]
+        if self.visible_context:
+            n = len(self.context_features)
+            low = np.concatenate([low, np.full(n, -np.inf, np.float32)])
+            high = np.concatenate([high, np.full(n, np.inf, np.float32)])
+        self.observation_space = Box(low, high, seed=seed)
+        self.action_space = Box(info["action_low"], info["action_high"], seed=seed)
+        if context is not None:
+            self._env.set_context(dict(context))
+        self._seeds = np.random.default_rng(seed)
+        self._seeded = seed is not None
+        self._steps = 0
+        self._done = True
+        self._started = False
+
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def np_random(self):
+        return self._seeds
+
+    def _observation(self, raw):
+        if not self.visible_context:
+            return raw
+        return np.concatenate([raw, self._env.normalized_context()])
+
+    def _info(self):
+        return {"context": self._env.context()}
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._seeds = np.random.default_rng(seed)
+            self._seeded = True
+        if options is not None:
+            unknown = set(options) - {"context"}
+            if unknown:
+                raise ValueError(f"{self.task}: unknown reset option(s) {sorted(unknown)}; "
+                                 "known: context")
+            if options.get("context") is not None:
+                self._env.set_context(dict(options["context"]))
+        # One episode seed from the env's own stream: a seed given once makes every later
+        # episode reproducible, as in Gymnasium.
+        self._env.seed(int(self._seeds.integers(0, _UINT64, dtype=np.uint64, endpoint=True)))
+        obs = self._env.reset()
+        self._steps = 0
+        self._done = False
+        self._started = True
+        return self._observation(obs), self._info()
+
+    def step(self, action):
+        if self._env.closed:
+            raise _bcpo.Error(f"{self.task}: step() after close()")
+        if not self._started:
+            raise _bcpo.Error(f"{self.task}: step() before reset()")
+        if self._done:
+            raise _bcpo.Error(f"{self.task}: step() after the episode ended; call reset()")
+        arr = np.asarray(action)
+        if arr.dtype.kind not in "fiub":
+            raise TypeError(f"{self.task}: an action of dtype {arr.dtype}, expected numbers "
+                            "(float32)")
+        obs, reward, terminated, truncated = self._env.step(arr)
+        self._steps += 1
+        self._done = terminated or truncated
+        return self._observation(obs), float(reward), bool(terminated), bool(truncated), \
+            self._info()
+
+    def set_context(self, context):
+        """Sets the context of the next episode (and those after it): a dict feature -> value."""
+        self._env.set_context(dict(context))
+
+    @property
+    def context(self):
+        """The context of the current episode (between episodes: of the next one)."""
+        return self._env.context()
+
+    def total_mass(self):
+        return self._env.total_mass()
+
+    def close(self):
+        self._env.close()
+
+    def render(self):
+        raise NotImplementedError("rendering is not available yet (docs/python.md)")
+
+    def __repr__(self):
+        return f"<bcpo.Env {self.task} on {self.backend}>"
+
+
+def make(task, backend="mujoco", context=None, visible_context=False, seed=None, **env_keys):
+    """bcpo.make("hopper", backend="bullet", context={"kappa": 0.5}, visible_context=False,
+    seed=None, **env_keys): one environment (env_keys are the env section's keys of a config,
+    such as those `bcpo plugins --keys` lists for the backend)."""
+    return Env(task, backend=backend, context=context, visible_context=visible_context,
+               seed=seed, **env_keys)

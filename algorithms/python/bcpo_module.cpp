@@ -1,0 +1,307 @@
+// The `bcpo._bcpo` extension module: the C++ objects behind the Python package (bcpo/*.py), no
+// second implementation of anything. An Env is the registry's env plugin itself; its reset and
+// step run with the GIL released. C++ errors become the package's exceptions with the same
+// message (ConfigError with file, line and key attributes where the message names them).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <boost/dll/runtime_symbol_info.hpp>
+
+#include "bcpo/config.hpp"
+#include "bcpo/env.hpp"
+#include "bcpo/error.hpp"
+#include "bcpo/registry.hpp"
+#include "bcpo/version.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace bcpo::python {
+namespace {
+
+// The plugin folders: BCPO_PLUGIN_PATH first, then those of an installed package
+// (<prefix>/lib/python3.X/dist-packages/bcpo/ -> <prefix>/lib/bcpo/plugins), then the build
+// tree the module was built in.
+std::vector<SearchDir> plugin_search_path() {
+  std::vector<SearchDir> dirs;
+  boost::dll::fs::error_code ec;
+  const fs::path module(boost::dll::this_line_location(ec).string());
+  std::vector<SearchDir> defaults = Registry::default_search_path();
+  for (const SearchDir& d : defaults) {
+    if (d.origin == "BCPO_PLUGIN_PATH")
+      dirs.push_back(d);
+  }
+  if (!ec) {
+    const fs::path installed =
+        module.parent_path().parent_path().parent_path().parent_path() / "bcpo" / "plugins";
+    if (fs::is_directory(installed))
+      dirs.push_back({installed, "installed with the Python package"});
+  }
+  for (const SearchDir& d : defaults) {
+    if (d.origin != "BCPO_PLUGIN_PATH")
+      dirs.push_back(d);
+  }
+  return dirs;
+}
+
+std::shared_ptr<const Registry> shared_registry() {
+  // One registry per process: plugin libraries stay loaded while any object made from them
+  // lives (each Env holds this pointer).
+  static std::shared_ptr<const Registry> registry =
+      std::make_shared<const Registry>(plugin_search_path());
+  return registry;
+}
+
+std::string scalar_text(const py::handle& value, const std::string& key) {
+  if (py::isinstance<py::bool_>(value))
+    return value.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value) ||
+      py::isinstance<py::str>(value))
+    return py::str(value).cast<std::string>();
+  throw ConfigError("python: env key '" + key + "': expected a number, a string or a bool, got " +
+                    py::str(py::type::of(value)).cast<std::string>());
+}
+
+py::dict context_dict(const ContextSpace& space, const Context& context) {
+  py::dict out;
+  for (std::size_t i = 0; i < space.size(); ++i)
+    out[py::str(space[i].name)] = context.values[i];
+  return out;
+}
+
+py::tuple range_tuple(const Range& r) {
+  return py::make_tuple(r.low, r.high);
+}
+
+py::array_t<float> float_array(const float* data, std::size_t n) {
+  py::array_t<float> out(static_cast<py::ssize_t>(n));
+  std::copy(data, data + n, out.mutable_data());
+  return out;
+}
+
+class PyEnv {
+ public:
+  PyEnv(const std::string& task, const std::string& backend, const py::dict& env_keys)
+      : registry_(shared_registry()) {
+    const Location where{"python", 0, 0};
+    ConfigNode node = ConfigNode::map(where);
+    node.set("backend", ConfigNode::scalar(backend, where), where);
+    node.set("task", ConfigNode::scalar(task, where), where);
+    for (const auto& [key, value] : env_keys) {
+      const std::string name = py::str(key).cast<std::string>();
+      node.set(name, ConfigNode::scalar(scalar_text(value, name), where), where);
+    }
+    env_ = registry_->make_env(node);
+    observation_.resize(static_cast<Eigen::Index>(info().observation_space.dim()));
+  }
+
+  const EnvInfo& info() const {
+    check_open();
+    return env_->info();
+  }
+
+  py::dict info_dict() const {
+    const EnvInfo& i = info();
+    py::list features;
+    for (const ContextFeature& f : i.context_space.features()) {
+      py::dict d;
+      d["name"] = f.name;
+      d["unit"] = f.unit;
+      d["description"] = f.description;
+      d["default"] = f.default_value;
+      d["valid"] = range_tuple(f.valid);
+      d["train"] = range_tuple(f.train);
+      d["ood"] = range_tuple(f.ood);
+      d["extreme"] = range_tuple(f.extreme);
+      d["categories"] = f.categories;
+      features.append(d);
+    }
+    py::dict out;
+    out["backend"] = i.backend;
+    out["task"] = i.task;
+    out["observation_low"] = float_array(i.observation_space.low.data(), i.observation_space.dim());
+    out["observation_high"] =
+        float_array(i.observation_space.high.data(), i.observation_space.dim());
+    out["action_low"] = float_array(i.action_space.low.data(), i.action_space.dim());
+    out["action_high"] = float_array(i.action_space.high.data(), i.action_space.dim());
+    out["context_features"] = features;
+    out["dt"] = i.dt;
+    out["frame_skip"] = i.frame_skip;
+    out["max_steps"] = i.max_steps;
+    return out;
+  }
+
+  void set_context(const std::map<std::string, double>& values) {
+    const ContextSpace& space = info().context_space;
+    std::vector<std::pair<std::string, double>> named(values.begin(), values.end());
+    env_->set_context(space.make(named));  // ContextError names an unknown or invalid feature
+  }
+
+  py::dict context() const { return context_dict(info().context_space, env_->context()); }
+
+  py::array_t<float> normalized_context() const {
+    const ContextSpace& space = info().context_space;
+    py::array_t<float> out(static_cast<py::ssize_t>(space.size()));
+    space.normalize_into(env_->context(), out.mutable_data());
+    return out;
+  }
+
+  void seed(std::uint64_t seed) {
+    check_open();
+    env_->seed(seed);
+  }
+
+  py::array_t<float> reset() {
+    check_open();
+    {
+      py::gil_scoped_release release;
+      env_->reset(observation_);
+    }
+    started_ = true;
+    return float_array(observation_.data(), static_cast<std::size_t>(observation_.size()));
+  }
+
+  py::tuple step(const py::array_t<float, py::array::c_style | py::array::forcecast>& action) {
+    check_open();
+    const std::size_t dim = info().action_space.dim();
+    if (action.ndim() != 1 || static_cast<std::size_t>(action.shape(0)) != dim) {
+      std::string shape = "(";
+      for (py::ssize_t d = 0; d < action.ndim(); ++d)
+        shape += (d ? ", " : "") + std::to_string(action.shape(d));
+      shape += action.ndim() == 1 ? ",)" : ")";
+      throw py::value_error(info().task + ": an action of shape " + shape + ", expected (" +
+                            std::to_string(dim) + ",)");
+    }
+    const float* a = action.data();
+    for (std::size_t k = 0; k < dim; ++k) {
+      if (std::isnan(a[k])) {
+        throw py::value_error(info().task + ": the action holds NaN at index " + std::to_string(k));
+      }
+    }
+    if (!started_)
+      throw Error(info().task + ": step() before reset()");
+    {
+      py::gil_scoped_release release;
+      env_->step(std::span<const float>(a, dim), result_);
+    }
+    return py::make_tuple(float_array(result_.observation.data(),
+                                      static_cast<std::size_t>(result_.observation.size())),
+                          result_.reward, result_.terminated, result_.truncated);
+  }
+
+  double total_mass() const { return info().context_space.empty() ? NAN : env_->total_mass(); }
+
+  void close() {
+    env_.reset();
+    closed_ = true;
+  }
+  bool closed() const { return closed_; }
+
+ private:
+  void check_open() const {
+    if (closed_)
+      throw Error("the env is closed: make a new one with bcpo.make(...)");
+  }
+
+  std::shared_ptr<const Registry> registry_;
+  std::shared_ptr<Env> env_;  // declared after the registry: destroyed before it
+  Eigen::VectorXf observation_;
+  StepResult result_;
+  bool started_ = false;
+  bool closed_ = false;
+};
+
+// "file:12:3: train.batch_size: ..." -> file, line, key (the key when the text after the
+// location starts with a dotted name and a colon); "... unknown key 'env.x' ..." -> key.
+void set_config_attributes(py::object& error, const std::string& message) {
+  static const std::regex located(R"(^(.+?):(\d+)(?::\d+)?: ([A-Za-z_][\w.\[\]-]*):)");
+  std::smatch m;
+  py::object none = py::none();
+  error.attr("file") = none;
+  error.attr("line") = none;
+  error.attr("key") = none;
+  static const std::regex named_key(R"(key '([^']+)')");
+  if (std::regex_search(message, m, located)) {
+    error.attr("file") = m[1].str();
+    error.attr("line") = std::stoi(m[2].str());
+    error.attr("key") = m[3].str();
+  } else if (std::regex_search(message, m, named_key)) {
+    error.attr("key") = m[1].str();  // "unknown key 'env.x'" of a config made in Python
+  }
+}
+
+}  // namespace
+}  // namespace bcpo::python
+
+PYBIND11_MODULE(_bcpo, m) {
+  using namespace bcpo::python;
+  m.doc() = "C++ core of the bcpo package (use `import bcpo`)";
+  m.attr("version") = bcpo::kVersion;
+  m.attr("plugin_api_version") = bcpo::kPluginApiVersion;
+
+  static py::exception<bcpo::Error> error(m, "Error", PyExc_RuntimeError);
+  static py::object config_error = py::reinterpret_steal<py::object>(PyErr_NewException(
+      "bcpo.ConfigError", py::make_tuple(error, py::handle(PyExc_ValueError)).ptr(), nullptr));
+  static py::object context_error = py::reinterpret_steal<py::object>(PyErr_NewException(
+      "bcpo.ContextError", py::make_tuple(error, py::handle(PyExc_ValueError)).ptr(), nullptr));
+  static py::object plugin_error = py::reinterpret_steal<py::object>(PyErr_NewException(
+      "bcpo.PluginError", py::make_tuple(error, py::handle(PyExc_LookupError)).ptr(), nullptr));
+  m.attr("ConfigError") = config_error;
+  m.attr("ContextError") = context_error;
+  m.attr("PluginError") = plugin_error;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p)
+        std::rethrow_exception(p);
+    } catch (const bcpo::ConfigError& e) {
+      py::object instance = config_error(e.what());
+      set_config_attributes(instance, e.what());
+      PyErr_SetObject(config_error.ptr(), instance.ptr());
+    } catch (const bcpo::ContextError& e) {
+      PyErr_SetString(context_error.ptr(), e.what());
+    } catch (const bcpo::PluginError& e) {
+      PyErr_SetString(plugin_error.ptr(), e.what());
+    } catch (const bcpo::Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    }
+  });
+
+  py::class_<PyEnv>(m, "Env")
+      .def(py::init<const std::string&, const std::string&, const py::dict&>(), py::arg("task"),
+           py::arg("backend"), py::arg("env_keys"))
+      .def("info", &PyEnv::info_dict)
+      .def("set_context", &PyEnv::set_context)
+      .def("context", &PyEnv::context)
+      .def("normalized_context", &PyEnv::normalized_context)
+      .def("seed", &PyEnv::seed)
+      .def("reset", &PyEnv::reset)
+      .def("step", &PyEnv::step)
+      .def("total_mass", &PyEnv::total_mass)
+      .def("close", &PyEnv::close)
+      .def_property_readonly("closed", &PyEnv::closed);
+
+  m.def(
+      "plugins",
+      [] {
+        py::list out;
+        for (const auto& r : shared_registry()->plugins()) {
+          py::dict d;
+          d["name"] = r.entry.name;
+          d["kind"] = bcpo::to_string(r.entry.kind);
+          d["version"] = r.entry.version;
+          d["description"] = r.entry.description;
+          d["library"] = r.library_path.string();
+          out.append(d);
+        }
+        return out;
+      },
+      "The plugins the registry finds: name, kind, version, description, library");
+}

@@ -1,0 +1,152 @@
+"""bcpo.make: Gymnasium 1.x semantics (reset determinism, spaces, terminated vs truncated,
+options), the context applied and reported, hidden or visible, and clear exceptions for bad
+input, on the engines this build has."""
+import math
+
+import numpy as np
+import pytest
+
+import bcpo
+
+ENGINES = [p["name"] for p in bcpo.plugins() if p["kind"] == "env backend"]
+
+
+def test_plugins_lists_the_engines():
+    assert "native" in ENGINES
+    assert all({"name", "kind", "version", "library"} <= set(p) for p in bcpo.plugins())
+
+
+def test_spaces_have_shape_dtype_bounds_sample_contains():
+    env = bcpo.make("cartpole", backend="native", seed=3)
+    space = env.action_space
+    assert space.shape == (1,) and space.dtype == np.float32
+    assert np.all(space.low == -1) and np.all(space.high == 1)
+    samples = [space.sample() for _ in range(200)]
+    assert all(s.dtype == np.float32 and space.contains(s) for s in samples)
+    assert not space.contains(np.array([2.0], np.float32))
+    assert not space.contains(np.zeros(2, np.float32))
+    space.seed(7)
+    first = space.sample()
+    space.seed(7)
+    assert np.array_equal(first, space.sample())
+    obs_space = env.observation_space
+    assert obs_space.shape == (4,) and obs_space.dtype == np.float32
+
+
+def test_reset_with_a_seed_is_reproducible_and_the_stream_goes_on():
+    env = bcpo.make("cartpole", backend="native")
+    a, _ = env.reset(seed=11)
+    b, _ = env.reset()
+    c, _ = env.reset(seed=11)
+    d, _ = env.reset()
+    assert np.array_equal(a, c) and np.array_equal(b, d)
+    assert not np.array_equal(a, b)
+    assert a.dtype == np.float32 and env.observation_space.contains(a)
+
+
+def rollout(env, seed, steps, action_seed=0):
+    rng = np.random.default_rng(action_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        out.append(obs)
+        if terminated or truncated:
+            break
+    return np.array(out)
+
+
+@pytest.mark.parametrize("engine", [e for e in ("mujoco", "bullet", "box2d") if e in ENGINES])
+def test_each_engine_steps_hopper_deterministically_with_the_context_applied(engine):
+    light = bcpo.make("hopper", backend=engine, context={"kappa": 0.5})
+    heavy = bcpo.make("hopper", backend=engine, context={"kappa": 2.0})
+    assert light.context == {"kappa": 0.5}
+    assert math.isclose(heavy.total_mass() / light.total_mass(), 4.0, rel_tol=1e-6)
+    a = rollout(light, seed=5, steps=50)
+    b = rollout(bcpo.make("hopper", backend=engine, context={"kappa": 0.5}), seed=5, steps=50)
+    assert np.array_equal(a, b)  # same seed, context and actions: the same trajectory
+    c = rollout(heavy, seed=5, steps=50)
+    n = min(len(a), len(c))
+    assert not np.array_equal(a[:n], c[:n])  # the mass changes the physics
+
+
+def test_terminated_and_truncated_follow_the_task_rules():
+    env = bcpo.make("cartpole", backend="native", seed=0)
+    env.reset(seed=0)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, _ = env.step(np.array([1.0], np.float32))
+        steps += 1
+    assert terminated and not truncated  # pushing one way drops the pole
+    assert steps < env.max_episode_steps
+    pendulum = bcpo.make("pendulum", backend="native", seed=0)
+    pendulum.reset(seed=0)
+    for k in range(pendulum.max_episode_steps):
+        _, _, terminated, truncated, _ = pendulum.step(np.zeros(1, np.float32))
+        assert not terminated
+        assert truncated == (k == pendulum.max_episode_steps - 1)
+
+
+def test_options_context_sets_the_next_episodes_and_info_reports_it():
+    env = bcpo.make("cartpole", backend="native", context={"pole_mass": 0.2})
+    _, info = env.reset(seed=0)
+    assert info["context"]["pole_mass"] == pytest.approx(0.2)
+    _, info = env.reset(options={"context": {"pole_mass": 0.05, "cart_mass": 2.0}})
+    assert info["context"]["pole_mass"] == pytest.approx(0.05)
+    assert info["context"]["cart_mass"] == pytest.approx(2.0)
+    _, _, _, _, info = env.step(np.zeros(1, np.float32))
+    assert info["context"]["cart_mass"] == pytest.approx(2.0)
+    _, info = env.reset()
+    assert info["context"]["cart_mass"] == pytest.approx(2.0)  # until changed again
+
+
+def test_visible_context_appends_the_normalized_context():
+    hidden = bcpo.make("cartpole", backend="native")
+    visible = bcpo.make("cartpole", backend="native", visible_context=True,
+                        context={"pole_mass": 0.2})
+    assert visible.observation_space.shape == (hidden.observation_space.shape[0] + 3,)
+    obs, _ = visible.reset(seed=1)
+    plain, _ = hidden.reset(seed=1)
+    assert np.array_equal(obs[:4], plain)
+    train = visible.context_features[0]["train"]
+    assert obs[4] == pytest.approx(2 * (0.2 - train[0]) / (train[1] - train[0]) - 1, abs=1e-6)
+
+
+def test_bad_input_raises_the_named_exception():
+    env = bcpo.make("cartpole", backend="native")
+    with pytest.raises(bcpo.Error, match="before reset"):
+        env.step(np.zeros(1, np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2,\), expected \(1,\)"):
+        env.step(np.zeros(2, np.float32))
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.array([np.nan], np.float32))
+    with pytest.raises(TypeError, match="dtype"):
+        env.step(np.array(["left"]))
+    with pytest.raises(bcpo.ContextError, match="pole_mass"):
+        env.set_context({"pole_mass": -1.0})
+    with pytest.raises(bcpo.ContextError, match="known"):
+        env.reset(options={"context": {"kappa": 1.0}})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"mass": 1.0})
+    assert issubclass(bcpo.ContextError, ValueError) and issubclass(bcpo.ContextError, bcpo.Error)
+    with pytest.raises(bcpo.PluginError, match="nosuchengine"):
+        bcpo.make("hopper", backend="nosuchengine")
+    with pytest.raises(bcpo.ConfigError) as error:
+        bcpo.make("cartpole", backend="native", no_such_key=1)
+    assert "no_such_key" in str(error.value)
+    assert error.value.key == "env.no_such_key"
+    assert isinstance(error.value, ValueError)
+    env.close()
+    with pytest.raises(bcpo.Error, match="closed"):
+        env.reset()
+    with pytest.raises(bcpo.Error):
+        env.step(np.zeros(1, np.float32))
+
+
+def test_gymnasium_env_checker_passes_when_gymnasium_is_installed():
+    gymnasium = pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(bcpo.make("cartpole", backend="native"), skip_render_check=True)
