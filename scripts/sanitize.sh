@@ -8,7 +8,8 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${SANITIZE_BUILD_DIR:-"$root/build-asan"}
 bash "$root/scripts/install-deps.sh"
-cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBCPO_SANITIZE=ON >/dev/null
+cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBCPO_SANITIZE=ON \
+  -DBCPO_WITH_PYTHON=OFF >/dev/null  # an ASan extension module cannot load into python3
 cmake --build "$build_dir" -j "$(nproc)"
 # Leaks are reported at exit; abort_on_error makes a report a failing exit code.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_init_order=1

@@ -150,3 +150,21 @@ def test_gymnasium_env_checker_passes_when_gymnasium_is_installed():
     from gymnasium.utils.env_checker import check_env
 
     check_env(bcpo.make("cartpole", backend="native"), skip_render_check=True)
+
+
+DATA = __import__("pathlib").Path(__file__).resolve().parents[2] / "docs" / "data"
+
+
+def test_read_run_gives_the_tables_as_arrays():
+    run = next((DATA / "ant_levers_seeds").glob("*encoder_updates=10*/seed2"))
+    r = bcpo.read_run(run)
+    assert r["config"]["env"]["task"] == "ant"
+    metrics = r["metrics"]
+    assert metrics["step"].dtype == np.float64 and len(metrics["step"]) > 100
+    assert np.all(np.diff(metrics["step"]) > 0)
+    assert r["summary"]["total_steps"] == 200000
+    assert r["eval"]["backend"][0] == "mujoco"
+    assert r["summary"]["ood_return"] == pytest.approx(
+        np.mean(r["eval"]["return_mean"][r["eval"]["in_train"] == 0]), rel=1e-5)
+    with pytest.raises(bcpo.Error, match="not a run folder"):
+        bcpo.read_run(DATA)

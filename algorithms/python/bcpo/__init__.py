@@ -9,6 +9,7 @@ C++ objects as the `bcpo` command line (docs/python.md).
 from ._bcpo import ConfigError, ContextError, Error, PluginError, plugin_api_version
 from ._bcpo import version as __version__
 from .env import Env, make
+from .runs import read_run
 from .spaces import Box
 
 
@@ -20,4 +21,4 @@ def plugins():
 
 
 __all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "make",
-           "plugins", "plugin_api_version"]
+           "plugins", "plugin_api_version", "read_run"]
