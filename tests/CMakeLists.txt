@@ -165,5 +165,5 @@ if(BCPO_PYTHON_BUILT)
     COMMAND "${BCPO_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider
       "${PROJECT_SOURCE_DIR}/tests/python")
   set_tests_properties("python: pytest tests/python" PROPERTIES LABELS "python" TIMEOUT 300
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;BCPO_EXE=$<TARGET_FILE:bcpo>")
 endif()

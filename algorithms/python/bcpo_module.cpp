@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <regex>
 #include <string>
 #include <vector>
@@ -18,7 +19,10 @@
 #include "bcpo/config.hpp"
 #include "bcpo/env.hpp"
 #include "bcpo/error.hpp"
+#include "bcpo/evaluation.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/rng.hpp"
+#include "bcpo/run_model.hpp"
 #include "bcpo/version.hpp"
 
 namespace py = pybind11;
@@ -219,6 +223,183 @@ class PyEnv {
   bool closed_ = false;
 };
 
+// A trained run's policy (its model/ folder, or a snapshot's): the agent acting on [s, z], the
+// encoder giving q(z | window), and the grid evaluation of `bcpo eval`.
+class PyRun {
+ public:
+  PyRun(const std::string& run_dir, std::optional<std::int64_t> snapshot)
+      : model_(load_run_model(run_dir, snapshot)) {
+    const EnvInfo& info = model_.run.eval_env->info();
+    observation_dim_ = static_cast<int>(info.observation_space.dim());
+    action_dim_ = static_cast<int>(info.action_space.dim());
+    Encoder* encoder = model_.run.encoder.get();
+    latent_dim_ = encoder ? encoder->latent_dim() : 0;
+    window_ = encoder ? encoder->window_length() : 0;
+  }
+
+  py::dict info() const {
+    const EnvInfo& i = model_.run.eval_env->info();
+    py::dict out;
+    out["task"] = i.task;
+    out["backend"] = i.backend;
+    out["observation_dim"] = observation_dim_;
+    out["action_dim"] = action_dim_;
+    out["latent_dim"] = latent_dim_;
+    out["window"] = window_;
+    out["window_start"] = model_.run.window_start;
+    out["uses_true_context"] = model_.run.encoder ? model_.run.encoder->uses_true_context() : false;
+    py::list names;
+    for (const auto& f : model_.run.context_space.features())
+      names.append(f.name);
+    out["context_features"] = names;
+    return out;
+  }
+
+  // observations: B x obs_dim; latents: B x latent_dim (ignored without a latent).
+  py::array_t<float> act(
+      const py::array_t<float, py::array::c_style | py::array::forcecast>& obs,
+      const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>& z,
+      bool deterministic, std::uint64_t seed) {
+    if (obs.ndim() != 2 || obs.shape(1) != observation_dim_)
+      throw py::value_error("act: observations of shape (B, " + std::to_string(observation_dim_) +
+                            ") expected");
+    const py::ssize_t batch = obs.shape(0);
+    if (latent_dim_ > 0) {
+      if (!z)
+        throw py::value_error("act: this run's agent acts on z: give z of shape (B, " +
+                              std::to_string(latent_dim_) + ") (encode() gives it)");
+      if (z->ndim() != 2 || z->shape(0) != batch || z->shape(1) != latent_dim_)
+        throw py::value_error("act: z of shape (" + std::to_string(batch) + ", " +
+                              std::to_string(latent_dim_) + ") expected");
+    }
+    py::array_t<float> out({batch, static_cast<py::ssize_t>(action_dim_)});
+    Rng rng = Rng::derive(seed, "python-act");
+    const float* o = obs.data();
+    const float* zz = latent_dim_ > 0 ? z->data() : nullptr;
+    float* a = out.mutable_data();
+    {
+      py::gil_scoped_release release;
+      for (py::ssize_t b = 0; b < batch; ++b) {
+        model_.run.agent->act(
+            std::span<const float>(o + b * observation_dim_, observation_dim_),
+            std::span<const float>(zz ? zz + b * latent_dim_ : nullptr, latent_dim_), deterministic,
+            rng, std::span<float>(a + b * action_dim_, action_dim_));
+      }
+    }
+    return out;
+  }
+
+  // Windows of B episodes, n <= k steps each (a shorter window is masked as in training):
+  // observations and next observations B x n x obs_dim, actions B x n x act_dim; contexts
+  // (B x features, normalized) only for an encoder that reads the true context (the oracle).
+  py::tuple encode(
+      const py::array_t<float, py::array::c_style | py::array::forcecast>& observations,
+      const py::array_t<float, py::array::c_style | py::array::forcecast>& actions,
+      const py::array_t<float, py::array::c_style | py::array::forcecast>& next_observations,
+      const std::optional<py::array_t<float, py::array::c_style | py::array::forcecast>>&
+          contexts) {
+    Encoder* encoder = model_.run.encoder.get();
+    if (encoder == nullptr || latent_dim_ == 0)
+      throw Error("encode: this run's policy has no encoder (a DR run acts on s alone)");
+    const auto check = [&](const auto& a, int dim, const char* what) {
+      if (a.ndim() != 3 || a.shape(2) != dim || a.shape(0) != observations.shape(0) ||
+          a.shape(1) != observations.shape(1))
+        throw py::value_error(std::string("encode: ") + what + " of shape (B, n, " +
+                              std::to_string(dim) + ") expected, with B and n shared");
+    };
+    check(observations, observation_dim_, "observations");
+    check(actions, action_dim_, "actions");
+    check(next_observations, observation_dim_, "next_observations");
+    const py::ssize_t batch = observations.shape(0), n = observations.shape(1);
+    if (n < 1 || (window_ > 0 && n > window_))
+      throw py::value_error("encode: windows of 1 to " + std::to_string(window_) +
+                            " steps (this encoder's k), got " + std::to_string(n));
+    const ContextSpace& space = model_.run.context_space;
+    Eigen::MatrixXf context_matrix =
+        Eigen::MatrixXf::Zero(static_cast<Eigen::Index>(space.size()), batch);
+    if (encoder->uses_true_context()) {
+      if (!contexts || contexts->ndim() != 2 || contexts->shape(0) != batch ||
+          contexts->shape(1) != static_cast<py::ssize_t>(space.size()))
+        throw py::value_error(
+            "encode: this encoder reads the true context: give contexts of "
+            "shape (B, features), normalized to [-1, 1] over the train range");
+      std::copy(contexts->data(), contexts->data() + batch * space.size(), context_matrix.data());
+    }
+    const int step_size = 2 * observation_dim_ + action_dim_;
+    WindowBatch windows;
+    const int k = window_ > 0 ? window_ : static_cast<int>(n);
+    windows.steps = Eigen::MatrixXf::Zero(k * step_size, batch);
+    windows.mask = Eigen::MatrixXf::Zero(k, batch);
+    for (py::ssize_t b = 0; b < batch; ++b) {
+      for (py::ssize_t t = 0; t < n; ++t) {
+        float* slot = windows.steps.col(b).data() + t * step_size;
+        const py::ssize_t at = (b * n + t);
+        std::copy(observations.data() + at * observation_dim_,
+                  observations.data() + (at + 1) * observation_dim_, slot);
+        std::copy(actions.data() + at * action_dim_, actions.data() + (at + 1) * action_dim_,
+                  slot + observation_dim_);
+        std::copy(next_observations.data() + at * observation_dim_,
+                  next_observations.data() + (at + 1) * observation_dim_,
+                  slot + observation_dim_ + action_dim_);
+        windows.mask(t, b) = 1.0f;
+      }
+    }
+    Eigen::MatrixXf mean, log_std;
+    {
+      py::gil_scoped_release release;
+      encoder->encode(windows, context_matrix, mean, log_std);
+    }
+    py::array_t<float> m({batch, static_cast<py::ssize_t>(latent_dim_)});
+    py::array_t<float> s({batch, static_cast<py::ssize_t>(latent_dim_)});
+    for (py::ssize_t b = 0; b < batch; ++b) {
+      for (int d = 0; d < latent_dim_; ++d) {
+        m.mutable_at(b, d) = mean(d, b);
+        s.mutable_at(b, d) = log_std(d, b);
+      }
+    }
+    return py::make_tuple(m, s);
+  }
+
+  // `bcpo eval RUN --grid G --episodes N --seed S` on the run's own backend.
+  py::dict evaluate(const std::string& grid_text, int episodes, std::uint64_t seed) {
+    if (episodes < 1)
+      throw py::value_error("evaluate: episodes must be >= 1, got " + std::to_string(episodes));
+    const ContextSpace& space = model_.run.context_space;
+    std::vector<GridPoint> grid = make_context_grid(space, grid_text);
+    for (GridPoint& p : grid)
+      p.in_train = in_train_range(space, p.context);
+    GridSummary summary;
+    {
+      py::gil_scoped_release release;
+      summary = evaluate_grid(*model_.run.eval_env, *model_.run.agent, model_.run.encoder.get(),
+                              space, grid, episodes, seed, {}, model_.run.window_start);
+    }
+    py::list points;
+    for (const GridResult& r : summary.points) {
+      py::dict p;
+      p["context"] = context_dict(space, r.point.context);
+      p["in_train"] = r.point.in_train;
+      p["returns"] = r.returns;
+      p["return_mean"] = r.mean();
+      p["return_std"] = r.stddev();
+      points.append(p);
+    }
+    py::dict out;
+    out["backend"] = model_.run.eval_env->info().backend;
+    out["grid"] = grid_text;
+    out["episodes"] = episodes;
+    out["seed"] = seed;
+    out["points"] = points;
+    out["in_dist_return"] = summary.in_dist_return;
+    out["ood_return"] = summary.ood_return;
+    return out;
+  }
+
+ private:
+  RunModel model_;
+  int observation_dim_ = 0, action_dim_ = 0, latent_dim_ = 0, window_ = 0;
+};
+
 // "file:12:3: train.batch_size: ..." -> file, line, key (the key when the text after the
 // location starts with a dotted name and a colon); "... unknown key 'env.x' ..." -> key.
 void set_config_attributes(py::object& error, const std::string& message) {
@@ -287,6 +468,16 @@ PYBIND11_MODULE(_bcpo, m) {
       .def("total_mass", &PyEnv::total_mass)
       .def("close", &PyEnv::close)
       .def_property_readonly("closed", &PyEnv::closed);
+
+  py::class_<PyRun>(m, "Run")
+      .def(py::init<const std::string&, std::optional<std::int64_t>>(), py::arg("run_dir"),
+           py::arg("snapshot") = py::none())
+      .def("info", &PyRun::info)
+      .def("act", &PyRun::act, py::arg("observations"), py::arg("z"), py::arg("deterministic"),
+           py::arg("seed"))
+      .def("encode", &PyRun::encode, py::arg("observations"), py::arg("actions"),
+           py::arg("next_observations"), py::arg("contexts"))
+      .def("evaluate", &PyRun::evaluate, py::arg("grid"), py::arg("episodes"), py::arg("seed"));
 
   m.def(
       "plugins",

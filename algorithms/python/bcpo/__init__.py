@@ -9,6 +9,7 @@ C++ objects as the `bcpo` command line (docs/python.md).
 from ._bcpo import ConfigError, ContextError, Error, PluginError, plugin_api_version
 from ._bcpo import version as __version__
 from .env import Env, make
+from .policy import Policy, load
 from .runs import read_run
 from .spaces import Box
 
@@ -20,5 +21,5 @@ def plugins():
     return _plugins()
 
 
-__all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "make",
+__all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "Policy", "load", "make",
            "plugins", "plugin_api_version", "read_run"]
