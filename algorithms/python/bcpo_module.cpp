@@ -17,9 +17,12 @@
 #include <boost/dll/runtime_symbol_info.hpp>
 
 #include "bcpo/config.hpp"
+#include "bcpo/context_config.hpp"
+#include "bcpo/context_sampler.hpp"
 #include "bcpo/env.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/parallel.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/rng.hpp"
 #include "bcpo/run_model.hpp"
@@ -221,6 +224,226 @@ class PyEnv {
   StepResult result_;
   bool started_ = false;
   bool closed_ = false;
+};
+
+// A Python value as a config node: dicts as maps, lists and tuples as sequences, the rest as
+// scalars (`context={"sampler": "uniform", "train": {"kappa": [0.5, 1.0]}}`).
+ConfigNode config_node(const py::handle& value, const std::string& key) {
+  const Location where{"python", 0, 0};
+  if (py::isinstance<py::dict>(value)) {
+    ConfigNode node = ConfigNode::map(where);
+    for (const auto& [k, v] : value.cast<py::dict>()) {
+      const std::string name = py::str(k).cast<std::string>();
+      node.set(name, config_node(v, key + "." + name), where);
+    }
+    return node;
+  }
+  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+    ConfigNode node = ConfigNode::sequence(where);
+    for (const auto& item : value)
+      node.push_back(config_node(item, key));
+    return node;
+  }
+  return ConfigNode::scalar(scalar_text(value, key), where);
+}
+
+// N envs of one task stepped together in C++, on 1 or 2 threads (the first half of the envs on
+// the caller, the second on a worker). Each env draws its own context from the sampler at
+// each of its resets, or takes the one given for its next reset. Autoreset in Gymnasium 1.0's
+// next-step mode: the step after an episode ends resets that env (its action is ignored, its
+// reward 0, neither flag set) and returns the new episode's first observation.
+class PyVectorEnv {
+ public:
+  PyVectorEnv(const std::string& task, int num_envs, const std::string& backend,
+              const py::dict& env_keys, const py::dict& context_section, int threads)
+      : registry_(shared_registry()), pool_(threads) {
+    if (num_envs < 1)
+      throw py::value_error("VectorEnv: num_envs must be >= 1, got " + std::to_string(num_envs));
+    const Location where{"python", 0, 0};
+    for (int i = 0; i < num_envs; ++i) {
+      ConfigNode node = ConfigNode::map(where);
+      node.set("backend", ConfigNode::scalar(backend, where), where);
+      node.set("task", ConfigNode::scalar(task, where), where);
+      for (const auto& [key, value] : env_keys) {
+        const std::string name = py::str(key).cast<std::string>();
+        node.set(name, ConfigNode::scalar(scalar_text(value, name), where), where);
+      }
+      envs_.push_back(registry_->make_env(node));
+    }
+    const EnvInfo& info = envs_[0]->info();
+    ConfigNode context = config_node(context_section, "context");
+    if (context.find("sampler") == nullptr)
+      context.set("sampler", ConfigNode::scalar("uniform", where), where);
+    space_ = configure_context_space(info.context_space, context, "context");
+    sampler_ = registry_->make_context_sampler(context, SamplerArgs{space_}, "context");
+    obs_dim_ = static_cast<int>(info.observation_space.dim());
+    act_dim_ = static_cast<int>(info.action_space.dim());
+    observations_.resize(num_envs);
+    results_.resize(num_envs);
+    next_context_.resize(num_envs);
+    needs_reset_.assign(num_envs, true);
+    episode_seeds_.resize(num_envs);
+  }
+
+  int num_envs() const { return static_cast<int>(envs_.size()); }
+  const ContextSpace& context_space() const { return space_; }
+  const EnvInfo& info() const {
+    check_open();
+    return envs_[0]->info();
+  }
+
+  // The contexts of the next resets: N x features (a row per env), or None for the sampler.
+  void set_contexts(
+      const std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>>&
+          contexts) {
+    check_open();
+    if (!contexts) {
+      for (auto& c : next_context_)
+        c.reset();
+      return;
+    }
+    if (contexts->ndim() != 2 || contexts->shape(0) != num_envs() ||
+        contexts->shape(1) != static_cast<py::ssize_t>(space_.size()))
+      throw py::value_error("set_contexts: an array of shape (" + std::to_string(num_envs()) +
+                            ", " + std::to_string(space_.size()) + ") expected (a row per env)");
+    for (int i = 0; i < num_envs(); ++i) {
+      Context c;
+      c.values.assign(contexts->data() + i * space_.size(),
+                      contexts->data() + (i + 1) * space_.size());
+      envs_[i]->info().context_space.validate(c);  // ContextError naming the feature
+      next_context_[i] = c;
+    }
+  }
+
+  py::tuple reset(std::uint64_t seed) {
+    check_open();
+    rng_ = Rng(seed);
+    for (int i = 0; i < num_envs(); ++i)
+      episode_seeds_[i] = Rng::derive(Rng::derive(seed, "vector-env").next_u64() + i, "episodes");
+    for (int i = 0; i < num_envs(); ++i)
+      prepare_reset(i);
+    {
+      py::gil_scoped_release release;
+      run_split([&](int i) { envs_[i]->reset(observations_[i]); });
+    }
+    for (int i = 0; i < num_envs(); ++i)
+      needs_reset_[i] = false;
+    started_ = true;
+    return py::make_tuple(observation_array(), contexts_array());
+  }
+
+  py::tuple step(const py::array_t<float, py::array::c_style | py::array::forcecast>& actions) {
+    check_open();
+    if (!started_)
+      throw Error(info().task + ": step() before reset()");
+    if (actions.ndim() != 2 || actions.shape(0) != num_envs() || actions.shape(1) != act_dim_)
+      throw py::value_error(info().task + ": actions of shape (" + std::to_string(num_envs()) +
+                            ", " + std::to_string(act_dim_) + ") expected");
+    const float* a = actions.data();
+    for (py::ssize_t k = 0; k < actions.size(); ++k) {
+      if (std::isnan(a[k]))
+        throw py::value_error(info().task + ": the actions hold NaN (env " +
+                              std::to_string(k / act_dim_) + ")");
+    }
+    // Contexts and seeds of the envs that reset now, drawn in env order on this thread: the
+    // same draws whatever the thread count.
+    std::vector<char> resetting(num_envs(), 0);
+    for (int i = 0; i < num_envs(); ++i) {
+      if (needs_reset_[i]) {
+        resetting[i] = 1;
+        prepare_reset(i);
+      }
+    }
+    {
+      py::gil_scoped_release release;
+      run_split([&](int i) {
+        if (resetting[i]) {
+          envs_[i]->reset(observations_[i]);
+          results_[i].reward = 0;
+          results_[i].terminated = results_[i].truncated = false;
+        } else {
+          envs_[i]->step(std::span<const float>(a + i * act_dim_, act_dim_), results_[i]);
+          observations_[i] = results_[i].observation;
+        }
+      });
+    }
+    py::array_t<double> rewards(num_envs());
+    py::array_t<bool> terminated(num_envs()), truncated(num_envs());
+    for (int i = 0; i < num_envs(); ++i) {
+      rewards.mutable_at(i) = results_[i].reward;
+      terminated.mutable_at(i) = results_[i].terminated;
+      truncated.mutable_at(i) = results_[i].truncated;
+      needs_reset_[i] = results_[i].terminated || results_[i].truncated;
+    }
+    return py::make_tuple(observation_array(), rewards, terminated, truncated, contexts_array());
+  }
+
+  void close() {
+    envs_.clear();
+    closed_ = true;
+  }
+  bool closed() const { return closed_; }
+  int threads() const { return pool_.threads(); }
+
+ private:
+  void check_open() const {
+    if (closed_)
+      throw Error("the VectorEnv is closed: make a new one");
+  }
+
+  void prepare_reset(int i) {
+    const Context c = next_context_[i] ? *next_context_[i] : sampler_->sample(rng_);
+    next_context_[i].reset();
+    envs_[i]->set_context(c);
+    envs_[i]->seed(episode_seeds_[i].next_u64());
+  }
+
+  template <typename F>
+  void run_split(F&& f) {
+    const int n = num_envs(), half = (n + 1) / 2;
+    pool_.run(
+        [&] {
+          for (int i = 0; i < half; ++i)
+            f(i);
+        },
+        [&] {
+          for (int i = half; i < n; ++i)
+            f(i);
+        });
+  }
+
+  py::array_t<float> observation_array() const {
+    py::array_t<float> out(
+        {static_cast<py::ssize_t>(num_envs()), static_cast<py::ssize_t>(obs_dim_)});
+    for (int i = 0; i < num_envs(); ++i)
+      std::copy(observations_[i].data(), observations_[i].data() + obs_dim_,
+                out.mutable_data() + i * obs_dim_);
+    return out;
+  }
+
+  py::array_t<double> contexts_array() const {
+    py::array_t<double> out(
+        {static_cast<py::ssize_t>(num_envs()), static_cast<py::ssize_t>(space_.size())});
+    for (int i = 0; i < num_envs(); ++i) {
+      const Context& c = envs_[i]->context();
+      std::copy(c.values.begin(), c.values.end(), out.mutable_data() + i * space_.size());
+    }
+    return out;
+  }
+
+  std::shared_ptr<const Registry> registry_;
+  std::vector<std::shared_ptr<Env>> envs_;
+  std::shared_ptr<ContextSampler> sampler_;
+  ContextSpace space_;
+  WorkerPool pool_;
+  Rng rng_;
+  std::vector<Rng> episode_seeds_;
+  std::vector<Eigen::VectorXf> observations_;
+  std::vector<StepResult> results_;
+  std::vector<std::optional<Context>> next_context_;
+  std::vector<bool> needs_reset_;
+  int obs_dim_ = 0, act_dim_ = 0;
+  bool started_ = false, closed_ = false;
 };
 
 // A trained run's policy (its model/ folder, or a snapshot's): the agent acting on [s, z], the
@@ -468,6 +691,38 @@ PYBIND11_MODULE(_bcpo, m) {
       .def("total_mass", &PyEnv::total_mass)
       .def("close", &PyEnv::close)
       .def_property_readonly("closed", &PyEnv::closed);
+
+  py::class_<PyVectorEnv>(m, "VectorEnv")
+      .def(py::init<const std::string&, int, const std::string&, const py::dict&, const py::dict&,
+                    int>(),
+           py::arg("task"), py::arg("num_envs"), py::arg("backend"), py::arg("env_keys"),
+           py::arg("context"), py::arg("threads"))
+      .def("info",
+           [](const PyVectorEnv& v) {
+             const bcpo::EnvInfo& i = v.info();
+             py::dict out;
+             out["observation_low"] =
+                 float_array(i.observation_space.low.data(), i.observation_space.dim());
+             out["observation_high"] =
+                 float_array(i.observation_space.high.data(), i.observation_space.dim());
+             out["action_low"] = float_array(i.action_space.low.data(), i.action_space.dim());
+             out["action_high"] = float_array(i.action_space.high.data(), i.action_space.dim());
+             py::list names;
+             for (const auto& f : v.context_space().features())
+               names.append(f.name);
+             out["context_names"] = names;
+             out["max_steps"] = i.max_steps;
+             out["task"] = i.task;
+             out["backend"] = i.backend;
+             return out;
+           })
+      .def("set_contexts", &PyVectorEnv::set_contexts)
+      .def("reset", &PyVectorEnv::reset)
+      .def("step", &PyVectorEnv::step)
+      .def("close", &PyVectorEnv::close)
+      .def_property_readonly("num_envs", &PyVectorEnv::num_envs)
+      .def_property_readonly("threads", &PyVectorEnv::threads)
+      .def_property_readonly("closed", &PyVectorEnv::closed);
 
   py::class_<PyRun>(m, "Run")
       .def(py::init<const std::string&, std::optional<std::int64_t>>(), py::arg("run_dir"),
