@@ -26,6 +26,7 @@ add_library(bcpo_algorithms STATIC
   src/tfrecord.cpp
   src/train_options.cpp
   src/train_progress.cpp
+  src/train_session.cpp
   src/trainer.cpp
   src/trainer_checkpoint.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")

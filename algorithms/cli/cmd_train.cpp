@@ -12,6 +12,7 @@
 
 #include "bcpo/error.hpp"
 #include "bcpo/io.hpp"
+#include "bcpo/train_session.hpp"
 #include "bcpo/trainer.hpp"
 #include "command.hpp"
 #include "output.hpp"
@@ -31,60 +32,16 @@ extern "C" void on_stop_signal(int signal) {
 }  // namespace
 
 int train(const TrainArgs& a) {
-  namespace fs = std::filesystem;
-  std::vector<std::string> all = a.overrides;
-  std::optional<fs::path> path;
-  if (!a.file.empty() && a.file.find('=') != std::string::npos) {
-    all.insert(all.begin(), a.file);
-  } else if (!a.file.empty()) {
-    path = a.file;
-  }
-  const bool resuming = !a.resume.empty();
-  if (resuming) {
-    if (path)
-      throw Error("--resume takes the run folder, not a config file ('" + path->string() + "')");
-    if (!a.out.empty() || a.overwrite)
-      throw Error("--resume continues in its own folder: --out and --overwrite do not apply");
-    for (const auto& o : all) {
-      // The thread count changes no result (bit-identical), so it may differ on resume.
-      if (o.rfind("train.total_steps=", 0) != 0 && o.rfind("train.threads=", 0) != 0) {
-        throw Error("--resume: override '" + o +
-                    "' would change the run; only train.total_steps (and train.threads) may "
-                    "change on resume");
-      }
-    }
-    path = fs::path(a.resume) / "config.yaml";
-    if (!fs::exists(*path))
-      throw Error(a.resume + ": not a run folder (no config.yaml)");
-    // A run begun before a train key existed goes on with the value it was trained with, not
-    // the key's default (which could change its numerics).
-    if (const std::optional<std::string> saved = read_text_file(*path)) {
-      for (const LaterTrainKey& later : later_train_keys()) {
-        if (!resolved_config_has_train_key(*saved, later.key))
-          all.push_back(fmt::format("train.{}={}", later.key, later.value_before));
-      }
-    }
-  }
-  ConfigNode root = load_run_config(path, all);
-  const Registry registry(Registry::default_search_path(config_plugin_path(root)));
-  RunComponents run = resolve_run(root, registry);
-  const TrainOptions options = validate_run(root, run);  // before anything is written
-  // A plugin on BCPO_PLUGIN_PATH (or plugin_path) that takes a built-in's name replaces it:
-  // said here too, not only by `bcpo plugins`.
-  for (const RunPlugin& used : run.plugins) {
-    for (const PluginRecord& hidden : registry.shadowed()) {
-      if (hidden.entry.kind == used.kind && hidden.entry.name == used.name) {
-        fmt::print(stderr, "warning: {} '{}' comes from {}; it shadows the one in {}\n",
-                   to_string(used.kind), used.name, used.library.string(),
-                   hidden.library_path.string());
-      }
-    }
-  }
-  const fs::path dir =
-      resuming
-          ? fs::path(a.resume)
-          : prepare_run_dir(root, a.out.empty() ? std::nullopt : std::optional<fs::path>(a.out),
-                            a.overwrite);
+  TrainSession session =
+      open_train_session(TrainRequest{a.file, a.overrides, a.out, a.resume, a.overwrite});
+  for (const std::string& warning : session.shadow_warnings)
+    fmt::print(stderr, "warning: {}\n", warning);
+  const bool resuming = session.resuming;
+  const ConfigNode& root = session.root;
+  const Registry& registry = *session.registry;
+  RunComponents& run = session.run;
+  const TrainOptions& options = session.options;
+  const std::filesystem::path& dir = session.dir;
   const RunDirLock lock(dir);  // one writer per run folder
   // On a terminal, one progress line rewritten in place (events print above it); in a log file
   // (CI, clusters), a plain line every train.log_every_seconds.

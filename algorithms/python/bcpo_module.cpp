@@ -6,7 +6,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -25,7 +28,10 @@
 #include "bcpo/parallel.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/rng.hpp"
+#include "bcpo/run_folder.hpp"
 #include "bcpo/run_model.hpp"
+#include "bcpo/train_session.hpp"
+#include "bcpo/trainer.hpp"
 #include "bcpo/version.hpp"
 
 namespace py = pybind11;
@@ -623,23 +629,78 @@ class PyRun {
   int observation_dim_ = 0, action_dim_ = 0, latent_dim_ = 0, window_ = 0;
 };
 
-// "file:12:3: train.batch_size: ..." -> file, line, key (the key when the text after the
-// location starts with a dotted name and a colon); "... unknown key 'env.x' ..." -> key.
+std::atomic<int> train_stop{0};
+
+extern "C" void on_train_interrupt(int signal) {
+  train_stop.store(signal);
+}
+
+// `bcpo train` in this process: the run folder, once the trainer returns. Ctrl-C (SIGINT) or
+// SIGTERM during the run: the episode finishes, the checkpoint is written, KeyboardInterrupt is
+// raised naming the folder to resume.
+std::string train(const std::string& file, const std::vector<std::string>& overrides,
+                  const std::string& out, bool overwrite, const std::string& resume, bool quiet) {
+  TrainSession session = open_train_session(TrainRequest{file, overrides, out, resume, overwrite});
+  for (const std::string& warning : session.shadow_warnings)
+    std::fprintf(stderr, "warning: %s\n", warning.c_str());
+  const RunDirLock lock(session.dir);
+  std::function<void(const std::string&)> log;
+  if (!quiet)
+    log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  Trainer trainer(session.root, session.run, session.dir, log, session.registry.get());
+  if (session.resuming)
+    trainer.resume(checkpoint_path(session.dir));
+  train_stop.store(0);
+  trainer.set_stop_flag(&train_stop);
+  TrainSummary summary;
+  {
+    // Python's own handlers only set a flag that is read with the GIL held: while the trainer
+    // runs without it, these stop it at the next episode end instead.
+    auto previous_int = std::signal(SIGINT, on_train_interrupt);
+    auto previous_term = std::signal(SIGTERM, on_train_interrupt);
+    try {
+      py::gil_scoped_release release;
+      summary = trainer.run();
+    } catch (...) {
+      std::signal(SIGINT, previous_int);
+      std::signal(SIGTERM, previous_term);
+      rethrow_as_core_error();
+    }
+    std::signal(SIGINT, previous_int);
+    std::signal(SIGTERM, previous_term);
+  }
+  if (summary.interrupted) {
+    PyErr_SetString(PyExc_KeyboardInterrupt,
+                    ("training interrupted at step " + std::to_string(summary.total_steps) +
+                     "; the checkpoint is written: bcpo.train(resume=\"" + session.dir.string() +
+                     "\") continues it")
+                        .c_str());
+    throw py::error_already_set();
+  }
+  return session.dir.string();
+}
+
+// "file:12:3: key 'train.batch_size': ..." -> file, line, key; the key also from "... unknown
+// key 'env.x' ..." without a location, or from a dotted name and a colon after it.
 void set_config_attributes(py::object& error, const std::string& message) {
-  static const std::regex located(R"(^(.+?):(\d+)(?::\d+)?: ([A-Za-z_][\w.\[\]-]*):)");
-  std::smatch m;
+  static const std::regex located(R"(^(.+?):(\d+)(?::\d+)?: )");
+  static const std::regex named_key(R"(key '([^']+)')");
+  static const std::regex leading_key(R"(^([A-Za-z_][\w.\[\]-]*):)");
   py::object none = py::none();
   error.attr("file") = none;
   error.attr("line") = none;
   error.attr("key") = none;
-  static const std::regex named_key(R"(key '([^']+)')");
+  std::smatch m;
+  std::string rest = message;
   if (std::regex_search(message, m, located)) {
     error.attr("file") = m[1].str();
     error.attr("line") = std::stoi(m[2].str());
-    error.attr("key") = m[3].str();
-  } else if (std::regex_search(message, m, named_key)) {
-    error.attr("key") = m[1].str();  // "unknown key 'env.x'" of a config made in Python
+    rest = m.suffix().str();
   }
+  if (std::regex_search(rest, m, named_key))
+    error.attr("key") = m[1].str();  // "key 'train.batch_size': ..."
+  else if (std::regex_search(rest, m, leading_key))
+    error.attr("key") = m[1].str();  // "train.batch_size: ..."
 }
 
 }  // namespace
@@ -733,6 +794,9 @@ PYBIND11_MODULE(_bcpo, m) {
       .def("encode", &PyRun::encode, py::arg("observations"), py::arg("actions"),
            py::arg("next_observations"), py::arg("contexts"))
       .def("evaluate", &PyRun::evaluate, py::arg("grid"), py::arg("episodes"), py::arg("seed"));
+
+  m.def("train", &train, py::arg("config"), py::arg("overrides"), py::arg("out"),
+        py::arg("overwrite"), py::arg("resume"), py::arg("quiet"));
 
   m.def(
       "plugins",
