@@ -21,7 +21,7 @@ set(BCPO_PYTHON_EXECUTABLE "${Python_EXECUTABLE}" PARENT_SCOPE)
 set(package_dir "${PROJECT_BINARY_DIR}/python/bcpo")
 # NO_EXTRAS: no link-time optimisation (GCC 12 warns falsely inside std::string under LTO)
 pybind11_add_module(_bcpo MODULE NO_EXTRAS bcpo_module.cpp)
-target_link_libraries(_bcpo PRIVATE bcpo_algorithms bcpo_core bcpo_registry Boost::filesystem
+target_link_libraries(_bcpo PRIVATE bcpo_algorithms bcpo_core bcpo_registry
   bcpo_warnings)
 set_target_properties(_bcpo PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${package_dir}"
   # Finds libbcpo_core beside the package when installed, in the build tree otherwise.

@@ -17,8 +17,6 @@
 #include <string>
 #include <vector>
 
-#include <boost/dll/runtime_symbol_info.hpp>
-
 #include "bcpo/config.hpp"
 #include "bcpo/context_config.hpp"
 #include "bcpo/context_sampler.hpp"
@@ -40,36 +38,11 @@ namespace fs = std::filesystem;
 namespace bcpo::python {
 namespace {
 
-// The plugin folders: BCPO_PLUGIN_PATH first, then those of an installed package
-// (<prefix>/lib/python3.X/dist-packages/bcpo/ -> <prefix>/lib/bcpo/plugins), then the build
-// tree the module was built in.
-std::vector<SearchDir> plugin_search_path() {
-  std::vector<SearchDir> dirs;
-  boost::dll::fs::error_code ec;
-  const fs::path module(boost::dll::this_line_location(ec).string());
-  std::vector<SearchDir> defaults = Registry::default_search_path();
-  for (const SearchDir& d : defaults) {
-    if (d.origin == "BCPO_PLUGIN_PATH")
-      dirs.push_back(d);
-  }
-  if (!ec) {
-    const fs::path installed =
-        module.parent_path().parent_path().parent_path().parent_path() / "bcpo" / "plugins";
-    if (fs::is_directory(installed))
-      dirs.push_back({installed, "installed with the Python package"});
-  }
-  for (const SearchDir& d : defaults) {
-    if (d.origin != "BCPO_PLUGIN_PATH")
-      dirs.push_back(d);
-  }
-  return dirs;
-}
-
 std::shared_ptr<const Registry> shared_registry() {
   // One registry per process: plugin libraries stay loaded while any object made from them
   // lives (each Env holds this pointer).
   static std::shared_ptr<const Registry> registry =
-      std::make_shared<const Registry>(plugin_search_path());
+      std::make_shared<const Registry>(Registry::default_search_path());
   return registry;
 }
 

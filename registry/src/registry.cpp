@@ -1,4 +1,5 @@
 #include "bcpo/registry.hpp"
+#include <dlfcn.h>
 
 #include <elf.h>
 
@@ -333,6 +334,11 @@ Registry::Registry(std::vector<SearchDir> search_path) : search_path_(std::move(
   }
 }
 
+namespace {
+// A function of this library: dladdr of its address names the file the library was loaded from.
+void registry_library_anchor() {}
+}  // namespace
+
 std::vector<SearchDir> Registry::default_search_path(
     const std::vector<fs::path>& config_plugin_path) {
   std::vector<SearchDir> dirs;
@@ -350,8 +356,21 @@ std::vector<SearchDir> Registry::default_search_path(
   boost::dll::fs::error_code ec;
   const fs::path exe(boost::dll::program_location(ec).string());
   const fs::path installed = exe.parent_path().parent_path() / BCPO_INSTALL_PLUGIN_DIR;
+  // A host program outside the prefix (python3 with the installed bcpo package, a
+  // third-party program) finds the plugins beside this library instead: <prefix>/lib/ holds
+  // both. The loader names the library as its rpath found it (bcpo/../../../libbcpo_registry.so
+  // for the Python package): normalized before its folder is taken.
+  Dl_info self{};
+  const bool located =
+      ::dladdr(reinterpret_cast<void*>(&registry_library_anchor), &self) != 0 && self.dli_fname;
+  const fs::path beside_library =
+      located ? fs::path(self.dli_fname).lexically_normal().parent_path().parent_path() /
+                    BCPO_INSTALL_PLUGIN_DIR
+              : fs::path();
   if (!ec && fs::is_directory(installed)) {
     dirs.push_back({installed, "installed"});
+  } else if (located && fs::is_directory(beside_library)) {
+    dirs.push_back({beside_library, "installed beside libbcpo_registry"});
   } else {
     dirs.push_back({fs::path(BCPO_BUILD_PLUGIN_DIR), "build tree"});
   }

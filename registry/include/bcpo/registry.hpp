@@ -50,7 +50,8 @@ class Registry {
       : Registry(std::vector<SearchDir>(search_path)) {}
 
   // BCPO_PLUGIN_PATH, then `config_plugin_path` (already absolute or relative to the working
-  // directory), then the installed folder or, failing that, the build tree.
+  // directory), then the installed folder (beside the program's prefix, else beside this
+  // library's, for a host such as python3) or, failing that, the build tree.
   static std::vector<SearchDir> default_search_path(
       const std::vector<std::filesystem::path>& config_plugin_path = {});
 
