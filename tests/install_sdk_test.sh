@@ -31,6 +31,21 @@ if echo "$listing" | grep -q "(build tree)"; then
   exit 1
 fi
 
+# The installed Python package (when built) imports from the prefix and finds the installed
+# plugins, not the build tree's, with no environment variable.
+package=$(find "$work/prefix" -path '*dist-packages/bcpo/__init__.py' | head -1)
+if [ -n "$package" ]; then
+  site=$(dirname "$(dirname "$package")")
+  PYTHONPATH="$site" /usr/bin/python3 -c "
+import sys, bcpo
+dirs = {p['library'].rsplit('/', 1)[0] for p in bcpo.plugins()}
+assert dirs == {'$work/prefix/lib/bcpo/plugins'}, dirs
+assert bcpo.__file__.startswith('$site'), bcpo.__file__
+env = bcpo.make('cartpole', backend='native')
+env.reset(seed=0)
+"
+fi
+
 # The example as installed (share/bcpo/examples), built from a copy, as a user would.
 test -f "$work/prefix/share/bcpo/examples/third_party_plugin/CMakeLists.txt"
 cp -r "$work/prefix/share/bcpo/examples/third_party_plugin" "$work/example_src"
