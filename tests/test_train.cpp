@@ -515,7 +515,9 @@ TEST_CASE("the BCPO schedule is what the config says: warm-up, P, N_enc, N_rl an
   const double wall = json_value(summary, "wall_seconds");
   CHECK(phases >= 0.9 * wall);
   CHECK(phases <= wall + 2.0);  // the final saves come after wall_seconds
-  CHECK_THAT(r.output, Contains("phase_seconds: ") && Contains("agent_update"));
+  // The command prints the phases of 0.05 s or more: a short run on a quiet machine may have
+  // none above it, so only the line itself is certain (summary.json holds them all, above).
+  CHECK_THAT(r.output, Contains("phase_seconds: "));
 }
 
 TEST_CASE("train.encoder_updates_per_steps gives N_enc per T steps, by each episode's length") {
