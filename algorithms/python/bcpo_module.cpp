@@ -73,18 +73,56 @@ py::array_t<float> float_array(const float* data, std::size_t n) {
   return out;
 }
 
+// An env section (backend, task and further keys) as a config gives it.
+ConfigNode env_section(const std::string& task, const std::string& backend,
+                       const py::dict& env_keys) {
+  const Location where{"python", 0, 0};
+  ConfigNode node = ConfigNode::map(where);
+  node.set("backend", ConfigNode::scalar(backend, where), where);
+  node.set("task", ConfigNode::scalar(task, where), where);
+  for (const auto& [key, value] : env_keys) {
+    const std::string name = py::str(key).cast<std::string>();
+    node.set(name, ConfigNode::scalar(scalar_text(value, name), where), where);
+  }
+  return node;
+}
+
+// What Env.info() and VectorEnv.info() tell Python: the spaces, the time step and limit, and
+// each context feature of `space` with its ranges.
+py::dict env_info_dict(const EnvInfo& i, const ContextSpace& space) {
+  py::list features;
+  for (const ContextFeature& f : space.features()) {
+    py::dict d;
+    d["name"] = f.name;
+    d["unit"] = f.unit;
+    d["description"] = f.description;
+    d["default"] = f.default_value;
+    d["valid"] = range_tuple(f.valid);
+    d["train"] = range_tuple(f.train);
+    d["ood"] = range_tuple(f.ood);
+    d["extreme"] = range_tuple(f.extreme);
+    d["categories"] = f.categories;
+    features.append(d);
+  }
+  py::dict out;
+  out["backend"] = i.backend;
+  out["task"] = i.task;
+  out["observation_low"] = float_array(i.observation_space.low.data(), i.observation_space.dim());
+  out["observation_high"] = float_array(i.observation_space.high.data(), i.observation_space.dim());
+  out["action_low"] = float_array(i.action_space.low.data(), i.action_space.dim());
+  out["action_high"] = float_array(i.action_space.high.data(), i.action_space.dim());
+  out["context_features"] = features;
+  out["dt"] = i.dt;
+  out["frame_skip"] = i.frame_skip;
+  out["max_steps"] = i.max_steps;
+  return out;
+}
+
 class PyEnv {
  public:
   PyEnv(const std::string& task, const std::string& backend, const py::dict& env_keys)
       : registry_(shared_registry()) {
-    const Location where{"python", 0, 0};
-    ConfigNode node = ConfigNode::map(where);
-    node.set("backend", ConfigNode::scalar(backend, where), where);
-    node.set("task", ConfigNode::scalar(task, where), where);
-    for (const auto& [key, value] : env_keys) {
-      const std::string name = py::str(key).cast<std::string>();
-      node.set(name, ConfigNode::scalar(scalar_text(value, name), where), where);
-    }
+    ConfigNode node = env_section(task, backend, env_keys);
     env_ = registry_->make_env(node);
     observation_.resize(static_cast<Eigen::Index>(info().observation_space.dim()));
   }
@@ -96,33 +134,7 @@ class PyEnv {
 
   py::dict info_dict() const {
     const EnvInfo& i = info();
-    py::list features;
-    for (const ContextFeature& f : i.context_space.features()) {
-      py::dict d;
-      d["name"] = f.name;
-      d["unit"] = f.unit;
-      d["description"] = f.description;
-      d["default"] = f.default_value;
-      d["valid"] = range_tuple(f.valid);
-      d["train"] = range_tuple(f.train);
-      d["ood"] = range_tuple(f.ood);
-      d["extreme"] = range_tuple(f.extreme);
-      d["categories"] = f.categories;
-      features.append(d);
-    }
-    py::dict out;
-    out["backend"] = i.backend;
-    out["task"] = i.task;
-    out["observation_low"] = float_array(i.observation_space.low.data(), i.observation_space.dim());
-    out["observation_high"] =
-        float_array(i.observation_space.high.data(), i.observation_space.dim());
-    out["action_low"] = float_array(i.action_space.low.data(), i.action_space.dim());
-    out["action_high"] = float_array(i.action_space.high.data(), i.action_space.dim());
-    out["context_features"] = features;
-    out["dt"] = i.dt;
-    out["frame_skip"] = i.frame_skip;
-    out["max_steps"] = i.max_steps;
-    return out;
+    return env_info_dict(i, i.context_space);
   }
 
   void set_context(const std::map<std::string, double>& values) {
@@ -240,13 +252,7 @@ class PyVectorEnv {
       throw py::value_error("VectorEnv: num_envs must be >= 1, got " + std::to_string(num_envs));
     const Location where{"python", 0, 0};
     for (int i = 0; i < num_envs; ++i) {
-      ConfigNode node = ConfigNode::map(where);
-      node.set("backend", ConfigNode::scalar(backend, where), where);
-      node.set("task", ConfigNode::scalar(task, where), where);
-      for (const auto& [key, value] : env_keys) {
-        const std::string name = py::str(key).cast<std::string>();
-        node.set(name, ConfigNode::scalar(scalar_text(value, name), where), where);
-      }
+      ConfigNode node = env_section(task, backend, env_keys);
       envs_.push_back(registry_->make_env(node));
     }
     const EnvInfo& info = envs_[0]->info();
@@ -733,22 +739,8 @@ PYBIND11_MODULE(_bcpo, m) {
            py::arg("context"), py::arg("threads"))
       .def("info",
            [](const PyVectorEnv& v) {
-             const bcpo::EnvInfo& i = v.info();
-             py::dict out;
-             out["observation_low"] =
-                 float_array(i.observation_space.low.data(), i.observation_space.dim());
-             out["observation_high"] =
-                 float_array(i.observation_space.high.data(), i.observation_space.dim());
-             out["action_low"] = float_array(i.action_space.low.data(), i.action_space.dim());
-             out["action_high"] = float_array(i.action_space.high.data(), i.action_space.dim());
-             py::list names;
-             for (const auto& f : v.context_space().features())
-               names.append(f.name);
-             out["context_names"] = names;
-             out["max_steps"] = i.max_steps;
-             out["task"] = i.task;
-             out["backend"] = i.backend;
-             return out;
+             // The features with this VectorEnv's train ranges (its `train=`), not the task's.
+             return env_info_dict(v.info(), v.context_space());
            })
       .def("set_contexts", &PyVectorEnv::set_contexts)
       .def("reset", &PyVectorEnv::reset)

@@ -34,6 +34,19 @@ void set_null_tensor(pb::TensorProto& tensor) {
   tensor.mutable_tensor_shape()->add_dim()->set_size(0);
 }
 
+// An HParams record: the plugin's message in the metadata of a value with `tag`.
+pb::Event hparams_event(const char* tag, const pb::hparams::HParamsPluginData& data,
+                        double wall_time) {
+  pb::Event event;
+  event.set_wall_time(wall_time);
+  pb::Summary::Value* v = event.mutable_summary()->add_value();
+  v->set_tag(tag);
+  v->mutable_metadata()->mutable_plugin_data()->set_plugin_name(kHParamsPlugin);
+  v->mutable_metadata()->mutable_plugin_data()->set_content(data.SerializeAsString());
+  set_null_tensor(*v->mutable_tensor());
+  return event;
+}
+
 std::string describe_errno(int error) {
   return std::error_code(error, std::generic_category()).message();
 }
@@ -137,14 +150,7 @@ void EventFileWriter::session_start(const std::vector<HParam>& hparams, const st
         break;
     }
   }
-  pb::Event event;
-  event.set_wall_time(wall_time);
-  pb::Summary::Value* v = event.mutable_summary()->add_value();
-  v->set_tag(kSessionStartTag);
-  v->mutable_metadata()->mutable_plugin_data()->set_plugin_name(kHParamsPlugin);
-  v->mutable_metadata()->mutable_plugin_data()->set_content(data.SerializeAsString());
-  set_null_tensor(*v->mutable_tensor());
-  impl_->write(event);
+  impl_->write(hparams_event(kSessionStartTag, data, wall_time));
 }
 
 void EventFileWriter::session_end(bool success, double wall_time) {
@@ -153,14 +159,7 @@ void EventFileWriter::session_end(bool success, double wall_time) {
   data.mutable_session_end_info()->set_status(success ? pb::hparams::STATUS_SUCCESS
                                                       : pb::hparams::STATUS_FAILURE);
   data.mutable_session_end_info()->set_end_time_secs(wall_time);
-  pb::Event event;
-  event.set_wall_time(wall_time);
-  pb::Summary::Value* v = event.mutable_summary()->add_value();
-  v->set_tag(kSessionEndTag);
-  v->mutable_metadata()->mutable_plugin_data()->set_plugin_name(kHParamsPlugin);
-  v->mutable_metadata()->mutable_plugin_data()->set_content(data.SerializeAsString());
-  set_null_tensor(*v->mutable_tensor());
-  impl_->write(event);
+  impl_->write(hparams_event(kSessionEndTag, data, wall_time));
 }
 
 void EventFileWriter::flush() {

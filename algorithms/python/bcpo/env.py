@@ -3,7 +3,7 @@ API; gymnasium itself is not required)."""
 import numpy as np
 
 from . import _bcpo
-from .spaces import Box
+from .spaces import Box, observation_box
 
 _UINT64 = np.iinfo(np.uint64).max
 
@@ -29,12 +29,9 @@ class Env:
         self.max_episode_steps = info["max_steps"]
         self.dt = info["dt"]
         self.visible_context = bool(visible_context)
-        low, high = info["observation_low"], info["observation_high"]
-        if self.visible_context:
-            n = len(self.context_features)
-            low = np.concatenate([low, np.full(n, -np.inf, np.float32)])
-            high = np.concatenate([high, np.full(n, np.inf, np.float32)])
-        self.observation_space = Box(low, high, seed=seed)
+        self.observation_space = observation_box(info["observation_low"], info["observation_high"],
+                                                 len(self.context_features),
+                                                 self.visible_context, seed)
         self.action_space = Box(info["action_low"], info["action_high"], seed=seed)
         if context is not None:
             self._env.set_context(dict(context))

@@ -59,3 +59,12 @@ class Box:
     def __eq__(self, other):
         return (isinstance(other, Box) and np.array_equal(self.low, other.low)
                 and np.array_equal(self.high, other.high))
+
+
+def observation_box(low, high, context_size, visible_context, seed=None):
+    """The observation space of a task, with `context_size` unbounded entries appended when the
+    context is visible (normalized over its training range, it may leave [-1, 1] outside it)."""
+    if visible_context:
+        low = np.concatenate([low, np.full(context_size, -np.inf, np.float32)])
+        high = np.concatenate([high, np.full(context_size, np.inf, np.float32)])
+    return Box(low, high, seed=seed)

@@ -2,7 +2,7 @@
 import numpy as np
 
 from . import _bcpo
-from .spaces import Box
+from .spaces import Box, observation_box
 
 _UINT64 = np.iinfo(np.uint64).max
 
@@ -37,17 +37,14 @@ class VectorEnv:
         info = self._env.info()
         self.num_envs = int(num_envs)
         self.task, self.backend = info["task"], info["backend"]
-        self.context_names = list(info["context_names"])
+        self.context_features = info["context_features"]  # with this VectorEnv's train ranges
+        self.context_names = [f["name"] for f in self.context_features]
         self.max_episode_steps = info["max_steps"]
         self.visible_context = bool(visible_context)
-        low, high = info["observation_low"], info["observation_high"]
-        if self.visible_context:
-            n = len(self.context_names)
-            low = np.concatenate([low, np.full(n, -np.inf, np.float32)])
-            high = np.concatenate([high, np.full(n, np.inf, np.float32)])
-        self.single_observation_space = Box(low, high, seed=seed)
+        self.single_observation_space = observation_box(
+            info["observation_low"], info["observation_high"], len(self.context_names),
+            self.visible_context, seed)
         self.single_action_space = Box(info["action_low"], info["action_high"], seed=seed)
-        self._train_ranges = None
         self._seeds = np.random.default_rng(seed)
         if contexts is not None:
             self.set_contexts(contexts)
@@ -62,17 +59,11 @@ class VectorEnv:
             if unknown:
                 raise _bcpo.ContextError(f"{self.task}: unknown context feature(s) "
                                          f"{sorted(unknown)}; known: {self.context_names}")
-            base = self._defaults()
+            base = [f["default"] for f in self.context_features]
             rows = np.array([[c.get(name, base[j]) for j, name in enumerate(self.context_names)]
                              for c in contexts], dtype=np.float64)
             return rows
         return np.asarray(contexts, dtype=np.float64)
-
-    def _defaults(self):
-        env = _bcpo.Env(self.task, self.backend, {})
-        values = [f["default"] for f in env.info()["context_features"]]
-        env.close()
-        return values
 
     def set_contexts(self, contexts):
         """The contexts of every env's next reset (then the sampler again); None: the sampler."""
@@ -81,12 +72,8 @@ class VectorEnv:
     def _with_context(self, obs, contexts):
         if not self.visible_context:
             return obs
-        if self._train_ranges is None:
-            env = _bcpo.Env(self.task, self.backend, {})
-            ranges = [f["train"] for f in env.info()["context_features"]]
-            env.close()
-            self._train_ranges = np.array(ranges, dtype=np.float64)
-        low, high = self._train_ranges[:, 0], self._train_ranges[:, 1]
+        ranges = np.array([f["train"] for f in self.context_features], dtype=np.float64)
+        low, high = ranges[:, 0], ranges[:, 1]
         width = np.where(high > low, high - low, 1.0)
         normalized = np.where(high > low, 2 * (contexts - low) / width - 1, 0.0)
         return np.concatenate([obs, normalized.astype(np.float32)], axis=1)
