@@ -26,6 +26,7 @@
 #include "bcpo/parallel.hpp"
 #include "bcpo/registry.hpp"
 #include "bcpo/rng.hpp"
+#include "bcpo/run_config.hpp"
 #include "bcpo/run_folder.hpp"
 #include "bcpo/run_model.hpp"
 #include "bcpo/train_session.hpp"
@@ -608,6 +609,22 @@ class PyRun {
   int observation_dim_ = 0, action_dim_ = 0, latent_dim_ = 0, window_ = 0;
 };
 
+// `bcpo config check`: the resolved config after every check `bcpo train` makes, nothing
+// written.
+std::string config_check(const std::string& file, const std::vector<std::string>& overrides) {
+  std::vector<std::string> all = overrides;
+  std::optional<std::filesystem::path> path;
+  if (!file.empty() && file.find('=') != std::string::npos)
+    all.insert(all.begin(), file);
+  else if (!file.empty())
+    path = file;
+  ConfigNode root = load_run_config(path, all);
+  const Registry registry(Registry::default_search_path(config_plugin_path(root)));
+  const RunComponents run = resolve_run(root, registry);
+  validate_run(root, run);
+  return to_yaml(root);
+}
+
 std::atomic<int> train_stop{0};
 
 extern "C" void on_train_interrupt(int signal) {
@@ -760,6 +777,7 @@ PYBIND11_MODULE(_bcpo, m) {
            py::arg("next_observations"), py::arg("contexts"))
       .def("evaluate", &PyRun::evaluate, py::arg("grid"), py::arg("episodes"), py::arg("seed"));
 
+  m.def("config_check", &config_check, py::arg("config"), py::arg("overrides"));
   m.def("train", &train, py::arg("config"), py::arg("overrides"), py::arg("out"),
         py::arg("overwrite"), py::arg("resume"), py::arg("quiet"));
 

@@ -83,3 +83,17 @@ def test_ctrl_c_writes_the_checkpoint_raises_keyboardinterrupt_and_resume_ends_t
     bcpo.train(resume=tmp_path / "cut", quiet=True)
     bcpo.train(CONFIG, args, out=tmp_path / "whole", quiet=True)
     assert metrics_without_timing(tmp_path / "cut") == metrics_without_timing(tmp_path / "whole")
+
+
+def test_config_check_resolves_without_writing_and_refuses_bad_keys(tmp_path):
+    resolved = bcpo.config_check(CONFIG, ["seed=4", "train.total_steps=1000"])
+    text = resolved if isinstance(resolved, str) else None
+    if text is None:
+        assert resolved["seed"] == 4 and resolved["train"]["total_steps"] == 1000
+        assert resolved["agent"]["name"] == "sac"
+    default = bcpo.config_check()
+    assert (default if isinstance(default, str) else default["env"]["task"]) is not None
+    with pytest.raises(bcpo.ConfigError) as error:
+        bcpo.config_check(CONFIG, ["train.no_such_key=1"])
+    assert error.value.key == "train.no_such_key"
+    assert list(tmp_path.iterdir()) == []

@@ -12,7 +12,7 @@ from .env import Env, make
 from .policy import Policy, load
 from .runs import read_run
 from .spaces import Box
-from .training import train
+from .training import config_check, train
 from .vector import VectorEnv
 
 
@@ -24,4 +24,4 @@ def plugins():
 
 
 __all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "Policy", "load", "make",
-           "plugins", "plugin_api_version", "read_run", "train", "VectorEnv"]
+           "plugins", "plugin_api_version", "read_run", "train", "config_check", "VectorEnv"]

@@ -23,3 +23,20 @@ def train(config=None, overrides=(), out=None, overwrite=False, resume=None, qui
     summary = json.loads((Path(run_dir) / "summary.json").read_text())
     summary["run_dir"] = run_dir
     return summary
+
+
+def config_check(config=None, overrides=()):
+    """`bcpo config check CONFIG OVERRIDES...`: builds every plugin the config names and makes
+    every check `bcpo train` makes, writing nothing; returns the resolved config (a dict where
+    python3-yaml is installed, else its YAML text). A bad config raises bcpo.ConfigError with
+    file, line and key."""
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    text = _bcpo.config_check("" if config is None else os.fspath(config),
+                              [str(o) for o in overrides])
+    try:
+        import yaml
+
+        return yaml.safe_load(text)
+    except ImportError:
+        return text
