@@ -1,8 +1,7 @@
 // bcpo config check [CONFIG] [key=value ...]: validate a config and print it resolved.
 #include <fmt/core.h>
 
-#include "bcpo/run_config.hpp"
-#include "bcpo/trainer.hpp"
+#include "bcpo/train_session.hpp"
 #include "command.hpp"
 
 namespace bcpo::cli {
@@ -20,18 +19,10 @@ const RegisterCommand command{
       check->add_option("config", *file, "Config file (YAML)")->check(config_file_name());
       check->add_option("overrides", *overrides, "Dotted overrides such as agent.lr=1e-3");
       return [=]() -> int {
-        // A first positional containing '=' is an override of the embedded default.
         std::vector<std::string> all = *overrides;
-        std::optional<std::filesystem::path> path;
-        if (!file->empty() && file->find('=') != std::string::npos) {
-          all.insert(all.begin(), *file);
-        } else if (!file->empty()) {
-          path = *file;
-        }
-        ConfigNode root = load_run_config(path, all);
-        const Registry registry(Registry::default_search_path(config_plugin_path(root)));
-        const RunComponents run = resolve_run(root, registry);
-        validate_run(root, run);  // every check `bcpo train` makes
+        const auto path = split_config_argument(*file, all);
+        const CheckedRun checked = check_run_config(path, all);  // every check `bcpo train` makes
+        const ConfigNode& root = checked.root;
         fmt::print("{}", to_yaml(root));
         return 0;
       };

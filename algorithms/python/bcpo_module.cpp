@@ -364,6 +364,17 @@ class PyVectorEnv {
     return py::make_tuple(observation_array(), rewards, terminated, truncated, contexts_array());
   }
 
+  // The contexts in force, normalized to [-1, 1] over this VectorEnv's train ranges (what the
+  // oracle sees): num_envs x features.
+  py::array_t<float> normalized_contexts() const {
+    check_open();
+    py::array_t<float> out(
+        {static_cast<py::ssize_t>(num_envs()), static_cast<py::ssize_t>(space_.size())});
+    for (int i = 0; i < num_envs(); ++i)
+      space_.normalize_into(envs_[i]->context(), out.mutable_data() + i * space_.size());
+    return out;
+  }
+
   void close() {
     envs_.clear();
     closed_ = true;
@@ -611,18 +622,9 @@ class PyRun {
 
 // `bcpo config check`: the resolved config after every check `bcpo train` makes, nothing
 // written.
-std::string config_check(const std::string& file, const std::vector<std::string>& overrides) {
-  std::vector<std::string> all = overrides;
-  std::optional<std::filesystem::path> path;
-  if (!file.empty() && file.find('=') != std::string::npos)
-    all.insert(all.begin(), file);
-  else if (!file.empty())
-    path = file;
-  ConfigNode root = load_run_config(path, all);
-  const Registry registry(Registry::default_search_path(config_plugin_path(root)));
-  const RunComponents run = resolve_run(root, registry);
-  validate_run(root, run);
-  return to_yaml(root);
+std::string config_check(const std::string& file, std::vector<std::string> overrides) {
+  const auto path = split_config_argument(file, overrides);
+  return to_yaml(check_run_config(path, overrides).root);
 }
 
 std::atomic<int> train_stop{0};
@@ -760,6 +762,7 @@ PYBIND11_MODULE(_bcpo, m) {
              return env_info_dict(v.info(), v.context_space());
            })
       .def("set_contexts", &PyVectorEnv::set_contexts)
+      .def("normalized_contexts", &PyVectorEnv::normalized_contexts)
       .def("reset", &PyVectorEnv::reset)
       .def("step", &PyVectorEnv::step)
       .def("close", &PyVectorEnv::close)

@@ -12,14 +12,31 @@ namespace bcpo {
 
 namespace fs = std::filesystem;
 
+std::optional<fs::path> split_config_argument(const std::string& file,
+                                              std::vector<std::string>& overrides) {
+  if (file.empty())
+    return std::nullopt;
+  if (file.find('=') != std::string::npos) {
+    overrides.insert(overrides.begin(), file);
+    return std::nullopt;
+  }
+  return fs::path(file);
+}
+
+CheckedRun check_run_config(const std::optional<fs::path>& path,
+                            const std::vector<std::string>& overrides) {
+  CheckedRun c;
+  c.root = load_run_config(path, overrides);
+  c.registry =
+      std::make_unique<Registry>(Registry::default_search_path(config_plugin_path(c.root)));
+  c.run = resolve_run(c.root, *c.registry);
+  c.options = validate_run(c.root, c.run);
+  return c;
+}
+
 TrainSession open_train_session(const TrainRequest& a) {
   std::vector<std::string> all = a.overrides;
-  std::optional<fs::path> path;
-  if (!a.file.empty() && a.file.find('=') != std::string::npos) {
-    all.insert(all.begin(), a.file);
-  } else if (!a.file.empty()) {
-    path = a.file;
-  }
+  std::optional<fs::path> path = split_config_argument(a.file, all);
   TrainSession s;
   s.resuming = !a.resume.empty();
   if (s.resuming) {
@@ -48,11 +65,11 @@ TrainSession open_train_session(const TrainRequest& a) {
       }
     }
   }
-  s.root = load_run_config(path, all);
-  s.registry =
-      std::make_unique<Registry>(Registry::default_search_path(config_plugin_path(s.root)));
-  s.run = resolve_run(s.root, *s.registry);
-  s.options = validate_run(s.root, s.run);  // before anything is written
+  CheckedRun checked = check_run_config(path, all);  // before anything is written
+  s.root = std::move(checked.root);
+  s.registry = std::move(checked.registry);
+  s.run = std::move(checked.run);
+  s.options = checked.options;
   for (const RunPlugin& used : s.run.plugins) {
     for (const PluginRecord& hidden : s.registry->shadowed()) {
       if (hidden.entry.kind == used.kind && hidden.entry.name == used.name) {

@@ -6,6 +6,7 @@
 // before all checks passed.
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,22 @@ struct TrainRequest {
   std::string resume;  // a run folder to continue from its checkpoint
   bool overwrite = false;
 };
+
+// A config argument as the commands take it: a file; "" for the embedded default; a word with
+// '=' is the first override instead (moved to the front of `overrides`).
+std::optional<std::filesystem::path> split_config_argument(const std::string& file,
+                                                           std::vector<std::string>& overrides);
+
+// The config read with its overrides, its plugins built and every check `bcpo train` makes
+// (validate_run) passed; nothing written. `bcpo config check` is this alone.
+struct CheckedRun {
+  ConfigNode root;  // the resolved config
+  std::unique_ptr<Registry> registry;
+  RunComponents run;  // declared after the registry: destroyed before its plugins unload
+  TrainOptions options;
+};
+CheckedRun check_run_config(const std::optional<std::filesystem::path>& path,
+                            const std::vector<std::string>& overrides);
 
 struct TrainSession {
   ConfigNode root;  // the resolved config

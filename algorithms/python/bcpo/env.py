@@ -8,6 +8,16 @@ from .spaces import Box, observation_box
 _UINT64 = np.iinfo(np.uint64).max
 
 
+def reset_option(task, options, name):
+    """The one option reset() takes (`name`), or None; any other key is a ValueError."""
+    if options is None:
+        return None
+    unknown = set(options) - {name}
+    if unknown:
+        raise ValueError(f"{task}: unknown reset option(s) {sorted(unknown)}; known: {name}")
+    return options.get(name)
+
+
 class Env:
     """A task on a physics backend, its context hidden from the agent unless
     `visible_context` (then the context, normalized to [-1, 1] over its training range as the
@@ -36,8 +46,6 @@ class Env:
         if context is not None:
             self._env.set_context(dict(context))
         self._seeds = np.random.default_rng(seed)
-        self._seeded = seed is not None
-        self._steps = 0
         self._done = True
         self._started = False
 
@@ -60,19 +68,13 @@ class Env:
     def reset(self, *, seed=None, options=None):
         if seed is not None:
             self._seeds = np.random.default_rng(seed)
-            self._seeded = True
-        if options is not None:
-            unknown = set(options) - {"context"}
-            if unknown:
-                raise ValueError(f"{self.task}: unknown reset option(s) {sorted(unknown)}; "
-                                 "known: context")
-            if options.get("context") is not None:
-                self._env.set_context(dict(options["context"]))
+        context = reset_option(self.task, options, "context")
+        if context is not None:
+            self._env.set_context(dict(context))
         # One episode seed from the env's own stream: a seed given once makes every later
         # episode reproducible, as in Gymnasium.
         self._env.seed(int(self._seeds.integers(0, _UINT64, dtype=np.uint64, endpoint=True)))
         obs = self._env.reset()
-        self._steps = 0
         self._done = False
         self._started = True
         return self._observation(obs), self._info()
@@ -89,7 +91,6 @@ class Env:
             raise TypeError(f"{self.task}: an action of dtype {arr.dtype}, expected numbers "
                             "(float32)")
         obs, reward, terminated, truncated = self._env.step(arr)
-        self._steps += 1
         self._done = terminated or truncated
         return self._observation(obs), float(reward), bool(terminated), bool(truncated), \
             self._info()

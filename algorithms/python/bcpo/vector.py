@@ -2,6 +2,7 @@
 import numpy as np
 
 from . import _bcpo
+from .env import reset_option
 from .spaces import Box, observation_box
 
 _UINT64 = np.iinfo(np.uint64).max
@@ -69,28 +70,20 @@ class VectorEnv:
         """The contexts of every env's next reset (then the sampler again); None: the sampler."""
         self._env.set_contexts(None if contexts is None else self._rows(contexts))
 
-    def _with_context(self, obs, contexts):
+    def _with_context(self, obs):
         if not self.visible_context:
             return obs
-        ranges = np.array([f["train"] for f in self.context_features], dtype=np.float64)
-        low, high = ranges[:, 0], ranges[:, 1]
-        width = np.where(high > low, high - low, 1.0)
-        normalized = np.where(high > low, 2 * (contexts - low) / width - 1, 0.0)
-        return np.concatenate([obs, normalized.astype(np.float32)], axis=1)
+        return np.concatenate([obs, self._env.normalized_contexts()], axis=1)
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
             self._seeds = np.random.default_rng(seed)
-        if options is not None:
-            unknown = set(options) - {"contexts"}
-            if unknown:
-                raise ValueError(f"{self.task}: unknown reset option(s) {sorted(unknown)}; "
-                                 "known: contexts")
-            if options.get("contexts") is not None:
-                self.set_contexts(options["contexts"])
+        contexts = reset_option(self.task, options, "contexts")
+        if contexts is not None:
+            self.set_contexts(contexts)
         obs, contexts = self._env.reset(
             int(self._seeds.integers(0, _UINT64, dtype=np.uint64, endpoint=True)))
-        return self._with_context(obs, contexts), {"context": contexts,
+        return self._with_context(obs), {"context": contexts,
                                                    "context_names": self.context_names}
 
     def step(self, actions):
@@ -98,7 +91,7 @@ class VectorEnv:
         if arr.dtype.kind not in "fiub":
             raise TypeError(f"{self.task}: actions of dtype {arr.dtype}, expected numbers")
         obs, rewards, terminated, truncated, contexts = self._env.step(arr)
-        return (self._with_context(obs, contexts), rewards, terminated, truncated,
+        return (self._with_context(obs), rewards, terminated, truncated,
                 {"context": contexts, "context_names": self.context_names})
 
     def close(self):
