@@ -71,7 +71,7 @@ void print_json(const Registry& registry) {
 
 void print_table(const Registry& registry, bool keys) {
   for (auto kind : {PluginKind::env_backend, PluginKind::agent, PluginKind::encoder,
-                    PluginKind::context_sampler}) {
+                    PluginKind::context_sampler, PluginKind::renderer}) {
     const auto records = registry.plugins(kind);
     fmt::print("{} ({}):\n", plural(kind), records.size());
     for (const PluginRecord* r : records) {

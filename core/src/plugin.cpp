@@ -12,6 +12,8 @@ const char* to_string(PluginKind kind) {
       return "encoder";
     case PluginKind::context_sampler:
       return "context sampler";
+    case PluginKind::renderer:
+      return "renderer";
   }
   return "unknown kind";
 }
@@ -26,6 +28,8 @@ const char* plural(PluginKind kind) {
       return "encoders";
     case PluginKind::context_sampler:
       return "context samplers";
+    case PluginKind::renderer:
+      return "renderers";
   }
   return "unknown kinds";
 }
@@ -68,6 +72,12 @@ PluginEntry encoder_plugin(std::string name, std::string version, std::string de
 PluginEntry context_sampler_plugin(std::string name, std::string version, std::string description,
                                    ConfigSchema schema, SamplerFactory factory) {
   return make_entry(std::move(name), PluginKind::context_sampler, std::move(version),
+                    std::move(description), std::move(schema), std::move(factory));
+}
+
+PluginEntry renderer_plugin(std::string name, std::string version, std::string description,
+                            ConfigSchema schema, RendererFactory factory) {
+  return make_entry(std::move(name), PluginKind::renderer, std::move(version),
                     std::move(description), std::move(schema), std::move(factory));
 }
 

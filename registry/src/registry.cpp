@@ -52,6 +52,9 @@ bool factory_matches(const PluginEntry& e) {
     case PluginKind::context_sampler:
       return std::holds_alternative<SamplerFactory>(e.factory) &&
              std::get<SamplerFactory>(e.factory);
+    case PluginKind::renderer:
+      return std::holds_alternative<RendererFactory>(e.factory) &&
+             std::get<RendererFactory>(e.factory);
   }
   return false;
 }
@@ -430,6 +433,7 @@ const char* Registry::name_key(PluginKind kind) {
       return "sampler";
     case PluginKind::agent:
     case PluginKind::encoder:
+    case PluginKind::renderer:
       return "name";
   }
   return "name";
@@ -501,6 +505,14 @@ std::shared_ptr<ContextSampler> Registry::make_context_sampler(ConfigNode& secti
   const PluginRecord& r = resolve(PluginKind::context_sampler, section, path);
   return instantiate<ContextSampler>(r, [&] {
     return std::get<SamplerFactory>(r.entry.factory)(ConfigSection(section, path), args);
+  });
+}
+
+std::shared_ptr<Renderer> Registry::make_renderer(ConfigNode& section, const RendererArgs& args,
+                                                  const std::string& path) const {
+  const PluginRecord& r = resolve(PluginKind::renderer, section, path);
+  return instantiate<Renderer>(r, [&] {
+    return std::get<RendererFactory>(r.entry.factory)(ConfigSection(section, path), args);
   });
 }
 

@@ -73,6 +73,11 @@ class BCPO_API Env {
   // Total mass of the simulated bodies under the current context (NaN where meaningless).
   virtual double total_mass() const { return std::numeric_limits<double>::quiet_NaN(); }
 
+  // The state in MuJoCo's generalized coordinates of the task's engine-neutral model (qpos: nq
+  // values), which renderers draw whichever engine simulated it; after reset() or step(), valid
+  // until the next call. Empty for a backend with no such coordinates (native).
+  virtual std::span<const double> generalized_coordinates() const { return {}; }
+
  protected:
   // Called with an already validated context.
   virtual void apply_context(const Context& context) = 0;

@@ -33,11 +33,12 @@
 #include "bcpo/context_sampler.hpp"
 #include "bcpo/encoder.hpp"
 #include "bcpo/env.hpp"
+#include "bcpo/renderer.hpp"
 #include "bcpo/version.hpp"
 
 namespace bcpo {
 
-enum class PluginKind { env_backend, agent, encoder, context_sampler };
+enum class PluginKind { env_backend, agent, encoder, context_sampler, renderer };
 
 // "env backend", "agent", "encoder", "context sampler"
 const char* to_string(PluginKind kind);
@@ -63,7 +64,10 @@ using EncoderFactory =
     std::function<std::unique_ptr<Encoder>(const ConfigSection& encoder, const EncoderArgs& args)>;
 using SamplerFactory = std::function<std::unique_ptr<ContextSampler>(const ConfigSection& context,
                                                                      const SamplerArgs& args)>;
-using AnyFactory = std::variant<EnvFactory, AgentFactory, EncoderFactory, SamplerFactory>;
+using RendererFactory =
+    std::function<std::unique_ptr<Renderer>(const ConfigSection& render, const RendererArgs& args)>;
+using AnyFactory =
+    std::variant<EnvFactory, AgentFactory, EncoderFactory, SamplerFactory, RendererFactory>;
 
 struct PluginEntry {
   std::string name;  // the name configs use: lower case letters, digits, '_' and '-'
@@ -88,6 +92,8 @@ PluginEntry encoder_plugin(std::string name, std::string version, std::string de
                            ConfigSchema schema, EncoderFactory factory);
 PluginEntry context_sampler_plugin(std::string name, std::string version, std::string description,
                                    ConfigSchema schema, SamplerFactory factory);
+PluginEntry renderer_plugin(std::string name, std::string version, std::string description,
+                            ConfigSchema schema, RendererFactory factory);
 
 // The binary-compatibility record a plugin exports. Plain data so it can be read safely from a
 // library built against any SDK version.

@@ -10,6 +10,7 @@ inline constexpr const char* kVersion = "0.1.0";
 // function, a struct layout, a factory signature). The registry refuses a plugin built against
 // another number before it calls anything else in it.
 // 8: the layouts of nn::Adam, nn::Linear and WorkerPool (changed under 7 without a bump)
-inline constexpr std::uint32_t kPluginApiVersion = 8;
+// 9: Env::generalized_coordinates, the renderer plugin kind (bcpo/renderer.hpp)
+inline constexpr std::uint32_t kPluginApiVersion = 9;
 
 }  // namespace bcpo

@@ -28,6 +28,10 @@ class MixtureEnv final : public Env {
   void reset(Eigen::VectorXf& observation) override;
   void step(std::span<const float> action, StepResult& result) override;
   double total_mass() const override;
+  // The part of the current (or last) episode's.
+  std::span<const double> generalized_coordinates() const override {
+    return parts_[active_]->generalized_coordinates();
+  }
 
   // The backend simulating the current episode (the pending one between episodes).
   const std::string& engine() const;

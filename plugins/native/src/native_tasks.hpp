@@ -1,6 +1,7 @@
 #pragma once
 // Internal to the native backend: the task classes, shared by the plugin library and its unit
 // tests (which link them directly and use the state hooks below; the Env interface has none).
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <numbers>
@@ -122,6 +123,12 @@ class CartPole final : public NativeEnv {
   explicit CartPole(int max_steps = kDefaultMaxSteps);
 
   double total_mass() const override;
+  // (x, theta): the slider and hinge of the MuJoCo model (envs/mujoco/cartpole.xml), whose
+  // positive angle also tilts the tip towards +x, so renderers draw this CartPole too.
+  std::span<const double> generalized_coordinates() const override {
+    coordinates_ = {state_.x, state_.theta};
+    return coordinates_;
+  }
 
   const State& state() const { return state_; }
   void set_state(const State& state) { state_ = state; }
@@ -133,6 +140,7 @@ class CartPole final : public NativeEnv {
   void observe(Eigen::VectorXf& observation) const override;
 
   State state_;
+  mutable std::array<double, 2> coordinates_{};
   double pole_mass_ = 0.1;
   double pole_length_ = 0.5;  // half the pole's length, as Gymnasium's `length`
   double cart_mass_ = 1.0;

@@ -67,7 +67,7 @@ class Registry {
   const PluginRecord& find(PluginKind kind, std::string_view name) const;
 
   // The key of a config section that names its plugin: env.backend, agent.name, encoder.name,
-  // context.sampler.
+  // context.sampler, render.name.
   static const char* name_key(PluginKind kind);
   // Keys of that section that belong to the framework, not to the plugin.
   static std::vector<std::string> reserved_keys(PluginKind kind);
@@ -86,6 +86,9 @@ class Registry {
                                         const std::string& path = "encoder") const;
   std::shared_ptr<ContextSampler> make_context_sampler(ConfigNode& section, const SamplerArgs& args,
                                                        const std::string& path = "context") const;
+  // A renderer for args.task; `section` names its plugin in `name` (e.g. {name: mujoco}).
+  std::shared_ptr<Renderer> make_renderer(ConfigNode& section, const RendererArgs& args,
+                                          const std::string& path = "render") const;
 
  private:
   std::vector<SearchDir> search_path_;

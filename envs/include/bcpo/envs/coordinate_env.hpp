@@ -94,6 +94,7 @@ class CoordinateEnv : public Env {
   void reset(Eigen::VectorXf& observation) override;
   void step(std::span<const float> action, StepResult& result) override;
   double total_mass() const override;
+  std::span<const double> generalized_coordinates() const override { return qpos_; }
 
   const TaskSpec& spec() const { return spec_; }
   const TaskParams& params() const { return params_; }
