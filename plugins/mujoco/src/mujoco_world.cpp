@@ -42,7 +42,11 @@ void adopt_compiled(const mjModel* m, envs::TaskModel& model) {
 }  // namespace
 
 MujocoWorld::MujocoWorld(const envs::TaskSpec& spec, const envs::TaskModel& model)
-    : spec_(spec), model_(model), m_(load_task_model(spec.name)) {
+    : MujocoWorld(spec, model, load_task_model(spec.name)) {}
+
+MujocoWorld::MujocoWorld(const envs::TaskSpec& spec, const envs::TaskModel& model,
+                         ModelPtr compiled)
+    : spec_(spec), model_(model), m_(std::move(compiled)) {
   d_.reset(mj_makeData(m_.get()));
   if (!d_)
     throw Error("mujoco/" + spec_.name + ": mj_makeData failed");

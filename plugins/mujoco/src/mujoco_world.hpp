@@ -22,6 +22,9 @@ class MujocoWorld final : public envs::TaskPhysics {
   // Compiles the task's embedded MJCF (the default context's physics) and checks it against the
   // spec. `model` is the reader's model at the default context.
   MujocoWorld(const envs::TaskSpec& spec, const envs::TaskModel& model);
+  // The same over a model compiled from the task's MJCF with visual additions only (the
+  // renderer's light, sky and floor texture), checked like the embedded one.
+  MujocoWorld(const envs::TaskSpec& spec, const envs::TaskModel& model, ModelPtr compiled);
 
   // The reader's model under the current context, with the body masses and qpos0 MuJoCo
   // compiled: they differ from the reader's in the last digits, and CoordinateEnv's sums
