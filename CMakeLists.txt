@@ -30,6 +30,8 @@ find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
 find_package(CLI11 2 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(ZLIB REQUIRED)  # PNG frames of bcpo render
+find_package(PkgConfig QUIET)  # libavcodec for .mp4 (algorithms/CMakeLists.txt)
 if(BCPO_WITH_MUJOCO)
   find_package(mujoco 2.2 REQUIRED)
   # Debian's MuJoCo 2.2.2 package exports mujoco::mujoco with /usr/include/libqhull_r/ among its

@@ -11,6 +11,8 @@ add_library(bcpo_algorithms STATIC
   src/contextual_policy.cpp
   src/embedding_stats.cpp
   src/encoder_schedule.cpp
+  src/engine_transfer.cpp
+  src/episode_video.cpp
   src/evaluation.cpp
   src/grid.cpp
   src/latent_cache.cpp
@@ -29,6 +31,7 @@ add_library(bcpo_algorithms STATIC
   src/train_session.cpp
   src/trainer.cpp
   src/trainer_checkpoint.cpp
+  src/video.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
 target_include_directories(bcpo_algorithms PUBLIC include)
 target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE fmt::fmt bcpo_warnings)
@@ -60,12 +63,27 @@ if(BCPO_WITH_TENSORBOARD)
 else()
   target_sources(bcpo_algorithms PRIVATE src/tensorboard_unavailable.cpp)
 endif()
+
+# Videos (bcpo render): GIF and PNG need only zlib; .mp4 needs Debian's libavcodec, libavformat
+# and libswscale (found through pkg-config), else it is refused with what to install.
+target_link_libraries(bcpo_algorithms PRIVATE ZLIB::ZLIB)
+if(PkgConfig_FOUND)
+  pkg_check_modules(BCPO_LIBAV IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
+endif()
+if(BCPO_LIBAV_FOUND)
+  target_sources(bcpo_algorithms PRIVATE src/video_mp4.cpp)
+  target_link_libraries(bcpo_algorithms PRIVATE PkgConfig::BCPO_LIBAV)
+else()
+  message(STATUS "libavcodec/libavformat/libswscale not found: bcpo render writes no .mp4")
+  target_sources(bcpo_algorithms PRIVATE src/video_mp4_unavailable.cpp)
+endif()
 set_target_properties(bcpo_algorithms PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # One file per subcommand: a new subcommand is a new cli/cmd_<name>.cpp.
 file(GLOB BCPO_CLI_COMMANDS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_*.cpp")
-add_executable(bcpo cli/main.cpp cli/output.cpp cli/grid_slurm.cpp ${BCPO_CLI_COMMANDS})
+add_executable(bcpo cli/main.cpp cli/output.cpp cli/grid_slurm.cpp cli/render_video.cpp
+  ${BCPO_CLI_COMMANDS})
 target_link_libraries(bcpo PRIVATE bcpo_algorithms bcpo_bench CLI11::CLI11 fmt::fmt bcpo_warnings)
 target_include_directories(bcpo PRIVATE cli)
 set_target_properties(bcpo PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")

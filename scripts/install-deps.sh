@@ -27,6 +27,7 @@ packages=(
   libcli11-dev
   libspdlog-dev libfmt-dev
   libprotobuf-dev protobuf-compiler
+  zlib1g-dev libosmesa6-dev libavcodec-dev libavformat-dev libswscale-dev
   python3 python3-dev python3-matplotlib python3-numpy python3-yaml python3-pytest pybind11-dev
 )
 if $with_slurm; then

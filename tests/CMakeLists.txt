@@ -94,6 +94,26 @@ if(TARGET bcpo_plugin_mujoco)  # bcpo eval --backend mujoco of a native run
   add_dependencies(test_eval bcpo_plugin_mujoco)
 endif()
 
+# Videos: the writers decoded back, bcpo render and bcpo env --render (skipped without the
+# mujoco renderer).
+bcpo_add_test(test_render SOURCES test_render.cpp LIBRARIES bcpo_algorithms ZLIB::ZLIB)
+target_compile_definitions(test_render PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
+add_dependencies(test_render bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
+  bcpo_plugin_kl)
+foreach(plugin mujoco bullet)
+  if(TARGET bcpo_plugin_${plugin})
+    add_dependencies(test_render bcpo_plugin_${plugin})
+  endif()
+endforeach()
+# The .mp4 read back by libavformat, where the build has it.
+if(PkgConfig_FOUND)
+  pkg_check_modules(BCPO_TEST_LIBAV QUIET IMPORTED_TARGET libavformat libavcodec libavutil)
+endif()
+if(BCPO_TEST_LIBAV_FOUND)
+  target_link_libraries(test_render PRIVATE PkgConfig::BCPO_TEST_LIBAV)
+  target_compile_definitions(test_render PRIVATE BCPO_TEST_LIBAV)
+endif()
+
 # `bcpo plot` on fabricated run folders (needs python3-matplotlib, which install-deps.sh installs).
 add_test(NAME "plot: bcpo plot writes every figure from fabricated runs and rejects a non-run folder"
   COMMAND bash "${PROJECT_SOURCE_DIR}/tests/test_plot.sh" "$<TARGET_FILE:bcpo>")

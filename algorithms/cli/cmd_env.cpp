@@ -1,10 +1,13 @@
-// bcpo env TASK [--backend B] [--seed S] [--steps N] [feature=value ...]: build one env through
-// the registry, roll out a uniform random policy and print one JSON object (spaces, context,
-// total mass, episode returns, speed).
+// bcpo env TASK [--backend B] [--seed S] [--steps N] [feature=value ...] [--render FILE]: build
+// one env through the registry, roll out a uniform random policy (or zero actions) and print one
+// JSON object (spaces, context, total mass, episode returns, speed); --render draws the rollout
+// into a video (the line saying so goes to stderr).
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,40 +21,10 @@
 #include "bcpo/rng.hpp"
 #include "command.hpp"
 #include "output.hpp"
+#include "render_video.hpp"
 
 namespace bcpo::cli {
 namespace {
-
-std::vector<std::pair<std::string, double>> parse_features(const std::vector<std::string>& items) {
-  std::vector<std::pair<std::string, double>> out;
-  for (const auto& item : items) {
-    const auto eq = item.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
-      throw Error("'" + item +
-                  "' is not a context assignment (expected feature=value, e.g. "
-                  "kappa=1.5)");
-    }
-    const std::string name = item.substr(0, eq);
-    const std::string text = item.substr(eq + 1);
-    std::size_t used = 0;
-    double value = 0.0;
-    try {
-      value = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != text.size())
-      throw Error("context feature '" + name + "': '" + text + "' is not a number");
-    for (const auto& [given, first] : out) {
-      if (given == name) {
-        throw Error("context feature '" + name + "' is given twice (" + name + "=" +
-                    fmt::format("{}", first) + " and " + item + "); give it once");
-      }
-    }
-    out.emplace_back(name, value);
-  }
-  return out;
-}
 
 struct EnvCommandOptions {
   std::string task;
@@ -59,6 +32,8 @@ struct EnvCommandOptions {
   std::uint64_t seed = 0;
   int steps = 1000;
   std::vector<std::string> features;
+  VideoOptions video;  // --render FILE: a video of the rollout
+  bool zero_actions = false;
 };
 
 int run_env_command(const EnvCommandOptions& o) {
@@ -71,7 +46,7 @@ int run_env_command(const EnvCommandOptions& o) {
   const EnvInfo& info = env->info();
 
   // Unknown names and values outside the validity bounds are ContextErrors naming the feature.
-  env->set_context(info.context_space.make(parse_features(o.features)));
+  env->set_context(info.context_space.make(parse_context_assignments(o.features)));
   env->seed(o.seed);
 
   const BoxSpace& space = info.action_space;
@@ -83,25 +58,59 @@ int run_env_command(const EnvCommandOptions& o) {
   double episode_return = 0.0;
   int episode_steps = 0;
 
+  // --render: the rollout's states recorded as one tile, drawn after the rollout.
+  Tile tile;
+  std::optional<TileRecorder> recorder;
+  EpisodeObserver observe;
+  int episode = 0;
+  if (!o.video.out.empty()) {
+    (void)parse_size(o.video.size);
+    std::string context;
+    for (std::size_t k = 0; k < info.context_space.size(); ++k) {
+      context += fmt::format("{}{}={:.3g}", context.empty() ? "" : " ", info.context_space[k].name,
+                             env->context().values[k]);
+    }
+    tile.labels = {{"", info.backend +
+                            (o.zero_actions ? ", zero actions" : ", random actions")},
+                   {"", info.task + ", " + context}};
+    recorder.emplace(tile, *env, steps_per_frame(info, o.video.fps), 0);
+  }
+
   const auto start = std::chrono::steady_clock::now();
   env->reset(obs);
+  if (recorder) {
+    observe = recorder->observer(episode);
+    observe(0, 0.0, nullptr);
+  }
   for (int i = 0; i < o.steps; ++i) {
     for (std::size_t j = 0; j < action.size(); ++j) {
       const bool bounded = std::isfinite(space.low[j]) && std::isfinite(space.high[j]);
-      action[j] = bounded ? static_cast<float>(rng.uniform(space.low[j], space.high[j]))
-                          : static_cast<float>(rng.uniform(-1.0, 1.0));
+      const float random = bounded ? static_cast<float>(rng.uniform(space.low[j], space.high[j]))
+                                   : static_cast<float>(rng.uniform(-1.0, 1.0));
+      action[j] = o.zero_actions ? 0.0f : random;
     }
     env->step(action, result);
     episode_return += result.reward;
     ++episode_steps;
+    if (observe)
+      observe(episode_steps, episode_return, &result);
     if (result.done()) {
       returns.push_back(episode_return);
+      if (recorder)
+        recorder->end_episode(episode_return);
       episode_return = 0.0;
       episode_steps = 0;
-      if (i + 1 < o.steps)
+      if (i + 1 < o.steps) {
         env->reset(obs);
+        if (recorder) {
+          observe = recorder->observer(++episode);
+          observe(0, 0.0, nullptr);
+        }
+      }
     }
   }
+  if (recorder && episode_steps > 0)
+    recorder->end_episode(episode_return);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -126,6 +135,11 @@ int run_env_command(const EnvCommandOptions& o) {
       info.action_space.dim(), json_number(info.dt), info.frame_skip, info.max_steps, o.seed,
       o.steps, context, json_number(env->total_mass()), episodes, episode_steps,
       json_number(episode_return), json_number(seconds > 0 ? o.steps / seconds : 0.0));
+  if (recorder) {
+    std::fflush(stdout);
+    // On stderr: stdout holds the JSON object only.
+    fmt::print(stderr, "{}\n", write_video(registry, {tile}, 1, o.video));
+  }
   return 0;
 }
 
@@ -143,6 +157,9 @@ const RegisterCommand command{
       app.add_option("--steps", o->steps, "Env steps in total (episodes restart when done)")
           ->check(positive())
           ->capture_default_str();
+      add_video_options(app, o->video, "--render", false);
+      app.add_flag("--zero-actions", o->zero_actions,
+                   "Zero actions instead of random ones (a task preview: the body at rest)");
       return [o] { return run_env_command(*o); };
     }};
 

@@ -28,6 +28,7 @@
 
 #include <fmt/core.h>
 
+#include "bcpo/engine_transfer.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
 #include "bcpo/io.hpp"
@@ -64,24 +65,6 @@ Context scaled_default_context(const ContextSpace& space, double scale) {
   return context;
 }
 
-// The run's env section for `backend`: the keys that backend declares, taken from the trained
-// section; `dropped` gets the others.
-ConfigNode env_section_for(const ConfigNode& trained, const PluginRecord& target,
-                           std::vector<std::string>& dropped) {
-  ConfigNode section = ConfigNode::map(trained.location());
-  const Location where{"--backend", 0, 0};
-  section.set("backend", ConfigNode::scalar(target.entry.name, where), where);
-  for (const auto& e : trained.entries()) {
-    if (e.key == "backend")
-      continue;
-    if (target.entry.schema.find(e.key) != nullptr || target.entry.schema.other_keys())
-      section.set(e.key, e.value, e.key_location);
-    else
-      dropped.push_back(e.key);
-  }
-  return section;
-}
-
 int run_eval(const EvalOptions& o) {
   if (o.episodes < 1)
     throw Error(fmt::format("--episodes must be >= 1, got {}", o.episodes));
@@ -89,59 +72,15 @@ int run_eval(const EvalOptions& o) {
   RunModel model = load_run_model(o.run_dir, o.snapshot);
   const ContextSpace& space = model.run.context_space;
   const EnvInfo& trained = model.run.eval_env->info();
-  std::shared_ptr<Env> env = model.run.eval_env;
-  std::string backend = trained.backend;
-  ContextSpace grid_space = space;  // the space the grid is cut from (a pinned engine)
-
-  if (!o.backend.empty() && o.backend != trained.backend) {
-    const std::optional<std::size_t> engine = space.find(kEngineFeature);
-    if (engine && space[*engine].categorical()) {
-      // A mixture run: the same env, the engine pinned.
-      const ContextFeature& feature = space[*engine];
-      const std::optional<int> index = feature.category_index(o.backend);
-      if (!index) {
-        std::string names;
-        for (const auto& c : feature.categories)
-          names += (names.empty() ? "" : ", ") + c;
-        throw Error(
-            fmt::format("--backend {}: the run was trained on the mixture of {}; pick one "
-                        "of them",
-                        o.backend, names));
-      }
-      std::vector<ContextFeature> features = space.features();
-      ContextFeature& pinned = features[*engine];
-      const Range only{static_cast<double>(*index), static_cast<double>(*index)};
-      pinned.default_value = *index;
-      pinned.ood = pinned.extreme = only;
-      if (!pinned.train.contains(*index))
-        pinned.train = only;  // outside the run's engines: every point is out of distribution
-      grid_space = ContextSpace(std::move(features));
-    } else {
-      const PluginRecord& target = model.registry->find(PluginKind::env_backend, o.backend);
-      const ConfigNode* section = model.config.find("env");
-      if (section == nullptr)
-        throw Error(dir.string() + ": the run's config has no env section");
-      std::vector<std::string> dropped;
-      ConfigNode swapped = env_section_for(*section, target, dropped);
-      try {
-        env = model.registry->make_env(swapped, "env");
-      } catch (const std::exception& e) {
-        throw Error(fmt::format("--backend {}: cannot simulate this run's task '{}': {}", o.backend,
-                                trained.task, e.what()));
-      }
-      const std::string why = env_difference(trained, env->info());
-      if (!why.empty()) {
-        throw Error(fmt::format("--backend {}: cannot evaluate a policy trained on {} there: {}",
-                                o.backend, trained.backend, why));
-      }
-      if (!dropped.empty()) {
-        std::string keys;
-        for (const auto& k : dropped)
-          keys += (keys.empty() ? "" : ", ") + ("env." + k);
-        fmt::print("backend {}: not used by {}: {}\n", trained.backend, o.backend, keys);
-      }
-    }
-    backend = o.backend;
+  TransferEnv transfer = env_on_backend(model, o.backend);
+  std::shared_ptr<Env> env = transfer.env;
+  const std::string& backend = transfer.backend;
+  const ContextSpace& grid_space = transfer.grid_space;
+  if (!transfer.dropped_keys.empty()) {
+    std::string keys;
+    for (const auto& k : transfer.dropped_keys)
+      keys += (keys.empty() ? "" : ", ") + k;
+    fmt::print("backend {}: not used by {}: {}\n", trained.backend, backend, keys);
   }
 
   // The summary this evaluation joins is read first: a damaged one fails here, before eval.csv

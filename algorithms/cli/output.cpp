@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
 
+#include "bcpo/error.hpp"
 #include "bcpo/run_model.hpp"
 
 namespace bcpo::cli {
@@ -68,6 +71,38 @@ void add_grid_run_options(CLI::App& app, GridRunOptions& o) {
 std::filesystem::path output_folder(const GridRunOptions& o) {
   const std::filesystem::path dir(o.run_dir);
   return o.snapshot ? snapshot_folder(dir, *o.snapshot) : dir;
+}
+
+std::vector<std::pair<std::string, double>> parse_context_assignments(
+    const std::vector<std::string>& items) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw Error("'" + item +
+                  "' is not a context assignment (expected feature=value, e.g. "
+                  "kappa=1.5)");
+    }
+    const std::string name = item.substr(0, eq);
+    const std::string text = item.substr(eq + 1);
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size())
+      throw Error("context feature '" + name + "': '" + text + "' is not a number");
+    for (const auto& [given, first] : out) {
+      if (given == name) {
+        throw Error("context feature '" + name + "' is given twice (" + name + "=" +
+                    fmt::format("{}", first) + " and " + item + "); give it once");
+      }
+    }
+    out.emplace_back(name, value);
+  }
+  return out;
 }
 
 }  // namespace bcpo::cli

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -31,5 +33,10 @@ std::filesystem::path output_folder(const GridRunOptions& o);
 std::string format_return(double x);
 // The table of a grid evaluation: the context values, in/ood, mean ± std of the return.
 void print_grid_table(const ContextSpace& space, const GridSummary& summary);
+
+// "kappa=1.5" items -> (name, value) pairs; a bcpo::Error naming the item when one is not
+// feature=number or a feature is given twice.
+std::vector<std::pair<std::string, double>> parse_context_assignments(
+    const std::vector<std::string>& items);
 
 }  // namespace bcpo::cli

@@ -202,7 +202,8 @@ PolicyEpisodes::PolicyEpisodes(Env& env, ContextualPolicy& policy, bool sampled)
       rng_(0),
       action_(static_cast<std::size_t>(env.info().action_space.dim())) {}
 
-double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool until_window_full) {
+double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool until_window_full,
+                           const EpisodeObserver& observer) {
   env_.set_context(context);
   env_.seed(seed);
   env_.reset(observation_);
@@ -210,6 +211,8 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
     rng_ = Rng::derive(seed, "sampled-actions");
   policy_.begin(context, /*sample=*/sampled_, rng_);
   double total = 0;
+  if (observer && !observer(0, total, nullptr))
+    return total;
   for (long long t = 0;; ++t) {
     if (until_window_full && policy_.window_full())
       break;
@@ -225,11 +228,21 @@ double PolicyEpisodes::run(const Context& context, std::uint64_t seed, bool unti
     policy_.record(obs, action_,
                    std::span<const float>(result_.observation.data(),
                                           static_cast<std::size_t>(result_.observation.size())));
+    if (observer && !observer(static_cast<int>(t + 1), total, &result_))
+      break;
     if (result_.done())
       break;
     observation_ = result_.observation;
   }
   return total;
+}
+
+std::vector<std::uint64_t> evaluation_episode_seeds(std::uint64_t seed, int episodes) {
+  Rng rng = Rng::derive(seed, "grid-eval");
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(std::max(episodes, 0)));
+  for (auto& s : seeds)
+    s = rng.next_u64();
+  return seeds;
 }
 
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
@@ -246,10 +259,7 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
 
   // The same reset seeds at every point (common random numbers): points differ by their context
   // only, and a result is a function of (seed, point, episode index).
-  Rng rng = Rng::derive(seed, "grid-eval");
-  std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(episodes));
-  for (auto& s : episode_seeds)
-    s = rng.next_u64();
+  const std::vector<std::uint64_t> episode_seeds = evaluation_episode_seeds(seed, episodes);
 
   GridSummary summary;
   PolicyEpisodes runner(env, policy);

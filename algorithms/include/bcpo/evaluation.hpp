@@ -18,6 +18,7 @@
 // `episodes` episodes per point from resets drawn from `seed`.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -35,10 +36,17 @@ namespace bcpo {
 // undiscounted return; throws when the env runs past its time limit without ending the episode.
 // With `sampled`, the policy acts as in training instead: sampled actions and a sampled z, both
 // drawn from a stream of `seed` (the windows the encoder and the agent train on).
+//
+// An observer, when given, is called after the reset (step 0, `last` null) and after every step
+// with the return so far; returning false ends the episode there (bcpo render --steps).
+using EpisodeObserver =
+    std::function<bool(int step, double episode_return, const StepResult* last)>;
+
 class PolicyEpisodes {
  public:
   PolicyEpisodes(Env& env, ContextualPolicy& policy, bool sampled = false);
-  double run(const Context& context, std::uint64_t seed, bool until_window_full = false);
+  double run(const Context& context, std::uint64_t seed, bool until_window_full = false,
+             const EpisodeObserver& observer = {});
 
  private:
   Env& env_;
@@ -50,6 +58,10 @@ class PolicyEpisodes {
   StepResult result_;
   std::vector<float> action_;
 };
+
+// The reset seeds of an evaluation's episodes at every point (common random numbers): the n-th
+// episode of every point starts from the n-th seed. bcpo render replays these episodes.
+std::vector<std::uint64_t> evaluation_episode_seeds(std::uint64_t seed, int episodes);
 
 struct GridPoint {
   Context context;
