@@ -20,6 +20,7 @@
 #include "bcpo/config.hpp"
 #include "bcpo/context_config.hpp"
 #include "bcpo/context_sampler.hpp"
+#include "bcpo/engine_transfer.hpp"
 #include "bcpo/env.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
@@ -198,7 +199,30 @@ class PyEnv {
 
   double total_mass() const { return info().context_space.empty() ? NAN : env_->total_mass(); }
 
+  // The current state drawn by the renderer plugin `renderer` as an H x W x 3 uint8 array (the
+  // renderer is made at the first call and again when the size changes).
+  py::array_t<std::uint8_t> render(int width, int height, const std::string& renderer) {
+    check_open();
+    if (!started_)
+      throw Error(info().task + ": render() before reset()");
+    if (!renderer_ || width != render_args_.width || height != render_args_.height) {
+      const Location where{"render", 0, 0};
+      ConfigNode section = ConfigNode::map(where);
+      section.set("name", ConfigNode::scalar(renderer, where), where);
+      render_args_ = RendererArgs{info().task, width, height};
+      renderer_ = registry_->make_renderer(section, render_args_, "render");
+    }
+    {
+      py::gil_scoped_release release;
+      renderer_->draw(env_->context(), env_->generalized_coordinates(), {}, image_);
+    }
+    py::array_t<std::uint8_t> out({image_.height, image_.width, 3});
+    std::copy(image_.rgb.begin(), image_.rgb.end(), out.mutable_data());
+    return out;
+  }
+
   void close() {
+    renderer_.reset();
     env_.reset();
     closed_ = true;
   }
@@ -212,6 +236,9 @@ class PyEnv {
 
   std::shared_ptr<const Registry> registry_;
   std::shared_ptr<Env> env_;  // declared after the registry: destroyed before it
+  std::shared_ptr<Renderer> renderer_;
+  RendererArgs render_args_;
+  Image image_;
   Eigen::VectorXf observation_;
   StepResult result_;
   bool started_ = false;
@@ -580,19 +607,21 @@ class PyRun {
     return py::make_tuple(m, s);
   }
 
-  // `bcpo eval RUN --grid G --episodes N --seed S` on the run's own backend.
-  py::dict evaluate(const std::string& grid_text, int episodes, std::uint64_t seed) {
+  // `bcpo eval RUN --grid G --episodes N --seed S [--backend B]` (backend "": the run's own).
+  py::dict evaluate(const std::string& grid_text, int episodes, std::uint64_t seed,
+                    const std::string& backend) {
     if (episodes < 1)
       throw py::value_error("evaluate: episodes must be >= 1, got " + std::to_string(episodes));
     const ContextSpace& space = model_.run.context_space;
-    std::vector<GridPoint> grid = make_context_grid(space, grid_text);
+    const TransferEnv transfer = env_on_backend(model_, backend);
+    std::vector<GridPoint> grid = make_context_grid(transfer.grid_space, grid_text);
     for (GridPoint& p : grid)
       p.in_train = in_train_range(space, p.context);
     GridSummary summary;
     {
       py::gil_scoped_release release;
-      summary = evaluate_grid(*model_.run.eval_env, *model_.run.agent, model_.run.encoder.get(),
-                              space, grid, episodes, seed, {}, model_.run.window_start);
+      summary = evaluate_grid(*transfer.env, *model_.run.agent, model_.run.encoder.get(), space,
+                              grid, episodes, seed, {}, model_.run.window_start);
     }
     py::list points;
     for (const GridResult& r : summary.points) {
@@ -605,7 +634,8 @@ class PyRun {
       points.append(p);
     }
     py::dict out;
-    out["backend"] = model_.run.eval_env->info().backend;
+    out["backend"] = transfer.backend;
+    out["dropped_keys"] = transfer.dropped_keys;
     out["grid"] = grid_text;
     out["episodes"] = episodes;
     out["seed"] = seed;
@@ -748,6 +778,7 @@ PYBIND11_MODULE(_bcpo, m) {
       .def("reset", &PyEnv::reset)
       .def("step", &PyEnv::step)
       .def("total_mass", &PyEnv::total_mass)
+      .def("render", &PyEnv::render, py::arg("width"), py::arg("height"), py::arg("renderer"))
       .def("close", &PyEnv::close)
       .def_property_readonly("closed", &PyEnv::closed);
 
@@ -778,7 +809,8 @@ PYBIND11_MODULE(_bcpo, m) {
            py::arg("seed"))
       .def("encode", &PyRun::encode, py::arg("observations"), py::arg("actions"),
            py::arg("next_observations"), py::arg("contexts"))
-      .def("evaluate", &PyRun::evaluate, py::arg("grid"), py::arg("episodes"), py::arg("seed"));
+      .def("evaluate", &PyRun::evaluate, py::arg("grid"), py::arg("episodes"), py::arg("seed"),
+           py::arg("backend"));
 
   m.def("config_check", &config_check, py::arg("config"), py::arg("overrides"));
   m.def("train", &train, py::arg("config"), py::arg("overrides"), py::arg("out"),

@@ -145,6 +145,36 @@ def test_bad_input_raises_the_named_exception():
         env.step(np.zeros(1, np.float32))
 
 
+def _renderer_available():
+    return any(p["kind"] == "renderer" and p["name"] == "mujoco" for p in bcpo.plugins())
+
+
+@pytest.mark.skipif(not _renderer_available(), reason="no mujoco renderer (a build without OSMesa)")
+@pytest.mark.parametrize("backend", ["mujoco", "bullet", "box2d"])
+def test_render_returns_the_state_as_an_rgb_array(backend):
+    env = bcpo.make("hopper", backend=backend, render_mode="rgb_array", width=96, height=64)
+    assert "rgb_array" in env.metadata["render_modes"] and env.metadata["render_fps"] == 125
+    with pytest.raises(bcpo.Error, match="before reset"):
+        env.render()
+    env.reset(seed=1)
+    first = env.render()
+    assert first.shape == (64, 96, 3) and first.dtype == np.uint8
+    assert int(first.max()) - int(first.min()) > 100  # a picture, not a blank
+    assert np.array_equal(first, env.render())  # the same state, the same picture
+    for _ in range(30):
+        env.step(np.zeros(3, np.float32))
+    assert (env.render() != first).any(axis=2).mean() > 0.001  # the body moved, so did it
+
+
+def test_render_without_a_render_mode_warns_and_returns_none():
+    env = bcpo.make("cartpole", backend="native")
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+    with pytest.raises(ValueError, match="human"):
+        bcpo.make("cartpole", backend="native", render_mode="human")
+
+
 def test_gymnasium_env_checker_passes_when_gymnasium_is_installed():
     gymnasium = pytest.importorskip("gymnasium")
     from gymnasium.utils.env_checker import check_env

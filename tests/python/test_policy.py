@@ -45,6 +45,22 @@ def test_evaluate_equals_bcpo_eval(run_dir):
         assert float(row["return_mean"]) == pytest.approx(point["return_mean"], rel=1e-6)
 
 
+def test_evaluate_on_another_engine_equals_bcpo_eval_backend(run_dir):
+    policy = bcpo.load(run_dir)
+    mine = policy.evaluate(grid="in", backend="mujoco", episodes=1, seed=4)
+    assert mine["backend"] == "mujoco"
+    subprocess.run([BCPO_EXE, "eval", str(run_dir), "--grid", "in", "--episodes", "1",
+                    "--seed", "4", "--backend", "mujoco"], check=True, capture_output=True)
+    with open(run_dir / "eval_mujoco_in.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["backend"] for r in rows] == ["mujoco"] * len(mine["points"])
+    for row, point in zip(rows, mine["points"]):
+        assert float(row["return_mean"]) == pytest.approx(point["return_mean"], rel=1e-6)
+    own = policy.evaluate(grid="in", episodes=1, seed=4)
+    assert own["backend"] == "native"
+    assert [p["return_mean"] for p in own["points"]] != [p["return_mean"] for p in mine["points"]]
+
+
 def test_a_python_loop_acts_on_z_encoded_from_the_episodes_first_steps(run_dir):
     policy = bcpo.load(run_dir)
     env = bcpo.make("cartpole", backend="native", context={"pole_mass": 0.2})
@@ -87,5 +103,5 @@ def test_act_checks_shapes(run_dir):
         policy.act(np.zeros(4, np.float32))
     with pytest.raises(ValueError, match="observations of shape"):
         policy.act(np.zeros((2, 5), np.float32), np.zeros((2, policy.latent_dim)))
-    with pytest.raises(NotImplementedError, match="bcpo eval"):
-        policy.evaluate(backend="bullet")
+    with pytest.raises(bcpo.PluginError, match="bulet"):
+        policy.evaluate(backend="bulet")

@@ -1,5 +1,7 @@
 """One contextual environment with Gymnasium 1.x semantics (written from Gymnasium's documented
 API; gymnasium itself is not required)."""
+import warnings
+
 import numpy as np
 
 from . import _bcpo
@@ -25,19 +27,28 @@ class Env:
 
     reset(seed=None, options=None) -> (obs, info); options={"context": {"kappa": 1.5}} sets the
     context from the next episode on (the context= of make() until then). step(action) ->
-    (obs, reward, terminated, truncated, info). info["context"] holds the episode's context."""
+    (obs, reward, terminated, truncated, info). info["context"] holds the episode's context.
 
-    metadata = {"render_modes": []}
-    render_mode = None
+    render_mode="rgb_array": render() returns the current state as a height x width x 3 uint8
+    array, drawn by the renderer plugin (MuJoCo's renderer, headless, for every engine)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task, backend="mujoco", context=None, visible_context=False, seed=None,
-                 **env_keys):
+                 render_mode=None, width=480, height=480, renderer="mujoco", **env_keys):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"{task}: render_mode {render_mode!r}; this env renders 'rgb_array' "
+                             "(or None)")
+        self.render_mode = render_mode
+        self._render_size = (int(width), int(height))
+        self._renderer = renderer
         self._env = _bcpo.Env(task, backend, env_keys)
         info = self._env.info()
         self.task, self.backend = info["task"], info["backend"]
         self.context_features = info["context_features"]
         self.max_episode_steps = info["max_steps"]
         self.dt = info["dt"]
+        self.metadata = {"render_modes": ["rgb_array"], "render_fps": int(round(1.0 / self.dt))}
         self.visible_context = bool(visible_context)
         self.observation_space = observation_box(info["observation_low"], info["observation_high"],
                                                  len(self.context_features),
@@ -111,15 +122,25 @@ class Env:
         self._env.close()
 
     def render(self):
-        raise NotImplementedError("rendering is not available yet (docs/python.md)")
+        """The current state as a (height, width, 3) uint8 array with render_mode="rgb_array";
+        None (with a warning, as in Gymnasium) without a render mode."""
+        if self.render_mode is None:
+            warnings.warn(f"{self.task}: render() without a render mode; make the env with "
+                          "render_mode=\"rgb_array\"", stacklevel=2)
+            return None
+        width, height = self._render_size
+        return self._env.render(width, height, self._renderer)
 
     def __repr__(self):
         return f"<bcpo.Env {self.task} on {self.backend}>"
 
 
-def make(task, backend="mujoco", context=None, visible_context=False, seed=None, **env_keys):
+def make(task, backend="mujoco", context=None, visible_context=False, seed=None,
+         render_mode=None, width=480, height=480, renderer="mujoco", **env_keys):
     """bcpo.make("hopper", backend="bullet", context={"kappa": 0.5}, visible_context=False,
-    seed=None, **env_keys): one environment (env_keys are the env section's keys of a config,
-    such as those `bcpo plugins --keys` lists for the backend)."""
+    seed=None, render_mode=None, width=480, height=480, **env_keys): one environment (env_keys
+    are the env section's keys of a config, such as those `bcpo plugins --keys` lists for the
+    backend; render_mode="rgb_array" makes render() return pictures of width x height)."""
     return Env(task, backend=backend, context=context, visible_context=visible_context,
-               seed=seed, **env_keys)
+               seed=seed, render_mode=render_mode, width=width, height=height,
+               renderer=renderer, **env_keys)

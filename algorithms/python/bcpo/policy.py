@@ -44,12 +44,11 @@ class Policy:
                                 None if contexts is None else np.asarray(contexts, np.float32))
 
     def evaluate(self, grid="ood", backend=None, episodes=3, seed=0):
-        if backend is not None and backend != self.backend:
-            raise NotImplementedError(
-                f"evaluate(backend={backend!r}): another engine than the run's ({self.backend}) "
-                f"is not in the Python package yet; use `bcpo eval {self.run_dir} --backend "
-                f"{backend}`")
-        return self._run.evaluate(str(grid), int(episodes), int(seed))
+        """`bcpo eval RUN --grid GRID --episodes N --seed S [--backend B]` in-process (no file
+        written): a dict with backend, grid, points (context, in_train, returns, return_mean,
+        return_std), in_dist_return, ood_return and dropped_keys (the trained backend's own env
+        keys another backend does not take)."""
+        return self._run.evaluate(str(grid), int(episodes), int(seed), backend or "")
 
     def __repr__(self):
         return (f"<bcpo.Policy {self.task} on {self.backend}, z of {self.latent_dim} from "
