@@ -136,6 +136,13 @@ add_test(NAME "docs: every link, image and repository path of the README and doc
 set_tests_properties("docs: every link, image and repository path of the README and docs/ exists"
   PROPERTIES LABELS "unit;docs" TIMEOUT 60)
 
+# The bcpo commands the pages show: their subcommands and options exist (`bcpo SUB --help`).
+add_test(NAME "docs: every bcpo command of the README and docs/ names a subcommand and options that exist"
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/tests/docs/check_commands.py" "${PROJECT_SOURCE_DIR}"
+    "$<TARGET_FILE:bcpo>")
+set_tests_properties("docs: every bcpo command of the README and docs/ names a subcommand and options that exist"
+  PROPERTIES LABELS "unit;docs" TIMEOUT 120)
+
 bcpo_add_test(test_resume SOURCES test_resume.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
