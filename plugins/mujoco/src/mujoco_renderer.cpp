@@ -73,7 +73,12 @@ class OffscreenGl {
       throw Error("render/mujoco: OSMesaCreateContextExt failed");
     make_current();
   }
-  ~OffscreenGl() { api_.destroy_context(context_); }
+  ~OffscreenGl() {
+    // Unbound first: OSMesa frees a context's framebuffer only once no thread has it current.
+    if (api_.current_context() == context_)
+      api_.make_current(nullptr, nullptr, 0, 0, 0);
+    api_.destroy_context(context_);
+  }
   OffscreenGl(const OffscreenGl&) = delete;
   OffscreenGl& operator=(const OffscreenGl&) = delete;
 
