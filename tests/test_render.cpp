@@ -505,8 +505,8 @@ TEST_CASE("without OSMesa at run time rendering says what to install, and the en
   }
   const fs::path dir = temp_dir("no_osmesa");
   const std::string missing = "BCPO_OSMESA_LIBRARY=/nonexistent/libOSMesa.so.8 ";
-  const Result render = bcpo::test::run_command(missing + "'" BCPO_EXE "' env hopper --steps 5 --render '" +
-                                                (dir / "x.gif").string() + "'");
+  const Result render = bcpo::test::run_command(
+      missing + "'" BCPO_EXE "' env hopper --steps 5 --render '" + (dir / "x.gif").string() + "'");
   CHECK(render.exit_code != 0);
   CHECK_THAT(render.output, Contains("cannot load OSMesa") && Contains("libosmesa6"));
   CHECK(fs::is_empty(dir));

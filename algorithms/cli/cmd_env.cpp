@@ -70,8 +70,7 @@ int run_env_command(const EnvCommandOptions& o) {
       context += fmt::format("{}{}={:.3g}", context.empty() ? "" : " ", info.context_space[k].name,
                              env->context().values[k]);
     }
-    tile.labels = {{"", info.backend +
-                            (o.zero_actions ? ", zero actions" : ", random actions")},
+    tile.labels = {{"", info.backend + (o.zero_actions ? ", zero actions" : ", random actions")},
                    {"", info.task + ", " + context}};
     recorder.emplace(tile, *env, steps_per_frame(info, o.video.fps), 0);
   }

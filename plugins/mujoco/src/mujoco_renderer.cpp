@@ -43,9 +43,10 @@ const OsMesa& osmesa() {
     void* library = dlopen(file.c_str(), RTLD_NOW | RTLD_GLOBAL);
     if (library == nullptr) {
       const char* why = dlerror();
-      throw Error("render/mujoco: cannot load OSMesa, the software OpenGL the renderer draws with (" +
-                  std::string(why != nullptr ? why : file) +
-                  "): install Debian's libosmesa6 (scripts/install-deps.sh installs it)");
+      throw Error(
+          "render/mujoco: cannot load OSMesa, the software OpenGL the renderer draws with (" +
+          std::string(why != nullptr ? why : file) +
+          "): install Debian's libosmesa6 (scripts/install-deps.sh installs it)");
     }
     OsMesa out;
     resolve(library, "OSMesaCreateContextExt", out.create_context);
