@@ -69,10 +69,7 @@ int run_render_bench(const RenderBenchOptions& o) {
   }
   tile.states.resize(static_cast<std::size_t>(o.frames));
 
-  ConfigNode render_section = ConfigNode::map(where);
-  render_section.set("name", ConfigNode::scalar("mujoco", where), where);
-  render_section.set("shadows", ConfigNode::scalar(o.no_shadows ? "false" : "true", where), where);
-  const auto renderer = registry.make_renderer(render_section, RendererArgs{o.task, w, h});
+  const auto renderer = make_renderer(registry, "mujoco", !o.no_shadows, o.task, w, h);
   std::vector<double> draw_ms, video_ms;
   std::vector<Image> images(static_cast<std::size_t>(o.frames));
   const fs::path file = fs::temp_directory_path() /

@@ -33,6 +33,7 @@
 #include "bcpo/evaluation.hpp"
 #include "bcpo/io.hpp"
 #include "bcpo/run_model.hpp"
+#include "bcpo/text.hpp"
 #include "command.hpp"
 #include "output.hpp"
 
@@ -77,10 +78,8 @@ int run_eval(const EvalOptions& o) {
   const std::string& backend = transfer.backend;
   const ContextSpace& grid_space = transfer.grid_space;
   if (!transfer.dropped_keys.empty()) {
-    std::string keys;
-    for (const auto& k : transfer.dropped_keys)
-      keys += (keys.empty() ? "" : ", ") + k;
-    fmt::print("backend {}: not used by {}: {}\n", trained.backend, backend, keys);
+    fmt::print("backend {}: not used by {}: {}\n", trained.backend, backend,
+               join(transfer.dropped_keys));
   }
 
   // The summary this evaluation joins is read first: a damaged one fails here, before eval.csv

@@ -51,33 +51,32 @@ int steps_per_frame(const EnvInfo& info, int fps) {
   return std::max(1, static_cast<int>(std::lround(1.0 / (fps * info.dt))));
 }
 
+std::shared_ptr<Renderer> make_renderer(const Registry& registry, const std::string& name,
+                                        bool shadows, const std::string& task, int width,
+                                        int height) {
+  const Location where{"--renderer", 0, 0};
+  ConfigNode section = ConfigNode::map(where);
+  section.set("name", ConfigNode::scalar(name, where), where);
+  section.set("shadows", ConfigNode::scalar(shadows ? "true" : "false", where), where);
+  try {
+    return registry.make_renderer(section, RendererArgs{task, width, height}, "render");
+  } catch (const PluginError& e) {
+    if (name != "mujoco" || registry.try_find(PluginKind::renderer, "mujoco") != nullptr)
+      throw;
+    throw PluginError(std::string(e.what()) +
+                      " (the mujoco plugin has its renderer only when built with OSMesa's header: "
+                      "install libosmesa6-dev, e.g. with scripts/install-deps.sh, and rebuild)");
+  }
+}
+
 std::string write_video(const Registry& registry, const std::vector<Tile>& tiles, int columns,
                         const VideoOptions& o) {
   const auto [w, h] = parse_size(o.size);
-  const Location where{"--renderer", 0, 0};
   std::map<std::string, std::shared_ptr<Renderer>> renderers;
   auto renderer_for = [&](const std::string& task) -> Renderer& {
     auto& r = renderers[task];
-    if (!r) {
-      ConfigNode section = ConfigNode::map(where);
-      section.set("name", ConfigNode::scalar(o.renderer, where), where);
-      if (o.no_shadows)
-        section.set("shadows", ConfigNode::scalar("false", where), where);
-      RendererArgs args;
-      args.task = task;
-      args.width = w;
-      args.height = h;
-      try {
-        r = registry.make_renderer(section, args, "render");
-      } catch (const PluginError& e) {
-        if (o.renderer != "mujoco" || registry.try_find(PluginKind::renderer, "mujoco") != nullptr)
-          throw;
-        throw PluginError(
-            std::string(e.what()) +
-            " (the mujoco plugin has its renderer only when built with OSMesa: "
-            "install libosmesa6-dev, e.g. with scripts/install-deps.sh, and rebuild)");
-      }
-    }
+    if (!r)
+      r = make_renderer(registry, o.renderer, !o.no_shadows, task, w, h);
     return *r;
   };
   VideoLayout layout;

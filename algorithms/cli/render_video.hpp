@@ -1,6 +1,7 @@
 #pragma once
 // What bcpo render and bcpo env --render share: the picture size option, the renderer plugin,
 // and writing recorded tiles to a video file with a line saying what was written.
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +27,12 @@ void add_video_options(CLI::App& app, VideoOptions& o, const std::string& out_fl
 
 // "WxH" -> (W, H); a bcpo::Error naming --size otherwise.
 std::pair<int, int> parse_size(const std::string& size);
+
+// The renderer plugin `name` for a task at a size (a PluginError saying how to get the mujoco
+// renderer when the build has none).
+std::shared_ptr<Renderer> make_renderer(const Registry& registry, const std::string& name,
+                                        bool shadows, const std::string& task, int width,
+                                        int height);
 
 // Env steps per drawn frame so that the video plays in simulated time at o.fps.
 int steps_per_frame(const EnvInfo& info, int fps);

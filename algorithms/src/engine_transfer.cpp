@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include "bcpo/error.hpp"
+#include "bcpo/text.hpp"
 
 namespace bcpo {
 namespace {
@@ -33,12 +34,9 @@ ContextSpace pin_engine(const ContextSpace& space, std::size_t engine, const std
   const ContextFeature& feature = space[engine];
   const std::optional<int> index = feature.category_index(backend);
   if (!index) {
-    std::string names;
-    for (const auto& c : feature.categories)
-      names += (names.empty() ? "" : ", ") + c;
     throw Error(
         fmt::format("--backend {}: the run was trained on the mixture of {}; pick one of them",
-                    backend, names));
+                    backend, join(feature.categories)));
   }
   std::vector<ContextFeature> features = space.features();
   ContextFeature& pinned = features[engine];
