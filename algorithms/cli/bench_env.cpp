@@ -45,9 +45,7 @@ struct EnvBenchOptions {
 
 std::shared_ptr<Env> make(const Registry& registry, const EnvBenchOptions& o, bool raw) {
   const Location where{"command line", 0, 0};
-  ConfigNode node = ConfigNode::map(where);
-  node.set("backend", ConfigNode::scalar(o.backend, where), where);
-  node.set("task", ConfigNode::scalar(o.task, where), where);
+  ConfigNode node = task_env_section(o.task, o.backend);
   if (o.backend == "mixture") {
     ConfigNode list = ConfigNode::sequence(where), weights = ConfigNode::sequence(where);
     for (const auto& b : o.backends)

@@ -17,6 +17,7 @@
 #include "bcpo/video.hpp"
 #include "bench_output.hpp"
 #include "command.hpp"
+#include "output.hpp"
 #include "render_video.hpp"
 
 namespace bcpo::cli {
@@ -43,10 +44,7 @@ double median(std::vector<double> v) {
 int run_render_bench(const RenderBenchOptions& o) {
   const auto [w, h] = parse_size(o.size);
   const Registry registry(Registry::default_search_path());
-  const Location where{"bench render", 0, 0};
-  ConfigNode env_section = ConfigNode::map(where);
-  env_section.set("backend", ConfigNode::scalar(o.backend, where), where);
-  env_section.set("task", ConfigNode::scalar(o.task, where), where);
+  ConfigNode env_section = task_env_section(o.task, o.backend);
   const std::shared_ptr<Env> env = registry.make_env(env_section);
   // The states: an episode of zero actions, restarted when it ends, one state per step.
   Tile tile;

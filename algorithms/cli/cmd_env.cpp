@@ -38,10 +38,7 @@ struct EnvCommandOptions {
 
 int run_env_command(const EnvCommandOptions& o) {
   const Registry registry(Registry::default_search_path());
-  const Location where{"command line", 0, 0};
-  ConfigNode node = ConfigNode::map(where);
-  node.set("backend", ConfigNode::scalar(o.backend, where), where);
-  node.set("task", ConfigNode::scalar(o.task, where), where);
+  ConfigNode node = task_env_section(o.task, o.backend);
   const std::shared_ptr<Env> env = registry.make_env(node);
   const EnvInfo& info = env->info();
 

@@ -105,4 +105,12 @@ std::vector<std::pair<std::string, double>> parse_context_assignments(
   return out;
 }
 
+ConfigNode task_env_section(const std::string& task, const std::string& backend) {
+  const Location where{"command line", 0, 0};
+  ConfigNode node = ConfigNode::map(where);
+  node.set("backend", ConfigNode::scalar(backend, where), where);
+  node.set("task", ConfigNode::scalar(task, where), where);
+  return node;
+}
+
 }  // namespace bcpo::cli

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bcpo/config.hpp"
 #include "bcpo/context.hpp"
 #include "bcpo/evaluation.hpp"
 #include "bcpo/io.hpp"
@@ -38,5 +39,9 @@ void print_grid_table(const ContextSpace& space, const GridSummary& summary);
 // feature=number or a feature is given twice.
 std::vector<std::pair<std::string, double>> parse_context_assignments(
     const std::vector<std::string>& items);
+
+// An env section {backend, task} located at "command line", for the commands that build an env
+// from their arguments (bcpo env, bcpo bench env, bcpo bench render).
+ConfigNode task_env_section(const std::string& task, const std::string& backend);
 
 }  // namespace bcpo::cli

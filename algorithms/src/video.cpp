@@ -224,13 +224,14 @@ std::vector<Color> median_cut_palette(const Image& frame) {
 }
 
 // GIF's variable-length LZW (8-bit pixels: codes of 9 to 12 bits, least significant bit first,
-// in sub-blocks of at most 255 bytes).
+// in sub-blocks of at most 255 bytes). One encoder per video: its table is cleared by a new
+// generation, not reallocated, for each frame.
 class LzwEncoder {
  public:
-  explicit LzwEncoder(std::string& out) : out_(out) { reset(); }
-
-  void encode(const std::vector<std::uint8_t>& indices) {
-    out_ += static_cast<char>(8);  // minimum code size
+  void encode(const std::vector<std::uint8_t>& indices, std::string& out) {
+    out_ = &out;
+    reset();
+    out += static_cast<char>(8);  // minimum code size
     emit(kClear);
     int prefix = indices.empty() ? 0 : indices[0];
     for (std::size_t i = 1; i < indices.size(); ++i) {
@@ -254,7 +255,7 @@ class LzwEncoder {
     emit(kEnd);
     flush_bits();
     flush_block();
-    out_ += '\0';  // block terminator
+    out += '\0';  // block terminator
   }
 
  private:
@@ -311,12 +312,12 @@ class LzwEncoder {
   void flush_block() {
     if (block_size_ == 0)
       return;
-    out_ += static_cast<char>(block_size_);
-    out_.append(reinterpret_cast<const char*>(block_.data()), block_size_);
+    *out_ += static_cast<char>(block_size_);
+    out_->append(reinterpret_cast<const char*>(block_.data()), block_size_);
     block_size_ = 0;
   }
 
-  std::string& out_;
+  std::string* out_ = nullptr;
   int code_size_ = 9;
   int max_code_ = kEnd;
   std::uint32_t bits_ = 0;
@@ -338,9 +339,9 @@ class GifWriter final : public VideoWriter {
     check_frame(frame, width_, height_, file_);
     if (frames_ == 0)
       start(frame);
-    std::vector<std::uint8_t> indices(frame.rgb.size() / 3);
-    for (std::size_t i = 0; i < indices.size(); ++i)
-      indices[i] = nearest(frame.rgb[3 * i], frame.rgb[3 * i + 1], frame.rgb[3 * i + 2]);
+    indices_.resize(frame.rgb.size() / 3);  // kept: one allocation per video
+    for (std::size_t i = 0; i < indices_.size(); ++i)
+      indices_[i] = nearest(frame.rgb[3 * i], frame.rgb[3 * i + 1], frame.rgb[3 * i + 2]);
     // Delays in hundredths of a second, rounded so that the video keeps its frame rate.
     const int delay = static_cast<int>((frames_ + 1) * 100 / fps_ - frames_ * 100 / fps_);
     out_ += std::string("\x21\xf9\x04\x00", 4);  // graphic control: no disposal, no transparency
@@ -352,7 +353,7 @@ class GifWriter final : public VideoWriter {
     put16(out_, width_);
     put16(out_, height_);
     out_ += '\0';
-    LzwEncoder(out_).encode(indices);
+    lzw_.encode(indices_, out_);
     ++frames_;
   }
 
@@ -427,6 +428,8 @@ class GifWriter final : public VideoWriter {
   std::vector<Color> palette_;
   std::vector<ExactSlot> exact_;
   std::vector<std::int16_t> cache_;
+  std::vector<std::uint8_t> indices_;  // the frame being encoded, as palette indices
+  LzwEncoder lzw_;
   long long frames_ = 0;
 };
 

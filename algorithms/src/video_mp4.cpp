@@ -57,16 +57,20 @@ class Mp4Writer final : public VideoWriter {
     if (image.width != width_ || image.height != height_)
       fail("a frame of " + std::to_string(image.width) + "x" + std::to_string(image.height));
     check(av_frame_make_writable(frame_), "av_frame_make_writable");
-    // Padding (odd sizes): the last row and column repeated.
-    padded_.resize(static_cast<std::size_t>(coded_width_) * coded_height_ * 3);
-    for (int y = 0; y < coded_height_; ++y) {
-      const int sy = std::min(y, height_ - 1);
-      for (int x = 0; x < coded_width_; ++x) {
-        const std::uint8_t* p = image.pixel(std::min(x, width_ - 1), sy);
-        std::copy(p, p + 3, padded_.data() + (static_cast<std::size_t>(y) * coded_width_ + x) * 3);
+    // Padding (odd sizes): the last row and column repeated, in a copy; even sizes go as they are.
+    const std::uint8_t* source[1] = {image.rgb.data()};
+    if (coded_width_ != width_ || coded_height_ != height_) {
+      padded_.resize(static_cast<std::size_t>(coded_width_) * coded_height_ * 3);
+      for (int y = 0; y < coded_height_; ++y) {
+        const int sy = std::min(y, height_ - 1);
+        for (int x = 0; x < coded_width_; ++x) {
+          const std::uint8_t* p = image.pixel(std::min(x, width_ - 1), sy);
+          std::copy(p, p + 3,
+                    padded_.data() + (static_cast<std::size_t>(y) * coded_width_ + x) * 3);
+        }
       }
+      source[0] = padded_.data();
     }
-    const std::uint8_t* source[1] = {padded_.data()};
     const int stride[1] = {coded_width_ * 3};
     sws_scale(scaler_, source, stride, 0, coded_height_, frame_->data, frame_->linesize);
     frame_->pts = next_pts_++;

@@ -234,10 +234,11 @@ void MujocoRenderer::draw(const Context& context, std::span<const double> qpos,
                 std::to_string(context.values.size()));
   }
   gl_->make_current();
-  const std::vector<double> values(context.values.begin(), context.values.begin() + features);
-  if (values != context_values_) {
-    world_->set_context(Context{values});
-    context_values_ = values;
+  const auto first = context.values.begin();
+  if (!std::equal(first, first + static_cast<std::ptrdiff_t>(features), context_values_.begin(),
+                  context_values_.end())) {
+    context_values_.assign(first, first + static_cast<std::ptrdiff_t>(features));
+    world_->set_context(Context{context_values_});
   }
   world_->set_state(qpos, zero_qvel_);
   place_camera();
