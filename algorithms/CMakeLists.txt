@@ -32,6 +32,7 @@ add_library(bcpo_algorithms STATIC
   src/trainer.cpp
   src/trainer_checkpoint.cpp
   src/video.cpp
+  src/window_plan.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/embedded_config.cpp")
 target_include_directories(bcpo_algorithms PUBLIC include)
 target_link_libraries(bcpo_algorithms PUBLIC bcpo_core bcpo_registry PRIVATE fmt::fmt bcpo_warnings)

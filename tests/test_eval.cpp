@@ -23,10 +23,15 @@
 #include "bcpo/embedding_stats.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/evaluation.hpp"
+#include "bcpo/nn/serialize.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/replay.hpp"
 #include "bcpo/rng.hpp"
 #include "bcpo/run_config.hpp"
+#include "bcpo/run_folder.hpp"
 #include "bcpo/run_model.hpp"
+#include "bcpo/train_options.hpp"
+#include "bcpo/window_plan.hpp"
 
 using Catch::Matchers::Contains;
 namespace fs = std::filesystem;
@@ -717,12 +722,12 @@ TEST_CASE("bcpo eval --z-from evaluates with z pinned to another context's") {
 
 TEST_CASE("encoder.window_start: z is the empty window's until then, then O_k's from that step") {
   Built b = build("kl", {"encoder.window_start=3"});
-  REQUIRE(b.run.window_start == 3);
+  REQUIRE(b.run.window.start == 3);
   const auto& info = b.run.eval_env->info();
   const int obs_dim = static_cast<int>(info.observation_space.dim());
   const int act_dim = static_cast<int>(info.action_space.dim());
   bcpo::ContextualPolicy policy(b.run.agent.get(), b.run.encoder.get(), b.run.context_space,
-                                obs_dim, act_dim, b.run.window_start);
+                                obs_dim, act_dim, b.run.window);
   bcpo::Rng rng(4);
   const bcpo::Context context = b.run.context_space.defaults();
   policy.begin(context, false, rng);
@@ -771,6 +776,151 @@ TEST_CASE("encoder.window_start past an episode's end is refused, naming the key
   } catch (const bcpo::ConfigError& e) {
     CHECK_THAT(e.what(), Contains("encoder.window_start") && Contains("60"));
   }
-  CHECK(build("kl", {"encoder.window_start=55"}).run.window_start == 55);
-  CHECK(build("dr").run.window_start == 0);
+  CHECK(build("kl", {"encoder.window_start=55"}).run.window.start == 55);
+  CHECK(build("dr").run.window.start == 0);
+}
+
+namespace {
+// The actions a policy takes over one episode at `context` from reset seed `seed`.
+std::vector<std::vector<float>> episode_actions(Built& b, bcpo::ContextualPolicy& policy,
+                                                const bcpo::Context& context, std::uint64_t seed) {
+  bcpo::Env& env = *b.run.eval_env;
+  env.set_context(context);
+  env.seed(seed);
+  Eigen::VectorXf obs;
+  env.reset(obs);
+  bcpo::Rng rng(seed);
+  policy.begin(context, false, rng);
+  bcpo::StepResult result;
+  std::vector<float> action(env.info().action_space.dim());
+  std::vector<std::vector<float>> actions;
+  while (true) {
+    const std::span<const float> o(obs.data(), static_cast<std::size_t>(obs.size()));
+    policy.act(o, true, rng, action);
+    actions.push_back(action);
+    env.step(action, result);
+    policy.record(o, action,
+                  {result.observation.data(), static_cast<std::size_t>(result.observation.size())});
+    if (result.done())
+      return actions;
+    obs = result.observation;
+  }
+}
+}  // namespace
+
+TEST_CASE("train.window_actions: probe: O_k's steps play one sequence in every episode") {
+  Built b = build("kl", {"encoder.window_start=2", "train.window_actions=probe"});
+  REQUIRE(b.run.window.actions == bcpo::WindowActions::probe);
+  const auto& info = b.run.eval_env->info();
+  const int obs_dim = static_cast<int>(info.observation_space.dim());
+  const int act_dim = static_cast<int>(info.action_space.dim());
+  bcpo::ContextualPolicy probing(b.run.agent.get(), b.run.encoder.get(), b.run.context_space,
+                                 obs_dim, act_dim, b.run.window);
+  bcpo::WindowPlan plain_plan = b.run.window;
+  plain_plan.actions = bcpo::WindowActions::policy;
+  bcpo::ContextualPolicy plain(b.run.agent.get(), b.run.encoder.get(), b.run.context_space, obs_dim,
+                               act_dim, plain_plan);
+  const int k = probing.window_length();
+  REQUIRE(k == 5);
+  bcpo::Context light = b.run.context_space.defaults(), heavy = light;
+  light.values[0] *= 0.5;
+  heavy.values[0] *= 3.0;
+  const auto a = episode_actions(b, probing, light, 11);
+  const auto c = episode_actions(b, probing, heavy, 12);
+  const auto agent_only = episode_actions(b, plain, light, 11);
+  REQUIRE(a.size() > static_cast<std::size_t>(2 + k + 1));
+  REQUIRE(c.size() > static_cast<std::size_t>(2 + k + 1));
+  bcpo::ProbeActions expected(0, info.action_space);
+  for (int t = 0; t < 2 + k; ++t) {
+    INFO("step " << t);
+    const auto& at = a[static_cast<std::size_t>(t)];
+    if (t < 2) {  // before O_k the agent acts, as without the probe
+      CHECK(at == agent_only[static_cast<std::size_t>(t)]);
+      continue;
+    }
+    const std::span<const float> want = expected.at(t - 2);
+    CHECK(std::equal(at.begin(), at.end(), want.begin(), want.end()));
+    CHECK(c[static_cast<std::size_t>(t)] == at);  // another context, another reset: the same
+    CHECK(info.action_space.contains(at));
+  }
+  // After O_k the agent acts again: its actions vary with the state, unlike the probe's.
+  CHECK(a[static_cast<std::size_t>(2 + k)] != c[static_cast<std::size_t>(2 + k)]);
+  // Another seed, another sequence; the same seed, the same one (it is not the run's seed).
+  bcpo::ProbeActions other(1, info.action_space), again(0, info.action_space);
+  const auto first = again.at(0), other_first = other.at(0);
+  CHECK(std::vector<float>(first.begin(), first.end()) == a[2]);
+  CHECK(std::vector<float>(other_first.begin(), other_first.end()) != a[2]);
+}
+
+TEST_CASE(
+    "train.window_actions: probe without a window encoder, or with shifted training "
+    "windows, is refused naming the key") {
+  try {
+    build("dr", {"train.window_actions=probe"});
+    FAIL("no error");
+  } catch (const bcpo::ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("train.window_actions") && Contains("window length 0"));
+  }
+  try {
+    Built b = build("kl", {"train.window_actions=probe", "train.encoder_window_shift=3"});
+    bcpo::validate_run(b.config, b.run);
+    FAIL("no error");
+  } catch (const bcpo::ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("encoder_window_shift") && Contains("window_actions: probe"));
+  }
+  try {
+    build("kl", {"train.window_actions=probes"});
+    FAIL("no error");
+  } catch (const bcpo::ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("window_actions") && Contains("probe"));
+  }
+  CHECK(build("kl").run.window.actions == bcpo::WindowActions::policy);
+}
+
+TEST_CASE(
+    "bcpo train with train.window_actions: probe: every episode's window in the replay "
+    "buffer is the probe's, warm-up included") {
+  const fs::path dir = temp_dir("probe_train");
+  const Result r = run_cli("train " BCPO_SOURCE_DIR
+                           "/configs/cartpole_native.yaml env.max_steps=60 agent.name=sac "
+                           "agent.actor_hidden=[16,16] agent.critic_hidden=[16,16] "
+                           "encoder.name=kl encoder.hidden=[16] encoder.window=5 "
+                           "train.window_actions=probe train.probe_seed=7 "
+                           "train.total_steps=900 train.warmup_steps=300 train.batch_size=32 "
+                           "train.encoder_batch_size=16 train.warmup_episodes=3 "
+                           "train.encoder_pretrain_steps=3 train.encoder_updates=2 "
+                           "train.eval_every=0 train.eval_episodes=1 train.eval_grid_episodes=1 "
+                           "train.tensorboard=false --quiet --out '" +
+                           dir.string() + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(read(dir / "config.yaml"), Contains("window_actions: probe"));
+  const bcpo::nn::ArchiveReader in = bcpo::nn::ArchiveReader::read_file(bcpo::checkpoint_path(dir));
+  Built b = build("kl");
+  const auto& bounds = b.run.eval_env->info().action_space;
+  bcpo::ReplayBuffer buffer(static_cast<int>(b.run.eval_env->info().observation_space.dim()),
+                            static_cast<int>(bounds.dim()), 500000);
+  buffer.load(in, "replay");
+  bcpo::ProbeActions probe(7, bounds);
+  Eigen::MatrixXf obs(buffer.observation_dim(), 1), act(buffer.action_dim(), 1),
+      next(buffer.observation_dim(), 1);
+  std::size_t checked = 0, differing_after = 0;
+  REQUIRE(buffer.episode_count() > 10);
+  for (std::size_t e = 0; e < buffer.episode_count(); ++e) {
+    const auto info = buffer.episode(e);
+    for (int t = 0; t < std::min(info.length, 6); ++t) {
+      buffer.fill_transition(info.id, t, obs, act, next, 0);
+      const std::span<const float> want = probe.at(t);
+      const bool same = std::equal(want.begin(), want.end(), act.data());
+      if (t < 5) {
+        INFO("episode " << info.id << " step " << t);
+        CHECK(same);
+        ++checked;
+      } else {
+        differing_after += same ? 0 : 1;
+      }
+    }
+  }
+  CHECK(checked > 50);
+  CHECK(differing_after > 0);  // the agent (or the warm-up's random draws) acts after O_k
 }

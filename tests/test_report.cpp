@@ -76,6 +76,20 @@ TEST_CASE("read_run_metrics: summary, evaluations, steps to 80% and what bcpo em
   CHECK(m.at("embed_probe_r2.kappa") == Approx(0.8));
   CHECK(m.at("embed_rank_correlation.kappa") == Approx(0.9));
 
+  // Steps to a fixed return: the first evaluation reaching it; never reached: the budget.
+  write("summary.json",
+        R"({"final_eval_return": 100, "total_steps": 5000, "evaluations": [)"
+        R"({"step": 1000, "mean_return": 50}, {"step": 2000, "mean_return": 85}]})");
+  const auto fixed = bcpo::read_run_metrics(dir, {"steps_to_return=50", "steps_to_return=60",
+                                                  "steps_to_return=1e3", "final_eval_return"});
+  CHECK(fixed.at("steps_to_return=50") == 1000);
+  CHECK(fixed.at("steps_to_return=60") == 2000);
+  CHECK(fixed.at("steps_to_return=1e3") == 5000);
+  CHECK(bcpo::read_run_metrics(dir).count("steps_to_return=50") == 0);  // only when asked
+  CHECK_THROWS_WITH(
+      bcpo::read_run_metrics(dir, {"steps_to_return=high"}),
+      Catch::Contains("--metric steps_to_return=high") && Catch::Contains("steps_to_return=1500"));
+
   // A summary emptied or replaced by a folder is an error naming it, not a run without metrics.
   write("summary.json", "");
   CHECK_THROWS_WITH(bcpo::read_run_metrics(dir),

@@ -60,7 +60,7 @@ int run_embed(const GridRunOptions& o, bool sampled_actions) {
   const int action_dim = static_cast<int>(info.action_space.dim());
   ContextualPolicy policy(model.run.agent.get(), encoder, space,
                           static_cast<int>(info.observation_space.dim()), action_dim,
-                          model.run.window_start);
+                          model.run.window);
 
   // The same reset seeds at every point, as in `bcpo eval`.
   Rng rng = Rng::derive(o.seed, "embed");

@@ -101,7 +101,7 @@ int run_eval(const EvalOptions& o) {
     if (o.z_from) {
       const Context source = scaled_default_context(grid_space, *o.z_from);
       pinned = mean_latent_at(*env, *model.run.agent, model.run.encoder.get(), space, source,
-                              o.episodes, o.seed, model.run.window_start);
+                              o.episodes, o.seed, model.run.window);
       const std::string scale = fmt::format("{:g}", *o.z_from);
       grid_name += "+z_from=" + scale;
       csv_stem += "_zfrom" + scale;
@@ -112,7 +112,7 @@ int run_eval(const EvalOptions& o) {
                  o.episodes, values);
     }
     summary = evaluate_grid(*env, *model.run.agent, model.run.encoder.get(), space, grid,
-                            o.episodes, o.seed, pinned, model.run.window_start);
+                            o.episodes, o.seed, pinned, model.run.window);
   } catch (...) {
     rethrow_as_core_error();  // while the plugins that may have thrown are loaded
   }

@@ -155,7 +155,7 @@ int run_render(const RenderOptions& o) {
         const ContextSpace& space = model.run.context_space;
         ContextualPolicy policy(model.run.agent.get(), model.run.encoder.get(), space,
                                 static_cast<int>(info.observation_space.dim()),
-                                static_cast<int>(info.action_space.dim()), model.run.window_start);
+                                static_cast<int>(info.action_space.dim()), model.run.window);
         PolicyEpisodes episodes(env, policy);
         for (const Context& base : contexts) {
           Context context = base;

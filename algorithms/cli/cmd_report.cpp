@@ -226,7 +226,7 @@ int report(const ReportArgs& a) {
     }
     ++runs_in_group[group];
     done_runs[group].push_back(run.folder);
-    const auto metrics = read_run_metrics(run.folder);
+    const auto metrics = read_run_metrics(run.folder, a.metrics);
     for (const auto& [name, value] : metrics)
       metrics_of_runs.insert(name);
     for (const auto& m : a.metrics) {
@@ -355,7 +355,9 @@ const RegisterCommand command{
              "Group by these keys (config, grid axes and/or zip groups; default: every axis)")
           ->delimiter(',');
       app.add_option("--metric", a->metrics,
-                     "Metrics: summary.json keys, steps_to_80, <metric>@<backend>[/<grid>] "
+                     "Metrics: summary.json keys, steps_to_80, steps_to_return=R (the first "
+                     "evaluation step with a mean return >= R; the budget where none), "
+                     "<metric>@<backend>[/<grid>] "
                      "from eval_summary.json, or embed_probe_r2.<feature>, "
                      "embed_rank_correlation.<feature>, embed_within_fraction from "
                      "embedding_summary.json")

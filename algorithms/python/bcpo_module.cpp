@@ -33,6 +33,7 @@
 #include "bcpo/train_session.hpp"
 #include "bcpo/trainer.hpp"
 #include "bcpo/version.hpp"
+#include "bcpo/window_plan.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -493,12 +494,29 @@ class PyRun {
     out["action_dim"] = action_dim_;
     out["latent_dim"] = latent_dim_;
     out["window"] = window_;
-    out["window_start"] = model_.run.window_start;
+    out["window_start"] = model_.run.window.start;
+    out["window_actions"] = bcpo::to_string(model_.run.window.actions);
     out["uses_true_context"] = model_.run.encoder ? model_.run.encoder->uses_true_context() : false;
     py::list names;
     for (const auto& f : model_.run.context_space.features())
       names.append(f.name);
     out["context_features"] = names;
+    return out;
+  }
+
+  // The k actions train.window_actions: probe plays in O_k (k x action_dim); empty (0 rows)
+  // where the policy fills the window.
+  py::array_t<float> probe_actions() const {
+    const bool probe = model_.run.window.actions == WindowActions::probe;
+    const py::ssize_t rows = probe ? window_ : 0;
+    py::array_t<float> out({rows, static_cast<py::ssize_t>(action_dim_)});
+    if (probe) {
+      ProbeActions sequence(model_.run.window.probe_seed, model_.run.window.action_bounds);
+      for (py::ssize_t t = 0; t < rows; ++t) {
+        const std::span<const float> a = sequence.at(static_cast<int>(t));
+        std::copy(a.begin(), a.end(), out.mutable_data(t, 0));
+      }
+    }
     return out;
   }
 
@@ -621,7 +639,7 @@ class PyRun {
     {
       py::gil_scoped_release release;
       summary = evaluate_grid(*transfer.env, *model_.run.agent, model_.run.encoder.get(), space,
-                              grid, episodes, seed, {}, model_.run.window_start);
+                              grid, episodes, seed, {}, model_.run.window);
     }
     py::list points;
     for (const GridResult& r : summary.points) {
@@ -805,6 +823,7 @@ PYBIND11_MODULE(_bcpo, m) {
       .def(py::init<const std::string&, std::optional<std::int64_t>>(), py::arg("run_dir"),
            py::arg("snapshot") = py::none())
       .def("info", &PyRun::info)
+      .def("probe_actions", &PyRun::probe_actions)
       .def("act", &PyRun::act, py::arg("observations"), py::arg("z"), py::arg("deterministic"),
            py::arg("seed"))
       .def("encode", &PyRun::encode, py::arg("observations"), py::arg("actions"),

@@ -1,5 +1,6 @@
 #include "bcpo/contextual_policy.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -9,7 +10,7 @@
 namespace bcpo {
 
 ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space,
-                                   int observation_dim, int action_dim, int window_start)
+                                   int observation_dim, int action_dim, const WindowPlan& plan)
     : agent_(agent),
       encoder_(encoder),
       space_(&space),
@@ -17,13 +18,26 @@ ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const Context
       action_dim_(action_dim) {
   if (agent_ == nullptr)
     throw Error("ContextualPolicy: no agent");
-  if (window_start < 0)
-    throw Error(fmt::format("ContextualPolicy: a window start of {} steps", window_start));
+  if (plan.start < 0)
+    throw Error(fmt::format("ContextualPolicy: a window start of {} steps", plan.start));
   if (encoder_ != nullptr) {
     latent_dim_ = encoder_->latent_dim();
     window_ = encoder_->window_length();
     if (window_ > 0)
-      window_start_ = window_start;
+      window_start_ = plan.start;
+  }
+  if (plan.actions == WindowActions::probe) {
+    if (window_ == 0) {
+      throw Error(
+          "train.window_actions: probe plays a probe sequence while the encoder's window fills; "
+          "this run's encoder reads no window");
+    }
+    if (static_cast<int>(plan.action_bounds.dim()) != action_dim) {
+      throw Error(fmt::format("ContextualPolicy: probe bounds of {} actions for {} actions",
+                              plan.action_bounds.dim(), action_dim));
+    }
+    probe_ = true;
+    probe_actions_ = ProbeActions(plan.probe_seed, plan.action_bounds);
   }
   const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;
   window_batch_.steps.setZero(window_ * step_size, 1);
@@ -71,6 +85,11 @@ void ContextualPolicy::pin_latent(std::span<const float> z) {
 
 void ContextualPolicy::act(std::span<const float> observation, bool deterministic, Rng& rng,
                            std::span<float> action) {
+  if (probing()) {
+    const std::span<const float> probe = probe_actions_.at(recorded_ - window_start_);
+    std::copy(probe.begin(), probe.end(), action.begin());
+    return;
+  }
   const std::span<const float> z =
       pinned_ ? std::span<const float>(pinned_latent_.data(),
                                        static_cast<std::size_t>(pinned_latent_.size()))

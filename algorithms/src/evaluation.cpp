@@ -247,13 +247,13 @@ std::vector<std::uint64_t> evaluation_episode_seeds(std::uint64_t seed, int epis
 
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
                           const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed,
-                          std::span<const float> pinned_latent, int window_start) {
+                          std::span<const float> pinned_latent, const WindowPlan& window) {
   if (episodes < 1)
     throw Error(fmt::format("evaluation: episodes must be >= 1, got {}", episodes));
   const EnvInfo& info = env.info();
   const int observation_dim = static_cast<int>(info.observation_space.dim());
   const int action_dim = static_cast<int>(info.action_space.dim());
-  ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim, window_start);
+  ContextualPolicy policy(&agent, encoder, space, observation_dim, action_dim, window);
   if (!pinned_latent.empty())
     policy.pin_latent(pinned_latent);
 
@@ -288,12 +288,12 @@ GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const Contex
 
 std::vector<float> mean_latent_at(Env& env, Agent& agent, Encoder* encoder,
                                   const ContextSpace& space, const Context& context, int episodes,
-                                  std::uint64_t seed, int window_start) {
+                                  std::uint64_t seed, const WindowPlan& window) {
   if (episodes < 1)
     throw Error(fmt::format("mean_latent_at: episodes must be >= 1, got {}", episodes));
   const EnvInfo& info = env.info();
   ContextualPolicy policy(&agent, encoder, space, static_cast<int>(info.observation_space.dim()),
-                          static_cast<int>(info.action_space.dim()), window_start);
+                          static_cast<int>(info.action_space.dim()), window);
   if (policy.latent_dim() == 0)
     throw Error("the run's encoder has no latent z (latent_dim 0): there is no z to pin");
   Rng rng = Rng::derive(seed, "mean-latent");

@@ -6,6 +6,7 @@
 #include <iterator>
 #include <limits>
 #include <numeric>
+#include <string_view>
 
 #include "bcpo/config.hpp"
 #include "bcpo/error.hpp"
@@ -107,7 +108,43 @@ std::optional<ConfigNode> read_run_summary(const fs::path& file) {
   return summary;
 }
 
-std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
+namespace {
+
+// The step of the first periodic evaluation whose mean return reaches `threshold`.
+std::optional<double> first_step_reaching(const ConfigNode& summary, double threshold) {
+  const ConfigNode* evals = summary.find("evaluations");
+  if (evals == nullptr || !evals->is_sequence())
+    return std::nullopt;
+  for (const auto& e : evals->items()) {
+    const ConfigNode* step = e.find("step");
+    const ConfigNode* ret = e.find("mean_return");
+    if (step == nullptr || ret == nullptr)
+      continue;
+    const auto s = parse_number(*step), r = parse_number(*ret);
+    if (s && r && *r >= threshold)
+      return *s;
+  }
+  return std::nullopt;
+}
+
+constexpr std::string_view kStepsToReturn = "steps_to_return=";
+
+}  // namespace
+
+std::optional<double> steps_to_return_threshold(const std::string& metric) {
+  if (metric.rfind(kStepsToReturn, 0) != 0)
+    return std::nullopt;
+  const std::string text = metric.substr(kStepsToReturn.size());
+  const auto value = parse_number(ConfigNode::scalar(text, Location{"--metric", 0, 0}));
+  if (!value || !std::isfinite(*value)) {
+    throw Error("--metric " + metric +
+                ": expected steps_to_return=R with R a return, e.g. steps_to_return=1500");
+  }
+  return *value;
+}
+
+std::map<std::string, double> read_run_metrics(const fs::path& run_dir,
+                                               const std::vector<std::string>& requested) {
   std::map<std::string, double> out;
   const auto summary = read_run_summary(run_dir / "summary.json");
   if (!summary)
@@ -119,20 +156,17 @@ std::map<std::string, double> read_run_metrics(const fs::path& run_dir) {
       out[e.key] = *v;
   }
   // Steps to 80% of the final evaluation return (over the periodic evaluations).
-  if (const ConfigNode* evals = summary->find("evaluations"); evals && evals->is_sequence()) {
-    const auto final_return = out.find("final_eval_return");
-    if (final_return != out.end()) {
-      for (const auto& e : evals->items()) {
-        const ConfigNode* step = e.find("step");
-        const ConfigNode* ret = e.find("mean_return");
-        if (step == nullptr || ret == nullptr)
-          continue;
-        const auto s = parse_number(*step), r = parse_number(*ret);
-        if (s && r && *r >= 0.8 * final_return->second) {
-          out["steps_to_80"] = *s;
-          break;
-        }
-      }
+  if (const auto final_return = out.find("final_eval_return"); final_return != out.end()) {
+    if (const auto s = first_step_reaching(*summary, 0.8 * final_return->second))
+      out["steps_to_80"] = *s;
+  }
+  // Steps to a fixed return; a run that never reached it counts at its budget (a lower bound).
+  for (const std::string& metric : requested) {
+    if (const auto threshold = steps_to_return_threshold(metric)) {
+      if (const auto s = first_step_reaching(*summary, *threshold))
+        out[metric] = *s;
+      else if (const auto total = out.find("total_steps"); total != out.end())
+        out[metric] = total->second;
     }
   }
   if (const auto evals = read_json_file(run_dir / "eval_summary.json"); evals && evals->is_map()) {

@@ -150,6 +150,36 @@ std::string shape_key(const Registry& registry, PluginKind kind, const ConfigNod
   return to_yaml(copy);
 }
 
+// train.window_actions and train.probe_seed (validated by load_run_config; a model config of a
+// run from before them has neither: the policy filled its windows).
+void read_window_actions(const ConfigNode& root, RunComponents& run, const EnvInfo& info) {
+  const ConfigNode* train = root.find("train");
+  const ConfigNode* actions = train ? train->find("window_actions") : nullptr;
+  if (actions == nullptr || !actions->is_scalar())
+    return;
+  run.window.actions = parse_window_actions(actions->text());
+  if (run.window.actions == WindowActions::policy)
+    return;
+  if (run.encoder == nullptr || run.encoder->window_length() == 0) {
+    throw ConfigError(actions->location().str() +
+                      ": key 'train.window_actions': 'probe' plays a probe sequence while the "
+                      "encoder's window fills; this run's encoder reads no window (" +
+                      (run.encoder == nullptr ? std::string("it has no encoder section")
+                                              : "its encoder has window length 0") +
+                      ")");
+  }
+  if (!info.action_space.bounded()) {
+    throw ConfigError(actions->location().str() +
+                      ": key 'train.window_actions': 'probe' draws its actions uniformly over "
+                      "the action bounds, and " +
+                      info.task + "'s action space is unbounded");
+  }
+  const ConfigNode* seed = train->find("probe_seed");
+  run.window.probe_seed =
+      seed ? static_cast<std::uint64_t>(parse_integer(*seed).value_or(0)) : std::uint64_t{0};
+  run.window.action_bounds = info.action_space;
+}
+
 }  // namespace
 
 ConfigNode with_absolute_plugin_path(const ConfigNode& root) {
@@ -222,17 +252,18 @@ RunComponents resolve_run(ConfigNode& root, const Registry& registry, ResolveMem
     // Read by the trainer and every evaluation, not by the encoder (its schema declares it).
     if (const ConfigNode* start = encoder->find("window_start");
         start != nullptr && run.encoder->window_length() > 0) {
-      run.window_start = static_cast<int>(parse_integer(*start).value_or(0));
-      const int last = run.window_start + run.encoder->window_length();
+      run.window.start = static_cast<int>(parse_integer(*start).value_or(0));
+      const int last = run.window.start + run.encoder->window_length();
       if (info.max_steps > 0 && last > info.max_steps) {
         throw ConfigError(fmt::format(
             "{}: key 'encoder.window_start': a window of {} steps from step {} ends at step {}, "
             "past an episode of {} (env time limit {} steps)",
-            start->location().str(), run.encoder->window_length(), run.window_start, last,
+            start->location().str(), run.encoder->window_length(), run.window.start, last,
             info.task, info.max_steps));
       }
     }
   }
+  read_window_actions(root, run, info);
   if (ConfigNode* agent = root.find("agent")) {
     AgentArgs args{static_cast<int>(info.observation_space.dim()),
                    latent_dim,

@@ -38,6 +38,7 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // encoder_update_blocks: before it, per-steps updates ran after every episode by its length.
   // encoder_window_shift: before it, the encoder trained on O_k itself only.
   // tensorboard: before it, runs wrote no event files (its default depends on the build).
+  // window_actions, probe_seed: before them, the policy filled every window.
   static const std::vector<LaterTrainKey> keys{
       {"flush_denormals", "false", "true"},
       {"final_policy", "last", "last"},
@@ -47,7 +48,9 @@ const std::vector<LaterTrainKey>& later_train_keys() {
       {"sufficiency_estimate", "in_sample", "in_sample"},
       {"encoder_update_blocks", "false", "false"},
       {"encoder_window_shift", "0", "0"},
-      {"tensorboard", "false", tensorboard::available() ? "true" : "false"}};
+      {"tensorboard", "false", tensorboard::available() ? "true" : "false"},
+      {"window_actions", "policy", "policy"},
+      {"probe_seed", "0", "0"}};
   return keys;
 }
 
@@ -163,6 +166,13 @@ ConfigSchema train_schema() {
            "the encoder's own on its training batches (in_sample), or the one on held-out "
            "episodes (heldout, needs mi_heldout_every >= 2)")
       .one_of({"in_sample", "heldout"});
+  s.string("window_actions", "policy",
+           "who acts while the encoder's window O_k fills, in training and every evaluation: "
+           "the policy, or probe: one fixed sequence of actions (uniform over the action bounds, "
+           "from probe_seed), the same in every episode, so that windows differ by the context "
+           "rather than by the actions")
+      .one_of({"policy", "probe"});
+  s.integer("probe_seed", 0, "the seed of window_actions: probe's sequence").at_least(0);
   return s;
 }
 
@@ -256,6 +266,14 @@ TrainOptions TrainOptions::from_config(const ConfigNode& root) {
                fmt::format("runs train.encoder_updates = 0 encoder updates per {} steps: set "
                            "train.encoder_updates above 0, or encoder_updates_per_steps to 0",
                            o.encoder_updates_per_steps));
+  }
+  if (o.encoder_window_shift > 0 && train.string("window_actions") == "probe") {
+    train.fail("encoder_window_shift",
+               fmt::format("shifts training windows up to {} steps past O_k's start, past the "
+                           "steps train.window_actions: probe fills with its sequence, so the "
+                           "encoder would train on windows of the policy's actions it never "
+                           "reads: set one of the two to its default",
+                           o.encoder_window_shift));
   }
   if (o.encoder_update_blocks && o.encoder_updates_per_steps == 0) {
     train.fail("encoder_update_blocks",

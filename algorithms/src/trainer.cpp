@@ -60,7 +60,7 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
           options_, std::move(run_.encoder), run_.context_space, *run_.sampler, buffer_,
           EncoderSchedule::Setup{obs_dim_, act_dim_, seed_, encoder_name(config_),
                                  window_keys(config_).auto_window, window_keys(config_).max_window,
-                                 run_.window_start,
+                                 run_.window.start,
                                  registry_ ? EncoderSchedule::RebuildEncoder([this](int window) {
                                    return rebuild_encoder(window);
                                  })
@@ -92,12 +92,10 @@ Trainer::Trainer(ConfigNode resolved, RunComponents run, fs::path run_dir,
 }
 
 void Trainer::make_policies() {
-  policy_ =
-      std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(), run_.context_space,
-                                         obs_dim_, act_dim_, run_.window_start);
-  eval_policy_ =
-      std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(), run_.context_space,
-                                         obs_dim_, act_dim_, run_.window_start);
+  policy_ = std::make_unique<ContextualPolicy>(run_.agent.get(), encoder_.encoder(),
+                                               run_.context_space, obs_dim_, act_dim_, run_.window);
+  eval_policy_ = std::make_unique<ContextualPolicy>(
+      run_.agent.get(), encoder_.encoder(), run_.context_space, obs_dim_, act_dim_, run_.window);
 }
 
 void Trainer::warn(const std::string& message) {
@@ -169,7 +167,8 @@ void Trainer::start_episode() {
 
 void Trainer::collect_step() {
   const BoxSpace& space = run_.env->info().action_space;
-  if (!learning_) {
+  // The warm-up's actions are random, except where the window's probe plays its own.
+  if (!learning_ && !policy_->probing()) {
     for (std::size_t i = 0; i < action_.size(); ++i) {
       action_[i] = static_cast<float>(action_rng_.uniform(space.low[i], space.high[i]));
     }
@@ -498,7 +497,7 @@ void Trainer::evaluate_grid_at_end() {
   const GridSummary grid =
       evaluate_grid(*run_.eval_env, *run_.agent, encoder_.encoder(), run_.context_space,
                     make_context_grid(run_.context_space, options_.eval_grid),
-                    options_.eval_grid_episodes, seed_, {}, run_.window_start);
+                    options_.eval_grid_episodes, seed_, {}, run_.window);
   summary_.grid = grid;
   summary_.in_dist_return = grid.in_dist_return;
   summary_.ood_return = grid.ood_return;

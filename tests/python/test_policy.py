@@ -105,3 +105,32 @@ def test_act_checks_shapes(run_dir):
         policy.act(np.zeros((2, 5), np.float32), np.zeros((2, policy.latent_dim)))
     with pytest.raises(bcpo.PluginError, match="bulet"):
         policy.evaluate(backend="bulet")
+
+
+def test_probe_runs_expose_the_probe_sequence(run_dir, tmp_path):
+    plain = bcpo.load(run_dir)
+    assert plain.window_actions == "policy"
+    assert plain.probe_actions.shape == (0, plain.action_dim)
+    out = tmp_path / "probe"
+    subprocess.run([BCPO_EXE, "train", f"{SOURCE}/configs/cartpole_sac.yaml", "encoder.name=kl",
+                    "encoder.hidden=[16]", "encoder.window=4", "train.window_actions=probe",
+                    "train.probe_seed=3", "train.encoder_batch_size=16",
+                    "train.encoder_pretrain_steps=2", "train.encoder_updates=1",
+                    "agent.actor_hidden=[16]", "agent.critic_hidden=[16]",
+                    "train.warmup_steps=200", "train.batch_size=32", "train.total_steps=400",
+                    "train.eval_grid_episodes=1", "train.tensorboard=false", "--quiet",
+                    "--out", str(out)], check=True, capture_output=True)
+    policy = bcpo.load(out)
+    assert policy.window_actions == "probe"
+    probe = policy.probe_actions
+    assert probe.shape == (4, policy.action_dim) and probe.dtype == np.float32
+    env = bcpo.make("cartpole", backend=policy.backend)
+    assert all(env.action_space.contains(a) for a in probe)
+    assert len({tuple(a) for a in probe}) == 4  # a sequence, not one action repeated
+    mine = policy.evaluate(grid="in", episodes=1, seed=2)
+    subprocess.run([BCPO_EXE, "eval", str(out), "--grid", "in", "--episodes", "1", "--seed", "2"],
+                   check=True, capture_output=True)
+    with open(out / "eval_in.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row, point in zip(rows, mine["points"]):
+        assert float(row["return_mean"]) == pytest.approx(point["return_mean"], rel=1e-6)

@@ -22,24 +22,31 @@
 #include "bcpo/context.hpp"
 #include "bcpo/encoder.hpp"
 #include "bcpo/rng.hpp"
+#include "bcpo/window_plan.hpp"
 
 namespace bcpo {
 
 class ContextualPolicy {
  public:
-  // `encoder` may be null (no z). The pointers must outlive this object.
+  // `encoder` may be null (no z). The pointers must outlive this object. `plan`: the run's
+  // window start and actions (RunComponents::window); a probe needs a window encoder.
   ContextualPolicy(Agent* agent, Encoder* encoder, const ContextSpace& space, int observation_dim,
-                   int action_dim, int window_start = 0);
+                   int action_dim, const WindowPlan& plan = {});
 
   int latent_dim() const { return latent_dim_; }
   int window_length() const { return window_; }
   int window_start() const { return window_start_; }
   // Whether z is final for this episode (O_k recorded whole; always for window-free encoders).
   bool window_full() const { return recorded_ >= window_start_ + window_; }
+  // Whether the next act() plays the probe sequence (window_actions: probe, inside O_k).
+  bool probing() const {
+    return probe_ && recorded_ >= window_start_ && recorded_ < window_start_ + window_;
+  }
 
   // Starts an episode at `context`; draws the episode's eps from `rng` when `sample`.
   void begin(const Context& context, bool sample, Rng& rng);
-  // The agent's action for `observation` with the current z (deterministic: the policy's mode).
+  // The agent's action for `observation` with the current z (deterministic: the policy's mode);
+  // while probing(), the probe's action for this step (no draw from `rng`).
   void act(std::span<const float> observation, bool deterministic, Rng& rng,
            std::span<float> action);
   // Records the step just taken; while the window fills, z is recomputed.
@@ -69,7 +76,8 @@ class ContextualPolicy {
   Encoder* encoder_;
   const ContextSpace* space_;
   int observation_dim_, action_dim_, latent_dim_ = 0, window_ = 0, window_start_ = 0;
-  bool sample_ = false, pinned_ = false;
+  bool sample_ = false, pinned_ = false, probe_ = false;
+  ProbeActions probe_actions_;
   int recorded_ = 0;
   WindowBatch window_batch_;  // one column
   Eigen::MatrixXf context_, mean_, log_std_;

@@ -89,18 +89,18 @@ struct GridSummary {
 };
 
 // With a non-empty `pinned_latent` the agent acts on that z at every point instead of the one
-// its encoder infers (ContextualPolicy::pin_latent). `window_start`: the run's
-// encoder.window_start (RunComponents::window_start).
+// its encoder infers (ContextualPolicy::pin_latent). `window`: the run's window start and
+// actions (RunComponents::window).
 GridSummary evaluate_grid(Env& env, Agent& agent, Encoder* encoder, const ContextSpace& space,
                           const std::vector<GridPoint>& grid, int episodes, std::uint64_t seed,
-                          std::span<const float> pinned_latent = {}, int window_start = 0);
+                          std::span<const float> pinned_latent = {}, const WindowPlan& window = {});
 
 // The mean over `episodes` episodes (resets from `seed`) of the z the deterministic policy's
 // encoder infers at `context` once its window is full: the "z of a context" a pinned evaluation
 // uses. Throws when the encoder has no latent.
 std::vector<float> mean_latent_at(Env& env, Agent& agent, Encoder* encoder,
                                   const ContextSpace& space, const Context& context, int episodes,
-                                  std::uint64_t seed, int window_start = 0);
+                                  std::uint64_t seed, const WindowPlan& window = {});
 
 // eval.csv: one row per point: the backend that simulated it (for a mixture run, the point's
 // engine), the context values (a column per feature; a categorical's index), in_train (0/1),

@@ -37,8 +37,13 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata, St
 // steps_to_80: the first evaluation step reaching 80% of the final evaluation return) and
 // eval_summary.json (as <metric>@<backend>, grid "ood", and <metric>@<backend>/<grid>) and
 // embedding_summary.json (embed_within_fraction, embed_probe_r2.<feature>,
-// embed_rank_correlation.<feature>).
-std::map<std::string, double> read_run_metrics(const std::filesystem::path& run_dir);
+// embed_rank_correlation.<feature>). Of `requested`, each steps_to_return=R: the first
+// evaluation step whose mean return reaches R, or the run's total_steps where none did (the
+// budget, a lower bound on the steps it needs).
+std::map<std::string, double> read_run_metrics(const std::filesystem::path& run_dir,
+                                               const std::vector<std::string>& requested = {});
+// R of a metric named steps_to_return=R; nullopt for other names. Throws when R is not a number.
+std::optional<double> steps_to_return_threshold(const std::string& metric);
 
 // A run's summary.json as bcpo train wrote it (a map); nullopt when there is none. One that is
 // a folder, a device, empty or not a map was damaged after the run (the trainer writes it whole,

@@ -20,6 +20,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/registry.hpp"
+#include "bcpo/window_plan.hpp"
 
 namespace bcpo {
 
@@ -58,8 +59,9 @@ struct RunComponents {
   std::shared_ptr<Encoder> encoder;  // null when the config has no encoder section
   std::shared_ptr<Agent> agent;      // null when the config has no agent section
   std::vector<RunPlugin> plugins;    // the plugins above, in that order
-  // encoder.window_start of a window encoder (0 otherwise): O_k starts this many steps in.
-  int window_start = 0;
+  // How O_k is taken: encoder.window_start of a window encoder (0 otherwise) and
+  // train.window_actions with its probe (the env's action bounds).
+  WindowPlan window;
   // The plugin of `kind` the run uses; null if it has none (no encoder section).
   const RunPlugin* plugin(PluginKind kind) const;
 };

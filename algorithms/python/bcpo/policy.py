@@ -11,7 +11,9 @@ class Policy:
     obs_dim, or one observation); BCPO runs act on [s, z], z from encode() (DR and plain runs
     take no z). encode(observations, actions, next_observations, contexts=None) -> (mean,
     log_std) of q(z | window) for B windows of up to `window` steps, each step (s, a, s') as the
-    trainer records them from the episode's `window_start`-th step. evaluate(grid="ood",
+    trainer records them from the episode's `window_start`-th step. With `window_actions`
+    "probe" (train.window_actions), the window's k steps play `probe_actions` (k x action_dim)
+    instead of act()'s actions, as in training and bcpo eval. evaluate(grid="ood",
     episodes=3, seed=0) is `bcpo eval RUN --grid ... --episodes ... --seed ...`: the same
     numbers."""
 
@@ -23,6 +25,8 @@ class Policy:
         self.observation_dim, self.action_dim = info["observation_dim"], info["action_dim"]
         self.latent_dim, self.window = info["latent_dim"], info["window"]
         self.window_start = info["window_start"]
+        self.window_actions = info["window_actions"]
+        self.probe_actions = self._run.probe_actions()
         self.context_features = info["context_features"]
         self.uses_true_context = info["uses_true_context"]
 

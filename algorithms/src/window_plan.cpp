@@ -1,0 +1,47 @@
+#include "bcpo/window_plan.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "bcpo/error.hpp"
+
+namespace bcpo {
+
+WindowActions parse_window_actions(const std::string& text) {
+  if (text == "policy")
+    return WindowActions::policy;
+  if (text == "probe")
+    return WindowActions::probe;
+  throw Error("window_actions: expected 'policy' or 'probe', got '" + text + "'");
+}
+
+const char* to_string(WindowActions actions) {
+  return actions == WindowActions::probe ? "probe" : "policy";
+}
+
+ProbeActions::ProbeActions(std::uint64_t seed, const BoxSpace& bounds)
+    : bounds_(bounds), rng_(Rng::derive(seed, "window-probe")) {
+  bounds_.check("the probe's action space");
+  for (std::size_t i = 0; i < bounds_.dim(); ++i) {
+    if (!std::isfinite(bounds_.low[i]) || !std::isfinite(bounds_.high[i])) {
+      throw Error(fmt::format(
+          "train.window_actions: probe needs a bounded action space; action {} has bounds "
+          "[{}, {}]",
+          i, bounds_.low[i], bounds_.high[i]));
+    }
+  }
+}
+
+std::span<const float> ProbeActions::at(int step) {
+  if (step < 0)
+    throw Error(fmt::format("ProbeActions: step {}", step));
+  const std::size_t dim = bounds_.dim();
+  while (actions_.size() < (static_cast<std::size_t>(step) + 1) * dim) {
+    for (std::size_t i = 0; i < dim; ++i)
+      actions_.push_back(static_cast<float>(rng_.uniform(bounds_.low[i], bounds_.high[i])));
+  }
+  return {actions_.data() + static_cast<std::size_t>(step) * dim, dim};
+}
+
+}  // namespace bcpo
