@@ -496,11 +496,37 @@ class PyRun {
     out["window"] = window_;
     out["window_start"] = model_.run.window.start;
     out["window_actions"] = bcpo::to_string(model_.run.window.actions);
+    out["env_keys"] = env_keys();
     out["uses_true_context"] = model_.run.encoder ? model_.run.encoder->uses_true_context() : false;
     py::list names;
     for (const auto& f : model_.run.context_space.features())
       names.append(f.name);
     out["context_features"] = names;
+    return out;
+  }
+
+  // The run's env section without backend and task, as bcpo.make's **env_keys: numbers, bools
+  // and strings; None where a key holds a list or map (bcpo.make takes scalars only).
+  py::object env_keys() const {
+    py::dict out;
+    const ConfigNode* env = model_.config.find("env");
+    if (env == nullptr)
+      return out;
+    for (const auto& e : env->entries()) {
+      if (e.key == "backend" || e.key == "task")
+        continue;
+      if (!e.value.is_scalar())
+        return py::none();
+      const std::string& text = e.value.text();
+      if (text == "true" || text == "false")
+        out[py::str(e.key)] = text == "true";
+      else if (const auto i = parse_integer(e.value))
+        out[py::str(e.key)] = *i;
+      else if (const auto x = parse_number(e.value))
+        out[py::str(e.key)] = *x;
+      else
+        out[py::str(e.key)] = text;
+    }
     return out;
   }
 
@@ -576,8 +602,9 @@ class PyRun {
     check(actions, action_dim_, "actions");
     check(next_observations, observation_dim_, "next_observations");
     const py::ssize_t batch = observations.shape(0), n = observations.shape(1);
-    if (n < 1 || (window_ > 0 && n > window_))
-      throw py::value_error("encode: windows of 1 to " + std::to_string(window_) +
+    // n = 0: the empty window, the z a policy acts on before its first step.
+    if (window_ > 0 && n > window_)
+      throw py::value_error("encode: windows of 0 to " + std::to_string(window_) +
                             " steps (this encoder's k), got " + std::to_string(n));
     const ContextSpace& space = model_.run.context_space;
     Eigen::MatrixXf context_matrix =
@@ -832,6 +859,7 @@ PYBIND11_MODULE(_bcpo, m) {
            py::arg("backend"));
 
   m.def("config_check", &config_check, py::arg("config"), py::arg("overrides"));
+  m.def("evaluation_seeds", &bcpo::evaluation_episode_seeds, py::arg("seed"), py::arg("episodes"));
   m.def("train", &train, py::arg("config"), py::arg("overrides"), py::arg("out"),
         py::arg("overwrite"), py::arg("resume"), py::arg("quiet"));
 

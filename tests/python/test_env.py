@@ -128,8 +128,10 @@ def test_bad_input_raises_the_named_exception():
         env.set_context({"pole_mass": -1.0})
     with pytest.raises(bcpo.ContextError, match="known"):
         env.reset(options={"context": {"kappa": 1.0}})
-    with pytest.raises(ValueError, match="unknown reset option"):
+    with pytest.raises(ValueError, match="unknown reset option.*known: context, episode_seed"):
         env.reset(options={"mass": 1.0})
+    with pytest.raises(ValueError, match="64-bit unsigned"):
+        env.reset(options={"episode_seed": -1})
     assert issubclass(bcpo.ContextError, ValueError) and issubclass(bcpo.ContextError, bcpo.Error)
     with pytest.raises(bcpo.PluginError, match="nosuchengine"):
         bcpo.make("hopper", backend="nosuchengine")
@@ -198,3 +200,14 @@ def test_read_run_gives_the_tables_as_arrays():
         np.mean(r["eval"]["return_mean"][r["eval"]["in_train"] == 0]), rel=1e-5)
     with pytest.raises(bcpo.Error, match="not a run folder"):
         bcpo.read_run(DATA)
+
+
+def test_episode_seed_gives_the_engine_its_seed_and_leaves_the_stream_alone():
+    env = bcpo.make("hopper", backend="mujoco", seed=1)
+    a, _ = env.reset(options={"episode_seed": 77})
+    b, _ = env.reset(options={"episode_seed": 77})
+    c, _ = env.reset(options={"episode_seed": 78})
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    # The env's own stream did not move: its next draws equal a fresh env's with the same seed.
+    fresh = bcpo.make("hopper", backend="mujoco", seed=1)
+    assert np.array_equal(env.reset()[0], fresh.reset()[0])

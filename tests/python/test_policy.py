@@ -1,7 +1,6 @@
 """bcpo.load: a run trained by the CLI, evaluated from Python with the numbers of `bcpo eval`,
-and its policy acting on z that a Python loop encodes from the episode's first k steps (that
-loop's return is not yet compared with `bcpo eval` at the same context: the evaluation's
-episode seeds and its z before the first step are not reproduced here)."""
+and its policy acting on z that a Python loop encodes from the episode's first k steps: that
+loop, on the run's own env with bcpo eval's episode seeds, returns what bcpo eval returns."""
 import csv
 import os
 import subprocess
@@ -61,33 +60,27 @@ def test_evaluate_on_another_engine_equals_bcpo_eval_backend(run_dir):
     assert [p["return_mean"] for p in own["points"]] != [p["return_mean"] for p in mine["points"]]
 
 
-def test_a_python_loop_acts_on_z_encoded_from_the_episodes_first_steps(run_dir):
+def test_encode_windows_of_0_to_k_steps(run_dir):
     policy = bcpo.load(run_dir)
-    env = bcpo.make("cartpole", backend="native", context={"pole_mass": 0.2})
+    env = policy.make_env(context={"pole_mass": 0.2})
     obs, _ = env.reset(seed=0)
     window = [[], [], []]
-    z = np.zeros(policy.latent_dim, np.float32)
-    total, steps, done = 0.0, 0, False
-    while not done:
-        if steps > 0:
-            mean, _ = policy.encode(np.array(window[0])[None], np.array(window[1])[None],
-                                    np.array(window[2])[None])
-            z = mean[0]
-        action = policy.act(obs, z)
-        assert action.shape == (1,) and np.all(np.abs(action) <= 1)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
-        if len(window[0]) < policy.window:
-            for part, value in zip(window, (obs, action, next_obs)):
-                part.append(value)
-        obs, total, steps, done = next_obs, total + reward, steps + 1, terminated or truncated
-    assert steps > 0 and total > 0
-    # The same window twice gives the same z; a longer window is refused.
-    a, _ = policy.encode(np.array(window[0])[None], np.array(window[1])[None],
-                         np.array(window[2])[None])
-    b, _ = policy.encode(np.array(window[0])[None], np.array(window[1])[None],
-                         np.array(window[2])[None])
-    assert np.array_equal(a, b)
-    with pytest.raises(ValueError, match="windows of 1 to"):
+    for _ in range(3):
+        action = env.action_space.sample()
+        next_obs, _, _, _, _ = env.step(action)
+        for part, value in zip(window, (obs, action, next_obs)):
+            part.append(value)
+        obs = next_obs
+    # The same window twice gives the same z, another window another z.
+    a, _ = policy.encode(*(np.array(part)[None] for part in window))
+    b, _ = policy.encode(*(np.array(part)[None] for part in window))
+    c, _ = policy.encode(*(np.array(part[:2])[None] for part in window))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    # The empty window (z before the first step) is one z for every batch entry.
+    empty, _ = policy.encode(np.zeros((2, 0, 4), np.float32), np.zeros((2, 0, 1), np.float32),
+                             np.zeros((2, 0, 4), np.float32))
+    assert empty.shape == (2, policy.latent_dim) and np.array_equal(empty[0], empty[1])
+    with pytest.raises(ValueError, match="windows of 0 to"):
         long = np.zeros((1, policy.window + 1, 4), np.float32)
         policy.encode(long, np.zeros((1, policy.window + 1, 1), np.float32), long)
 
@@ -134,3 +127,56 @@ def test_probe_runs_expose_the_probe_sequence(run_dir, tmp_path):
         rows = list(csv.DictReader(f))
     for row, point in zip(rows, mine["points"]):
         assert float(row["return_mean"]) == pytest.approx(point["return_mean"], rel=1e-6)
+
+
+def python_episode(policy, env, context, episode_seed):
+    """One episode as bcpo eval runs it, written in Python: z from the window recorded so far
+    (the empty window before the first step), fixed once the window holds k steps; the probe's
+    actions inside the window where the run has one."""
+    obs, _ = env.reset(options={"context": context, "episode_seed": episode_seed})
+    k, start = policy.window, policy.window_start
+    recorded = []  # (s, a, s') of the window's steps
+    total, t = 0.0, 0
+    while True:
+        if policy.window_actions == "probe" and start <= t < start + k:
+            action = policy.probe_actions[t - start]
+        else:
+            z = None
+            if policy.latent_dim:
+                n = len(recorded)
+                windows = [np.array([step[i] for step in recorded], np.float32).reshape(
+                    1, n, dim) for i, dim in ((0, policy.observation_dim),
+                                              (1, policy.action_dim),
+                                              (2, policy.observation_dim))]
+                z = policy.encode(*windows)[0][0]
+            action = policy.act(obs, z=z)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        total += reward
+        if start <= t < start + k:
+            recorded.append((obs, action, next_obs))
+        if terminated or truncated:
+            return total
+        obs, t = next_obs, t + 1
+
+
+@pytest.mark.parametrize("probe", [False, True])
+def test_a_python_loop_returns_what_bcpo_eval_returns(run_dir, tmp_path, probe):
+    out = run_dir
+    if probe:
+        out = tmp_path / "probe"
+        subprocess.run([BCPO_EXE, "train", f"{SOURCE}/configs/cartpole_sac.yaml",
+                        "encoder.name=kl", "encoder.hidden=[16]", "encoder.window=4",
+                        "encoder.window_start=2", "train.window_actions=probe",
+                        "train.encoder_batch_size=16", "train.encoder_pretrain_steps=2",
+                        "train.encoder_updates=1", "agent.actor_hidden=[16]",
+                        "agent.critic_hidden=[16]", "train.warmup_steps=200",
+                        "train.batch_size=32", "train.total_steps=400",
+                        "train.eval_grid_episodes=1", "train.tensorboard=false", "--quiet",
+                        "--out", str(out)], check=True, capture_output=True)
+    policy = bcpo.load(out)
+    env = policy.make_env()
+    result = policy.evaluate(grid="in", episodes=2, seed=5)  # == bcpo eval (tests above)
+    seeds = bcpo.evaluation_seeds(5, 2)
+    for point in result["points"][:3]:
+        mine = [python_episode(policy, env, point["context"], s) for s in seeds]
+        assert mine == point["returns"], point["context"]

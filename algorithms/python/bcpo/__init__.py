@@ -16,6 +16,14 @@ from .training import config_check, train
 from .vector import VectorEnv
 
 
+def evaluation_seeds(seed, episodes):
+    """The engine seeds of `bcpo eval --seed SEED --episodes N`'s episodes: the n-th episode at
+    every point of a grid starts from the n-th (reset(options={"episode_seed": s}))."""
+    from ._bcpo import evaluation_seeds as _seeds
+
+    return [int(s) for s in _seeds(int(seed), int(episodes))]
+
+
 def plugins():
     """The plugins the registry finds, as dicts: name, kind, version, description, library."""
     from ._bcpo import plugins as _plugins
@@ -24,4 +32,5 @@ def plugins():
 
 
 __all__ = ["Box", "ConfigError", "ContextError", "Env", "Error", "PluginError", "Policy", "load", "make",
-           "plugins", "plugin_api_version", "read_run", "train", "config_check", "VectorEnv"]
+           "plugins", "plugin_api_version", "read_run", "train", "config_check", "VectorEnv",
+           "evaluation_seeds"]

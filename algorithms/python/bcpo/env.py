@@ -10,14 +10,21 @@ from .spaces import Box, observation_box
 _UINT64 = np.iinfo(np.uint64).max
 
 
+def reset_options(task, options, names):
+    """The options reset() takes (`names`), each None when not given; any other key is a
+    ValueError."""
+    if options is None:
+        return [None] * len(names)
+    unknown = set(options) - set(names)
+    if unknown:
+        raise ValueError(f"{task}: unknown reset option(s) {sorted(unknown)}; known: "
+                         f"{', '.join(names)}")
+    return [options.get(name) for name in names]
+
+
 def reset_option(task, options, name):
     """The one option reset() takes (`name`), or None; any other key is a ValueError."""
-    if options is None:
-        return None
-    unknown = set(options) - {name}
-    if unknown:
-        raise ValueError(f"{task}: unknown reset option(s) {sorted(unknown)}; known: {name}")
-    return options.get(name)
+    return reset_options(task, options, [name])[0]
 
 
 class Env:
@@ -26,7 +33,9 @@ class Env:
     oracle sees it, is appended to each observation).
 
     reset(seed=None, options=None) -> (obs, info); options={"context": {"kappa": 1.5}} sets the
-    context from the next episode on (the context= of make() until then). step(action) ->
+    context from the next episode on (the context= of make() until then);
+    options={"episode_seed": s} gives the engine this episode's seed itself, as `bcpo eval`
+    does (bcpo.evaluation_seeds), instead of drawing it from the env's stream. step(action) ->
     (obs, reward, terminated, truncated, info). info["context"] holds the episode's context.
 
     render_mode="rgb_array": render() returns the current state as a height x width x 3 uint8
@@ -79,12 +88,17 @@ class Env:
     def reset(self, *, seed=None, options=None):
         if seed is not None:
             self._seeds = np.random.default_rng(seed)
-        context = reset_option(self.task, options, "context")
+        context, episode_seed = reset_options(self.task, options, ["context", "episode_seed"])
         if context is not None:
             self._env.set_context(dict(context))
         # One episode seed from the env's own stream: a seed given once makes every later
         # episode reproducible, as in Gymnasium.
-        self._env.seed(int(self._seeds.integers(0, _UINT64, dtype=np.uint64, endpoint=True)))
+        if episode_seed is None:
+            episode_seed = int(self._seeds.integers(0, _UINT64, dtype=np.uint64, endpoint=True))
+        elif not 0 <= int(episode_seed) <= _UINT64:
+            raise ValueError(f"{self.task}: episode_seed {episode_seed} is not a 64-bit unsigned "
+                             "integer")
+        self._env.seed(int(episode_seed))
         obs = self._env.reset()
         self._done = False
         self._started = True

@@ -27,8 +27,18 @@ class Policy:
         self.window_start = info["window_start"]
         self.window_actions = info["window_actions"]
         self.probe_actions = self._run.probe_actions()
+        self.env_keys = info["env_keys"]
         self.context_features = info["context_features"]
         self.uses_true_context = info["uses_true_context"]
+
+    def make_env(self, **kwargs):
+        """The run's own environment (its task, backend and env keys), as bcpo.make gives it;
+        kwargs go to bcpo.make (context=..., seed=..., render_mode=...)."""
+        from .env import make
+        if self.env_keys is None:
+            raise ValueError(f"{self.run_dir}: the run's env section has a list or map value, "
+                             "which bcpo.make cannot take; use Policy.evaluate()")
+        return make(self.task, backend=self.backend, **{**self.env_keys, **kwargs})
 
     def act(self, obs, z=None, deterministic=True, seed=0):
         obs = np.asarray(obs, dtype=np.float32)
