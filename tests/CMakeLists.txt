@@ -143,6 +143,13 @@ add_test(NAME "docs: every bcpo command of the README and docs/ names a subcomma
 set_tests_properties("docs: every bcpo command of the README and docs/ names a subcommand and options that exist"
   PROPERTIES LABELS "unit;docs" TIMEOUT 120)
 
+# The README's results table: each row's bcpo report command run on docs/data gives its numbers.
+add_test(NAME "docs: the README's results table equals what its bcpo report commands give"
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/tests/docs/check_readme_numbers.py"
+    "${PROJECT_SOURCE_DIR}" "$<TARGET_FILE:bcpo>")
+set_tests_properties("docs: the README's results table equals what its bcpo report commands give"
+  PROPERTIES LABELS "unit;docs" TIMEOUT 120)
+
 bcpo_add_test(test_resume SOURCES test_resume.cpp LIBRARIES bcpo_algorithms)
 target_compile_definitions(test_resume PRIVATE BCPO_EXE="$<TARGET_FILE:bcpo>")
 add_dependencies(test_resume bcpo bcpo_plugin_sac bcpo_plugin_native bcpo_plugin_uniform
