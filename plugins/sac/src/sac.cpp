@@ -71,60 +71,55 @@ Rng init_rng(std::uint64_t seed) {
 
 }  // namespace
 
+// The critics' target y = r + gamma (1 - terminated) (min(Q1', Q2') - alpha log pi(a' | s')),
+// with its roundings written out: GCC contracts products into FMAs (-ffp-contract=fast) by the
+// code around an expression, so an Eigen expression here gave other bits wherever it moved. The
+// FMAs below are those the earlier inline expression compiled to (vectorized four or eight wide,
+// min - alpha log pi fused; the last n mod 4 columns unfused), so runs keep their bits.
+#if defined(__GNUC__) && !defined(__clang__)
+[[gnu::optimize("fp-contract=off")]]
+#endif
+void soft_target(const TransitionBatch& batch, const nn::Matrix<float>& q1_next,
+                 const nn::Matrix<float>& q2_next, const nn::Vector<float>& next_log_prob,
+                 float alpha, float gamma, nn::Matrix<float>& target) {
+  const Eigen::Index n = batch.size();
+  const Eigen::Index fused = n - n % 4;
+  target.resize(1, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float low = std::min(q1_next(0, i), q2_next(0, i));
+    const float soft =
+        i < fused ? std::fma(-alpha, next_log_prob[i], low) : low - alpha * next_log_prob[i];
+    const float discount = (1.0f - batch.terminated[i]) * gamma;
+    target(0, i) = std::fma(discount, soft, batch.rewards[i]);
+  }
+}
+
 Sac::Sac(const SacOptions& o, const AgentArgs& args)
     : options_(o),
       obs_dim_(args.observation_dim),
       latent_dim_(args.latent_dim),
       act_dim_(static_cast<int>(args.action_space.dim())),
       scaler_(args.action_space, kName),
+      pool_(args.threads),
       actor_([&] {
         Rng rng = init_rng(args.seed);
         return nn::Mlp<float>(sized(o.actor, obs_dim_ + latent_dim_, 2 * act_dim_), rng, "actor");
       }()),
-      q1_([&] {
-        Rng rng = Rng::derive(args.seed, "sac-q1");
-        return nn::Mlp<float>(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), rng, "q1");
-      }()),
-      q2_([&] {
-        Rng rng = Rng::derive(args.seed, "sac-q2");
-        return nn::Mlp<float>(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), rng, "q2");
-      }()),
-      q1_target_([&] {
-        Rng rng(0);  // overwritten by a copy of q1 below
-        return nn::Mlp<float>(q1_.spec(), rng, "q1");
-      }()),
-      q2_target_([&] {
-        Rng rng(0);
-        return nn::Mlp<float>(q2_.spec(), rng, "q2");
-      }()),
+      critics_(sized(o.critic, obs_dim_ + latent_dim_ + act_dim_, 1), args.seed, "sac-q1", "sac-q2",
+               {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}, &pool_),
       log_alpha_{"log_alpha", MatrixF::Constant(1, 1, static_cast<float>(std::log(o.alpha))),
                  MatrixF::Zero(1, 1)},
       actor_opt_(actor_.parameters(), {.lr = o.actor_lr, .max_grad_norm = o.max_grad_norm}),
-      critic_opt_(
-          [&] {
-            auto p = q1_.parameters();
-            for (auto* x : q2_.parameters())
-              p.push_back(x);
-            return p;
-          }(),
-          {.lr = o.critic_lr, .max_grad_norm = o.max_grad_norm}),
-      alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}),
-      pool_(args.threads),
-      q1_params_(q1_.parameters()),
-      q2_params_(q2_.parameters()),
-      q1_target_params_(q1_target_.parameters()),
-      q2_target_params_(q2_target_.parameters()) {
+      alpha_opt_({&log_alpha_}, {.lr = o.alpha_lr}) {
   if (obs_dim_ < 1 || latent_dim_ < 0)
     throw Error("sac: bad observation or latent size");
   if (!(o.gamma > 0 && o.gamma <= 1))
     throw Error("sac: gamma must be in (0, 1]");
   if (!(o.tau > 0 && o.tau <= 1))
     throw Error("sac: tau must be in (0, 1]");
-  nn::copy_parameters(q1_.parameters(), q1_target_.parameters());
-  nn::copy_parameters(q2_.parameters(), q2_target_.parameters());
-  // Every network splits its products over the pool where no bit changes (layers.hpp).
-  for (auto* net : {&actor_, &q1_, &q2_, &q1_target_, &q2_target_})
-    net->set_pool(&pool_);
+  // Every network splits its products over the pool where no bit changes (layers.hpp); the
+  // critics were given it.
+  actor_.set_pool(&pool_);
   metrics_ = {{"critic_loss", 0}, {"actor_loss", 0}, {"alpha", 0}, {"entropy", 0}, {"q", 0}};
   // A scheduled run logs the factor of its rates (a metrics.csv column).
   if (options_.lr_schedule.linear)
@@ -190,46 +185,15 @@ void Sac::sample_actions() {
       });
 }
 
-// One critic's regression on target_: accumulates its gradients, returns mean (Q - y)^2.
-double Sac::fit_critic(nn::Mlp<float>& critic, MatrixF& grad) {
-  const auto n = static_cast<float>(target_.cols());
-  const MatrixF& q = critic.forward(critic_input_);
-  grad = (2.0f / n) * (q - target_);
-  const double loss = (q - target_).squaredNorm() / static_cast<double>(n);
-  if (&critic == &q1_)
-    q_mean_ = q.mean();
-  critic.backward(grad, {.need_input_grad = false});
-  return loss;
-}
-
 void Sac::update_critics(const TransitionBatch& batch) {
-  const Eigen::Index n = batch.size();
   const float gamma = static_cast<float>(options_.gamma);
   const float alpha = static_cast<float>(this->alpha());
-  // Target: r + gamma (1 - terminated) (min Q'(s', a') - alpha log pi(a' | s')).
-  pool_.run([&] { q1_target_.infer(next_critic_input_, q1_next_); },
-            [&] { q2_target_.infer(next_critic_input_, q2_next_); });
-  target_.resize(1, n);
-  target_.array() =
-      batch.rewards.transpose().array() +
-      gamma * (1.0f - batch.terminated.transpose().array()) *
-          (q1_next_.array().min(q2_next_.array()) - alpha * next_log_prob_.transpose().array());
+  critics_.target_values(next_critic_input_);
+  soft_target(batch, critics_.q1_next(), critics_.q2_next(), next_log_prob_, alpha, gamma, target_);
 
   // Both critics regress on it, side by side: loss = mean (Q1 - y)^2 + mean (Q2 - y)^2.
   nn::stack_rows(state_, unit_actions_, critic_input_);
-  double loss1 = 0, loss2 = 0;
-  pool_.run(
-      [&] {
-        nn::zero_grad(q1_params_);
-        loss1 = fit_critic(q1_, grad_q_);
-      },
-      [&] {
-        nn::zero_grad(q2_params_);
-        loss2 = fit_critic(q2_, grad_q2_);
-      });
-  critic_loss_ = loss1 + loss2;
-  nn::check_finite(critic_loss_, "critic loss", kName, updates_);
-  critic_opt_.step(&pool_);
+  critic_loss_ = critics_.fit(critic_input_, target_, kName, updates_);
 }
 
 void Sac::update_actor_and_alpha() {
@@ -239,8 +203,8 @@ void Sac::update_actor_and_alpha() {
   // sample_actions), through the critics just updated.
   const MatrixF* q1 = nullptr;
   const MatrixF* q2 = nullptr;
-  pool_.run([&] { q1 = &q1_.forward(pi_critic_input_); },
-            [&] { q2 = &q2_.forward(pi_critic_input_); });
+  pool_.run([&] { q1 = &critics_.q1().forward(pi_critic_input_); },
+            [&] { q2 = &critics_.q2().forward(pi_critic_input_); });
   // dL/dQ = -1/n through the smaller critic of each sample, so each critic backpropagates only
   // the columns where it is the smaller one (half the work of two full backward passes);
   // input gradients only.
@@ -265,7 +229,8 @@ void Sac::update_actor_and_alpha() {
     for (Eigen::Index c = 0; c < count; ++c)
       grad_action_.col(columns[static_cast<std::size_t>(c)]) = grad_input.col(c).tail(act_dim_);
   };
-  pool_.run([&] { through(q1_, q1_smaller_); }, [&] { through(q2_, q2_smaller_); });
+  pool_.run([&] { through(critics_.q1(), q1_smaller_); },
+            [&] { through(critics_.q2(), q2_smaller_); });
   entropy_ = -log_prob_.mean();
 
   actor_opt_.zero_grad();
@@ -288,8 +253,7 @@ void Sac::update_actor_and_alpha() {
   // gradient), each such cache line a transfer between the cores.
   const auto tau = static_cast<float>(options_.tau);
   actor_opt_.step(&pool_);
-  pool_.run([&] { nn::polyak_update(q1_params_, q1_target_params_, tau); },
-            [&] { nn::polyak_update(q2_params_, q2_target_params_, tau); });
+  critics_.polyak(tau);
 
   if (options_.tune_alpha) {
     // loss = -log_alpha * mean(log pi + target_entropy): d/dlog_alpha = -mean(...).
@@ -304,7 +268,7 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
   const Eigen::Index n = batch.size();
   const double lr_scale = nn::apply_lr_schedule<float>(options_.lr_schedule, updates_,
                                                        {{&actor_opt_, options_.actor_lr},
-                                                        {&critic_opt_, options_.critic_lr},
+                                                        {&critics_.optimizer(), options_.critic_lr},
                                                         {&alpha_opt_, options_.alpha_lr}});
   nn::stack_rows(batch.observations, batch.latents, state_);
   // z belongs to the episode, so s' shares the latent of s.
@@ -321,7 +285,7 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
   metrics_[1].value = actor_loss_;
   metrics_[2].value = alpha();
   metrics_[3].value = entropy_;
-  metrics_[4].value = q_mean_;
+  metrics_[4].value = critics_.q_mean();
   if (options_.lr_schedule.linear)
     metrics_.back().value = lr_scale;
   return metrics_;
@@ -329,12 +293,11 @@ MetricsView Sac::update(const TransitionBatch& batch, Rng& rng) {
 
 std::vector<nn::ParameterGroup> Sac::groups() const {
   auto& self = const_cast<Sac&>(*this);
-  return {{"actor", self.actor_.parameters()},
-          {"q1", self.q1_.parameters()},
-          {"q2", self.q2_.parameters()},
-          {"q1_target", self.q1_target_.parameters()},
-          {"q2_target", self.q2_target_.parameters()},
-          {"alpha", {&self.log_alpha_}}};
+  std::vector<nn::ParameterGroup> all{{"actor", self.actor_.parameters()}};
+  for (auto& g : self.critics_.groups())
+    all.push_back(std::move(g));
+  all.push_back({"alpha", {&self.log_alpha_}});
+  return all;
 }
 
 void Sac::save(std::ostream& out) const {
@@ -343,7 +306,7 @@ void Sac::save(std::ostream& out) const {
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   actor_opt_.save(w, "actor.adam");
-  critic_opt_.save(w, "critic.adam");
+  critics_.optimizer().save(w, "critic.adam");
   alpha_opt_.save(w, "alpha.adam");
   w.write(out);
 }
@@ -355,14 +318,14 @@ void Sac::load(std::istream& in) {
   // a failure there leaves the parameters loaded, so check the optimizers up front too).
   std::string problems = nn::check_update_count(r, "sac");
   problems += actor_opt_.check(r, "actor.adam");
-  problems += critic_opt_.check(r, "critic.adam");
+  problems += critics_.optimizer().check(r, "critic.adam");
   problems += alpha_opt_.check(r, "alpha.adam");
   if (!problems.empty()) {
     throw Error(r.source() + ": the saved sac agent does not match this configuration:" + problems);
   }
   nn::load_parameter_groups(r, groups(), "sac agent");
   actor_opt_.load(r, "actor.adam");
-  critic_opt_.load(r, "critic.adam");
+  critics_.optimizer().load(r, "critic.adam");
   alpha_opt_.load(r, "alpha.adam");
   updates_ = r.integer("sac.updates");
 }

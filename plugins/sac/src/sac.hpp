@@ -11,6 +11,7 @@
 #include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/mlp.hpp"
 #include "bcpo/nn/optim.hpp"
+#include "bcpo/nn/twin_critic.hpp"
 #include "bcpo/parallel.hpp"
 
 namespace bcpo::sac {
@@ -47,10 +48,10 @@ class Sac final : public Agent {
 
   double alpha() const { return std::exp(log_alpha_.value(0, 0)); }
   nn::Mlp<float>& actor() { return actor_; }
-  nn::Mlp<float>& critic1() { return q1_; }
+  nn::Mlp<float>& critic1() { return critics_.q1(); }
   const nn::Adam<float>& actor_optimizer() const { return actor_opt_; }
-  const nn::Adam<float>& critic_optimizer() const { return critic_opt_; }
-  nn::Mlp<float>& target_critic1() { return q1_target_; }
+  const nn::Adam<float>& critic_optimizer() const { return critics_.optimizer(); }
+  nn::Mlp<float>& target_critic1() { return critics_.q1_target(); }
 
  private:
   using MatrixF = nn::Matrix<float>;
@@ -60,7 +61,6 @@ class Sac final : public Agent {
   // The steps of update(), in order; the comments in sac.cpp say what runs beside what.
   void sample_actions();
   void update_critics(const TransitionBatch& batch);
-  double fit_critic(nn::Mlp<float>& critic, MatrixF& grad);
   void update_actor_and_alpha();
   std::vector<nn::ParameterGroup> groups() const;
   nn::AgentSizes sizes() const { return {obs_dim_, latent_dim_, act_dim_}; }
@@ -68,20 +68,18 @@ class Sac final : public Agent {
   SacOptions options_;
   int obs_dim_, latent_dim_, act_dim_;
   nn::ActionScaler scaler_;
-  nn::Mlp<float> actor_, q1_, q2_, q1_target_, q2_target_;
+  WorkerPool pool_;  // before the networks: the critics take it at construction
+  nn::Mlp<float> actor_;
+  nn::TwinCritic critics_;
   nn::Parameter<float> log_alpha_;
-  nn::Adam<float> actor_opt_, critic_opt_, alpha_opt_;
+  nn::Adam<float> actor_opt_, alpha_opt_;
   std::int64_t updates_ = 0;
-  WorkerPool pool_;
-  // Parameter lists, built once (the hot path allocates nothing).
-  nn::ParameterList<float> q1_params_, q2_params_, q1_target_params_, q2_target_params_;
 
   // Workspaces, sized on the first update.
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
   const MatrixF* head_ = nullptr;  // the actor's forward output, read again by its backward
   MatrixF mean_, log_std_, eps_, next_eps_, pi_action_, next_head_, next_mean_, next_log_std_,
-      next_action_, q1_next_, q2_next_, target_, grad_q_, grad_q2_, grad_action_, grad_head_,
-      grad_mean_, grad_log_std_, grad_min_q_;
+      next_action_, target_, grad_action_, grad_head_, grad_mean_, grad_log_std_, grad_min_q_;
   VectorF log_prob_, next_log_prob_, grad_log_prob_;
   nn::TanhGaussian<float> policy_, next_policy_;
   MatrixF act_input_, act_head_, act_mean_, act_log_std_, act_eps_, act_unit_;
@@ -90,7 +88,7 @@ class Sac final : public Agent {
   std::vector<Metric> metrics_;
   // Actor loss: the batch columns where critic 1 (resp. 2) is the smaller Q.
   std::vector<Eigen::Index> q1_smaller_, q2_smaller_;
-  double critic_loss_ = 0, actor_loss_ = 0, entropy_ = 0, q_mean_ = 0;
+  double critic_loss_ = 0, actor_loss_ = 0, entropy_ = 0;
 };
 
 }  // namespace bcpo::sac
