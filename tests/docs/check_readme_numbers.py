@@ -17,7 +17,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-METHODS = {"BCPO k = 10": "_bcpo_k10", "DR": "_dr", "oracle": "_oracle"}
+# A method's group in a report: the config's name ends so (Humanoid's BCPO config is
+# humanoid_bcpo, its window fixed at 10 by the grid).
+METHODS = {"BCPO k = 10": ("_bcpo_k10", "_bcpo"), "DR": ("_dr",), "oracle": ("_oracle",)}
 METRICS = ["in_dist_return", "ood_return", "ood_return@mujoco/extreme"]
 
 # (task, method) -> the run folders (globs under the source tree) whose median the cell is.
@@ -93,13 +95,16 @@ def main():
             task = row[names[0]].split(",")[0]
             command = re.search(r"`(bcpo report [^`]+)`", row[command_column]).group(1)
             medians = report_medians(source, exe, command, metric_flags, Path(tmp) / str(i))
-            for method, suffix in METHODS.items():
+            for method, suffixes in METHODS.items():
                 column = next((n for n in names if n == method), None)
                 wanted = cell_values(row[column]) if column else None
                 if wanted is None:
                     continue
                 groups = {g for g, _ in medians if g.startswith(task.lower()) and
-                          g.endswith(suffix)}
+                          g.endswith(suffixes[0])}
+                if not groups:
+                    groups = {g for g, _ in medians if g.startswith(task.lower()) and
+                              any(g.endswith(x) for x in suffixes)}
                 if (task, method) in EXTRA_CELLS:
                     got = run_medians(source, EXTRA_CELLS[(task, method)])
                 elif len(groups) == 1:
