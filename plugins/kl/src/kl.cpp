@@ -46,6 +46,10 @@ ConfigSchema config_schema() {
            "from (s, a, z)")
       .one_of({"context", "next_state"});
   nn::declare_mlp_keys(s, "decoder_", {256, 256}, nn::Norm::none, nn::Activation::relu, "decoder");
+  s.boolean("normalize_windows", false,
+            "standardize each step feature (s, a, s') of the windows by the running mean and "
+            "variance of the windows trained on, before the network (raw observations mix "
+            "scales; the context's effect on a window can be small beside them)");
   return s;
 }
 
@@ -55,6 +59,7 @@ KlOptions options_from_config(const ConfigSection& c) {
   o.target = c.string("decoder_target") == "next_state" ? DecoderTarget::next_state
                                                         : DecoderTarget::context;
   o.decoder = nn::MlpSpec::from_config(c, "decoder_", 1, 1);
+  o.normalize_windows = c.boolean("normalize_windows");
   return o;
 }
 
@@ -83,7 +88,8 @@ KlEncoder::KlEncoder(const KlOptions& o, const EncoderArgs& args)
             return p;
           }(),
           {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}),
-      pool_(args.threads) {
+      pool_(args.threads),
+      standardizer_(2 * static_cast<Eigen::Index>(args.observation_dim) + args.action_dim) {
   net_.mlp().set_pool(&pool_);
   decoder_.set_pool(&pool_);
   metrics_ = {{"loss", 0}, {"kl", 0}, {"nll", 0}, {"mi_estimate", 0}, {"context_accuracy", 0}};
@@ -92,7 +98,12 @@ KlEncoder::KlEncoder(const KlOptions& o, const EncoderArgs& args)
 void KlEncoder::encode(const WindowBatch& windows, const Eigen::MatrixXf& /*contexts*/,
                        Eigen::MatrixXf& mean, Eigen::MatrixXf& log_std) {
   net_.check(windows, "encode() windows");
-  net_.infer(windows, mean, log_std);
+  if (!options_.normalize_windows) {
+    net_.infer(windows, mean, log_std);
+    return;
+  }
+  standardizer_.apply(windows, standardized_);
+  net_.infer(standardized_, mean, log_std);
 }
 
 void KlEncoder::check_batch(const EncoderBatch& b) const {
@@ -130,7 +141,13 @@ EncoderUpdate KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng
 
   // q(z | O_k) and a reparameterized sample.
   input_.resize(net_.input_rows(), n);
-  net_.fill_input(batch.windows, input_, 0);
+  if (options_.normalize_windows) {
+    standardizer_.observe(batch.windows);
+    standardizer_.apply(batch.windows, standardized_);
+    net_.fill_input(standardized_, input_, 0);
+  } else {
+    net_.fill_input(batch.windows, input_, 0);
+  }
   net_.forward(input_, mu_, log_std_);
   nn::standard_normal(rng, d, n, eps_);
   nn::gaussian_rsample(mu_, log_std_, eps_, z_);
@@ -205,6 +222,8 @@ void KlEncoder::save(std::ostream& out) const {
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   opt_.save(w, "kl.adam");
+  if (options_.normalize_windows)
+    standardizer_.save(w, "kl.windows");
   w.write(out);
 }
 
@@ -217,12 +236,20 @@ void KlEncoder::load(std::istream& in) {
   problems += nn::check_integer_record(r, "kl.target_dim", target_dim_);
   problems += nn::check_update_count(r, kName);
   problems += opt_.check(r, "kl.adam");
+  if (options_.normalize_windows)
+    problems += standardizer_.check(r, "kl.windows");
+  else if (r.has("kl.windows.count"))
+    problems +=
+        "\n  kl.windows: saved with encoder.normalize_windows: true, which this config "
+        "leaves false";
   if (!problems.empty()) {
     throw Error(r.source() +
                 ": the saved kl encoder does not match this configuration:" + problems);
   }
   nn::load_parameter_groups(r, groups(), "kl encoder");
   opt_.load(r, "kl.adam");
+  if (options_.normalize_windows)
+    standardizer_.load(r, "kl.windows");
   updates_ = r.integer("kl.updates");
 }
 

@@ -11,6 +11,7 @@
 #include "bcpo/nn/learner_tools.hpp"
 #include "bcpo/nn/window_encoder.hpp"
 #include "bcpo/parallel.hpp"
+#include "window_standardizer.hpp"
 
 namespace bcpo::kl {
 
@@ -20,6 +21,7 @@ struct KlOptions {
   nn::WindowEncoderOptions encoder;
   DecoderTarget target = DecoderTarget::context;
   nn::MlpSpec decoder;  // input/output sizes are filled in by the encoder
+  bool normalize_windows = false;
 };
 
 ConfigSchema config_schema();
@@ -59,6 +61,8 @@ class KlEncoder final : public Encoder {
   nn::Adam<float> opt_;
   WorkerPool pool_;  // the networks' and the optimizer's (EncoderArgs::threads)
   std::int64_t updates_ = 0;
+  WindowStandardizer standardizer_;  // encoder.normalize_windows
+  WindowBatch standardized_;
 
   MatrixF input_, mu_, log_std_, eps_, z_, dec_in_, dec_mean_, dec_log_std_, target_, grad_mu_,
       grad_log_std_, grad_dec_mean_, grad_dec_log_std_, grad_dec_head_, grad_z_;

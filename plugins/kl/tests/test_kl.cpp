@@ -385,3 +385,128 @@ TEST_CASE("kl: the SDK's round-trip check finds no difference", "[kl]") {
     UNSCOPED_INFO(p);
   CHECK(problems.empty());
 }
+
+TEST_CASE(
+    "kl: the window standardizer: mean 0 and std 1 per step feature, masks kept, "
+    "batches folded in as one",
+    "[kl]") {
+  using bcpo::kl::WindowStandardizer;
+  const Eigen::Index step = 3, k = 4, n = 50;
+  Rng data(4);
+  const auto batch = [&](Eigen::Index cols) {
+    WindowBatch w;
+    w.steps.resize(k * step, cols);
+    w.mask.setOnes(k, cols);
+    for (Eigen::Index b = 0; b < cols; ++b) {
+      for (Eigen::Index t = 0; t < k; ++t) {
+        w.steps(t * step + 0, b) = static_cast<float>(100 + 5 * data.normal());  // offset, scale
+        w.steps(t * step + 1, b) = static_cast<float>(0.01 * data.normal());     // small
+        w.steps(t * step + 2, b) = 0.5f;                                         // constant
+      }
+      if (b % 5 == 0)
+        w.mask(k - 1, b) = 0;  // a partial window: its last step is missing
+    }
+    for (Eigen::Index b = 0; b < cols; b += 5)
+      w.steps.col(b).tail(step).setZero();
+    return w;
+  };
+  const WindowBatch first = batch(n), second = batch(n);
+  WindowStandardizer once(step), twice(step);
+  WindowBatch both;
+  both.steps.resize(k * step, 2 * n);
+  both.steps << first.steps, second.steps;
+  both.mask.resize(k, 2 * n);
+  both.mask << first.mask, second.mask;
+  once.observe(both);
+  twice.observe(first);
+  twice.observe(second);
+  CHECK(once.count() == twice.count());
+  WindowBatch a, b;
+  once.apply(both, a);
+  twice.apply(both, b);
+  CHECK((a.steps - b.steps).cwiseAbs().maxCoeff() < 1e-5f);
+  // Over the valid steps: mean 0 and std 1 for the varying features, the constant one 0.
+  const auto moments = [&](const WindowBatch& w, Eigen::Index f) {
+    double sum = 0, sum2 = 0, count = 0;
+    for (Eigen::Index col = 0; col < w.steps.cols(); ++col) {
+      for (Eigen::Index t = 0; t < k; ++t) {
+        if (w.mask(t, col) == 0)
+          continue;
+        const double v = w.steps(t * step + f, col);
+        sum += v, sum2 += v * v, ++count;
+      }
+    }
+    const double mean = sum / count;
+    return std::pair{mean, sum2 / count - mean * mean};
+  };
+  for (Eigen::Index col = 0; col < 2 * n; ++col) {
+    for (Eigen::Index t = 0; t < k; ++t) {
+      if (a.mask(t, col) == 0)
+        CHECK(a.steps.col(col).segment(t * step, step).isZero());  // missing steps stay 0
+    }
+  }
+  // Over the valid steps: mean 0 and variance 1 (the small feature's shrunk by the floor), the
+  // constant one 0.
+  const double small = moments(both, 1).second;
+  for (Eigen::Index f = 0; f < step; ++f) {
+    const auto [mean, var] = moments(a, f);
+    INFO("feature " << f);
+    CHECK(std::abs(mean) < 1e-3);
+    CHECK(var == Approx(f == 2 ? 0.0 : f == 1 ? small / (small + 1e-4) : 1.0).margin(1e-3));
+  }
+  // Before any observation, apply() copies.
+  WindowStandardizer fresh(step);
+  WindowBatch copy;
+  fresh.apply(first, copy);
+  CHECK(copy.steps == first.steps);
+}
+
+TEST_CASE("kl: normalize_windows learns a context a large common offset hides", "[kl]") {
+  // The synthetic windows with every observation feature moved by 1000: the context's effect
+  // is the same, small beside the values the network reads.
+  KlEncoder enc = make_kl(args_for(kObs, kAct, 1), kLearn + "normalize_windows: true\n");
+  Rng data(11), rng(12);
+  const auto offset = [](EncoderBatch b) {
+    const Eigen::Index step = 2 * kObs + kAct;
+    for (Eigen::Index col = 0; col < b.windows.steps.cols(); ++col) {
+      for (Eigen::Index t = 0; t < b.windows.mask.rows(); ++t) {
+        if (b.windows.mask(t, col) == 0)
+          continue;
+        b.windows.steps.col(col).segment(t * step, kObs).array() += 1000.0f;
+        b.windows.steps.col(col).segment(t * step + kObs + kAct, kObs).array() += 1000.0f;
+      }
+    }
+    return b;
+  };
+  for (int i = 0; i < 1500; ++i)
+    enc.update(offset(synthetic_batch(128, data)), 1e-3, rng);
+  const EncoderBatch test = offset(synthetic_batch(512, data));
+  bcpo::nn::CentroidMiEstimator estimator;
+  const auto held = estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+  INFO("held-out mi " << held.mi << " acc " << held.accuracy);
+  CHECK(held.accuracy > 0.8);
+  CHECK(held.mi > 0.7 * std::log(4.0));
+}
+
+TEST_CASE(
+    "kl: normalize_windows: its statistics round trip, and a state of the other setting "
+    "is refused naming it",
+    "[kl]") {
+  const std::string yaml = kSmall + "normalize_windows: true\n";
+  KlEncoder a = make_kl(args_for(kObs, kAct, 1), yaml);
+  Rng data(2), rng(3);
+  for (int i = 0; i < 3; ++i)
+    a.update(synthetic_batch(32, data), 0.1, rng);
+  std::stringstream saved;
+  a.save(saved);
+  KlEncoder b = make_kl(args_for(kObs, kAct, 1), yaml);
+  b.load(saved);
+  const EncoderBatch test = synthetic_batch(20, data);
+  CHECK(encode_mean(a, test.windows) == encode_mean(b, test.windows));
+  saved.seekg(0);
+  KlEncoder plain = make_kl(args_for(kObs, kAct, 1));
+  CHECK_THROWS_WITH(plain.load(saved), Catch::Contains("normalize_windows"));
+  std::stringstream plain_state;
+  plain.save(plain_state);
+  CHECK_THROWS_WITH(b.load(plain_state), Catch::Contains("normalize_windows"));
+}
