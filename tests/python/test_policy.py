@@ -180,3 +180,21 @@ def test_a_python_loop_returns_what_bcpo_eval_returns(run_dir, tmp_path, probe):
     for point in result["points"][:3]:
         mine = [python_episode(policy, env, point["context"], s) for s in seeds]
         assert mine == point["returns"], point["context"]
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "bullet", "box2d"])
+def test_a_python_loop_on_another_engine_returns_what_evaluate_returns(run_dir, backend):
+    """The Python env is the C++ plugin: stepped from Python with the evaluation's seeds, each
+    engine gives the returns `bcpo eval --backend` gives (bit for bit)."""
+    policy = bcpo.load(run_dir)
+    try:
+        result = policy.evaluate(grid="in", backend=backend, episodes=1, seed=6)
+    except bcpo.Error as error:  # a build without that engine
+        pytest.skip(str(error))
+    dropped = {key.split(".", 1)[1] for key in result["dropped_keys"]}
+    keys = {k: v for k, v in policy.env_keys.items() if k not in dropped}
+    env = bcpo.make(policy.task, backend=backend, **keys)
+    seeds = bcpo.evaluation_seeds(6, 1)
+    for point in result["points"][:2]:
+        mine = [python_episode(policy, env, point["context"], s) for s in seeds]
+        assert mine == point["returns"], (backend, point["context"])
