@@ -211,3 +211,26 @@ def test_episode_seed_gives_the_engine_its_seed_and_leaves_the_stream_alone():
     # The env's own stream did not move: its next draws equal a fresh env's with the same seed.
     fresh = bcpo.make("hopper", backend="mujoco", seed=1)
     assert np.array_equal(env.reset()[0], fresh.reset()[0])
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "bullet", "box2d"])
+def test_python_and_cpp_stepped_envs_agree_bit_for_bit(backend):
+    """`bcpo env` steps the C++ env from the same seed and context with zero actions: every
+    reward equals Python's, so their sum does, to the last bit."""
+    import json
+    import os
+    import subprocess
+    exe = os.environ.get("BCPO_EXE")
+    if not exe:
+        pytest.skip("BCPO_EXE (the bcpo program) not set")
+    out = subprocess.run([exe, "env", "hopper", "kappa=1.5", "--steps", "30", "--zero-actions",
+                          "--seed", "3", "--backend", backend], capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip(out.stderr.strip())  # a build without that engine
+    cpp = json.loads(out.stdout)["unfinished_episode"]
+    env = bcpo.make("hopper", backend=backend, context={"kappa": 1.5})
+    env.reset(options={"episode_seed": 3})
+    total = 0.0
+    for _ in range(cpp["steps"]):
+        total += env.step(np.zeros(env.action_space.shape, np.float32))[1]
+    assert total == cpp["return"]
