@@ -924,3 +924,26 @@ TEST_CASE(
   CHECK(checked > 50);
   CHECK(differing_after > 0);  // the agent (or the warm-up's random draws) acts after O_k
 }
+
+TEST_CASE("train.probe_scale: the probe's actions within that share of the bounds, the same "
+          "draws") {
+  const bcpo::BoxSpace bounds{{-1.0f, 0.0f}, {1.0f, 4.0f}};
+  bcpo::ProbeActions whole(3, bounds), narrow(3, bounds, 0.25);
+  for (int t = 0; t < 50; ++t) {
+    const auto w = whole.at(t), n = narrow.at(t);
+    CHECK(std::abs(n[0]) <= 0.25f);
+    CHECK(std::abs(n[1] - 2.0f) <= 0.5f);
+    // The same uniform draw, mapped onto the narrower range.
+    CHECK(n[0] == Approx(0.25 * w[0]).margin(1e-6));
+    CHECK(n[1] - 2.0f == Approx(0.25 * (w[1] - 2.0f)).margin(1e-5));
+  }
+  CHECK_THROWS_WITH(bcpo::ProbeActions(3, bounds, 1.5), Contains("train.probe_scale"));
+  Built b = build("kl", {"train.window_actions=probe", "train.probe_scale=0.3"});
+  CHECK(b.run.window.probe_scale == Approx(0.3));
+  try {
+    build("kl", {"train.window_actions=probe", "train.probe_scale=2"});
+    FAIL("no error");
+  } catch (const bcpo::ConfigError& e) {
+    CHECK_THAT(e.what(), Contains("probe_scale"));
+  }
+}

@@ -537,7 +537,8 @@ class PyRun {
     const py::ssize_t rows = probe ? window_ : 0;
     py::array_t<float> out({rows, static_cast<py::ssize_t>(action_dim_)});
     if (probe) {
-      ProbeActions sequence(model_.run.window.probe_seed, model_.run.window.action_bounds);
+      ProbeActions sequence(model_.run.window.probe_seed, model_.run.window.action_bounds,
+                            model_.run.window.probe_scale);
       for (py::ssize_t t = 0; t < rows; ++t) {
         const std::span<const float> a = sequence.at(static_cast<int>(t));
         std::copy(a.begin(), a.end(), out.mutable_data(t, 0));

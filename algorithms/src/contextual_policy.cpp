@@ -37,7 +37,7 @@ ContextualPolicy::ContextualPolicy(Agent* agent, Encoder* encoder, const Context
                               plan.action_bounds.dim(), action_dim));
     }
     probe_ = true;
-    probe_actions_ = ProbeActions(plan.probe_seed, plan.action_bounds);
+    probe_actions_ = ProbeActions(plan.probe_seed, plan.action_bounds, plan.probe_scale);
   }
   const Eigen::Index step_size = 2 * observation_dim_ + action_dim_;
   window_batch_.steps.setZero(window_ * step_size, 1);

@@ -177,6 +177,8 @@ void read_window_actions(const ConfigNode& root, RunComponents& run, const EnvIn
   const ConfigNode* seed = train->find("probe_seed");
   run.window.probe_seed =
       seed ? static_cast<std::uint64_t>(parse_integer(*seed).value_or(0)) : std::uint64_t{0};
+  if (const ConfigNode* scale = train->find("probe_scale"))
+    run.window.probe_scale = parse_number(*scale).value_or(1.0);
   run.window.action_bounds = info.action_space;
 }
 

@@ -38,7 +38,7 @@ const std::vector<LaterTrainKey>& later_train_keys() {
   // encoder_update_blocks: before it, per-steps updates ran after every episode by its length.
   // encoder_window_shift: before it, the encoder trained on O_k itself only.
   // tensorboard: before it, runs wrote no event files (its default depends on the build).
-  // window_actions, probe_seed: before them, the policy filled every window.
+  // window_actions, probe_seed, probe_scale: before them, the policy filled every window.
   static const std::vector<LaterTrainKey> keys{
       {"flush_denormals", "false", "true"},
       {"final_policy", "last", "last"},
@@ -50,7 +50,8 @@ const std::vector<LaterTrainKey>& later_train_keys() {
       {"encoder_window_shift", "0", "0"},
       {"tensorboard", "false", tensorboard::available() ? "true" : "false"},
       {"window_actions", "policy", "policy"},
-      {"probe_seed", "0", "0"}};
+      {"probe_seed", "0", "0"},
+      {"probe_scale", "1", "1"}};
   return keys;
 }
 
@@ -173,6 +174,11 @@ ConfigSchema train_schema() {
            "rather than by the actions")
       .one_of({"policy", "probe"});
   s.integer("probe_seed", 0, "the seed of window_actions: probe's sequence").at_least(0);
+  s.number("probe_scale", 1.0,
+           "the probe's range: this share of each action's half-range around its middle (1: "
+           "the whole bounds), for tasks a strong push ends early")
+      .greater_than(0)
+      .at_most(1);
   return s;
 }
 

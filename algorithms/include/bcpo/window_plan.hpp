@@ -28,21 +28,24 @@ struct WindowPlan {
   int start = 0;  // encoder.window_start: O_k is steps start .. start + k - 1
   WindowActions actions = WindowActions::policy;
   std::uint64_t probe_seed = 0;  // train.probe_seed: which sequence
+  double probe_scale = 1.0;      // train.probe_scale: its range, a share of each bound's half-width
   BoxSpace action_bounds;        // the probe's range (the env's action space)
 };
 
-// The probe sequence: action t uniform over the bounds, the same for every episode, run and
-// engine with the same seed and action space. Generated in order as far as asked, so the actions
+// The probe sequence: action t uniform over the bounds (or over `scale` of their half-width
+// around their middle), the same for every episode, run and engine with the same seed, scale
+// and action space. Generated in order as far as asked, so the actions
 // do not depend on which steps were asked for first.
 class ProbeActions {
  public:
   ProbeActions() = default;
   // Throws when a bound is not finite (a probe needs a bounded action space).
-  ProbeActions(std::uint64_t seed, const BoxSpace& bounds);
+  ProbeActions(std::uint64_t seed, const BoxSpace& bounds, double scale = 1.0);
   std::span<const float> at(int step);
 
  private:
   BoxSpace bounds_;
+  double scale_ = 1.0;
   Rng rng_{0};
   std::vector<float> actions_;  // steps generated so far, row-major
 };
