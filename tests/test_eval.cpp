@@ -925,8 +925,9 @@ TEST_CASE(
   CHECK(differing_after > 0);  // the agent (or the warm-up's random draws) acts after O_k
 }
 
-TEST_CASE("train.probe_scale: the probe's actions within that share of the bounds, the same "
-          "draws") {
+TEST_CASE(
+    "train.probe_scale: the probe's actions within that share of the bounds, the same "
+    "draws") {
   const bcpo::BoxSpace bounds{{-1.0f, 0.0f}, {1.0f, 4.0f}};
   bcpo::ProbeActions whole(3, bounds), narrow(3, bounds, 0.25);
   for (int t = 0; t < 50; ++t) {
