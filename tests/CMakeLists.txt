@@ -143,6 +143,13 @@ add_test(NAME "docs: every bcpo command of the README and docs/ names a subcomma
 set_tests_properties("docs: every bcpo command of the README and docs/ names a subcommand and options that exist"
   PROPERTIES LABELS "unit;docs" TIMEOUT 120)
 
+# The tutorial's walk-through (its runs/tutorial/ blocks) runs as written, with a tiny budget.
+add_test(NAME "docs: the tutorial's walk-through commands run and exit 0"
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/tests/docs/run_tutorial.py"
+    "${PROJECT_SOURCE_DIR}" "$<TARGET_FILE:bcpo>")
+set_tests_properties("docs: the tutorial's walk-through commands run and exit 0"
+  PROPERTIES LABELS "unit;docs" TIMEOUT 300)
+
 # The README's results table: each row's bcpo report command run on docs/data gives its numbers.
 add_test(NAME "docs: the README's results table equals what its bcpo report commands give"
   COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/tests/docs/check_readme_numbers.py"
