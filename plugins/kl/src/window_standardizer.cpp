@@ -40,6 +40,12 @@ void WindowStandardizer::observe(const WindowBatch& windows) {
   mean_ += delta * (batch_count / total);
   m2_ += batch_m2 + delta.cwiseProduct(delta) * (count_ * batch_count / total);
   count_ = total;
+  derive_scale();
+}
+
+void WindowStandardizer::derive_scale() {
+  mean_f_ = mean_.cast<float>();
+  inv_std_f_ = ((m2_ / count_).array() + kVarianceFloor).sqrt().inverse().matrix().cast<float>();
 }
 
 void WindowStandardizer::apply(const WindowBatch& in, WindowBatch& out) const {
@@ -47,16 +53,13 @@ void WindowStandardizer::apply(const WindowBatch& in, WindowBatch& out) const {
   out.mask = in.mask;
   if (count_ == 0)
     return;
-  const Eigen::VectorXf mean = mean_.cast<float>();
-  const Eigen::VectorXf inv_std =
-      ((m2_ / count_).array() + kVarianceFloor).sqrt().inverse().matrix().cast<float>();
   const Eigen::Index k = in.mask.rows(), n = in.mask.cols();
   for (Eigen::Index b = 0; b < n; ++b) {
     for (Eigen::Index t = 0; t < k; ++t) {
       if (in.mask(t, b) == 0.0f)
         continue;
       auto step = out.steps.col(b).segment(t * step_size_, step_size_);
-      step = ((step - mean).cwiseProduct(inv_std)).cwiseMax(-kClip).cwiseMin(kClip);
+      step = ((step - mean_f_).cwiseProduct(inv_std_f_)).cwiseMax(-kClip).cwiseMin(kClip);
     }
   }
 }
@@ -86,6 +89,8 @@ void WindowStandardizer::load(const nn::ArchiveReader& r, const std::string& pre
   mean_ = m.col(0);
   r.get(prefix + ".m2", m);
   m2_ = m.col(0);
+  if (count_ > 0)
+    derive_scale();
 }
 
 }  // namespace bcpo::kl

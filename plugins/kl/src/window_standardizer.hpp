@@ -23,6 +23,7 @@ class WindowStandardizer {
   // update, in double: the same batches give the same bits).
   void observe(const WindowBatch& windows);
   // `out` = `in` standardized (clipped to [-kClip, kClip]); `in` unchanged before any observe().
+  // Allocates only when `out` changes shape (encode() runs it at every step of a filling window).
   void apply(const WindowBatch& in, WindowBatch& out) const;
 
   double count() const { return count_; }
@@ -37,6 +38,9 @@ class WindowStandardizer {
   Eigen::Index step_size_ = 0;
   double count_ = 0;
   Eigen::VectorXd mean_, m2_;
+  // What apply() uses, derived from the statistics whenever they change.
+  Eigen::VectorXf mean_f_, inv_std_f_;
+  void derive_scale();
 };
 
 }  // namespace bcpo::kl
