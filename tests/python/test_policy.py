@@ -29,6 +29,22 @@ def run_dir(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def probe_run_dir(tmp_path_factory):
+    """A short run whose window (4 steps from step 2) plays the probe sequence."""
+    out = tmp_path_factory.mktemp("probe") / "bcpo"
+    subprocess.run([BCPO_EXE, "train", f"{SOURCE}/configs/cartpole_sac.yaml", "encoder.name=kl",
+                    "encoder.hidden=[16]", "encoder.window=4", "encoder.window_start=2",
+                    "train.window_actions=probe", "train.probe_seed=3",
+                    "train.encoder_batch_size=16", "train.encoder_pretrain_steps=2",
+                    "train.encoder_updates=1", "agent.actor_hidden=[16]",
+                    "agent.critic_hidden=[16]", "train.warmup_steps=200", "train.batch_size=32",
+                    "train.total_steps=400", "train.eval_grid_episodes=1",
+                    "train.tensorboard=false", "--quiet", "--out", str(out)],
+                   check=True, capture_output=True)
+    return out
+
+
 def test_evaluate_equals_bcpo_eval(run_dir):
     policy = bcpo.load(run_dir)
     assert policy.task == "cartpole" and policy.latent_dim > 0 and policy.window > 0
@@ -100,19 +116,11 @@ def test_act_checks_shapes(run_dir):
         policy.evaluate(backend="bulet")
 
 
-def test_probe_runs_expose_the_probe_sequence(run_dir, tmp_path):
+def test_probe_runs_expose_the_probe_sequence(run_dir, probe_run_dir):
     plain = bcpo.load(run_dir)
     assert plain.window_actions == "policy"
     assert plain.probe_actions.shape == (0, plain.action_dim)
-    out = tmp_path / "probe"
-    subprocess.run([BCPO_EXE, "train", f"{SOURCE}/configs/cartpole_sac.yaml", "encoder.name=kl",
-                    "encoder.hidden=[16]", "encoder.window=4", "train.window_actions=probe",
-                    "train.probe_seed=3", "train.encoder_batch_size=16",
-                    "train.encoder_pretrain_steps=2", "train.encoder_updates=1",
-                    "agent.actor_hidden=[16]", "agent.critic_hidden=[16]",
-                    "train.warmup_steps=200", "train.batch_size=32", "train.total_steps=400",
-                    "train.eval_grid_episodes=1", "train.tensorboard=false", "--quiet",
-                    "--out", str(out)], check=True, capture_output=True)
+    out = probe_run_dir
     policy = bcpo.load(out)
     assert policy.window_actions == "probe"
     probe = policy.probe_actions
@@ -160,19 +168,8 @@ def python_episode(policy, env, context, episode_seed):
 
 
 @pytest.mark.parametrize("probe", [False, True])
-def test_a_python_loop_returns_what_bcpo_eval_returns(run_dir, tmp_path, probe):
-    out = run_dir
-    if probe:
-        out = tmp_path / "probe"
-        subprocess.run([BCPO_EXE, "train", f"{SOURCE}/configs/cartpole_sac.yaml",
-                        "encoder.name=kl", "encoder.hidden=[16]", "encoder.window=4",
-                        "encoder.window_start=2", "train.window_actions=probe",
-                        "train.encoder_batch_size=16", "train.encoder_pretrain_steps=2",
-                        "train.encoder_updates=1", "agent.actor_hidden=[16]",
-                        "agent.critic_hidden=[16]", "train.warmup_steps=200",
-                        "train.batch_size=32", "train.total_steps=400",
-                        "train.eval_grid_episodes=1", "train.tensorboard=false", "--quiet",
-                        "--out", str(out)], check=True, capture_output=True)
+def test_a_python_loop_returns_what_bcpo_eval_returns(run_dir, probe_run_dir, probe):
+    out = probe_run_dir if probe else run_dir
     policy = bcpo.load(out)
     env = policy.make_env()
     result = policy.evaluate(grid="in", episodes=2, seed=5)  # == bcpo eval (tests above)
