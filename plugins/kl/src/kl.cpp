@@ -7,6 +7,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/nn/distributions.hpp"
 #include "bcpo/nn/losses.hpp"
+#include "next_state_delta.hpp"
 
 namespace bcpo::kl {
 
@@ -50,6 +51,11 @@ ConfigSchema config_schema() {
             "standardize each step feature (s, a, s') of the windows by the running mean and "
             "variance of the windows trained on, before the network (raw observations mix "
             "scales; the context's effect on a window can be small beside them)");
+  s.string("window_next_state", "absolute",
+           "what each step of a window gives the network for s': the next observation itself "
+           "(absolute) or its change s' - s (delta), which leaves out the state every step "
+           "repeats")
+      .one_of({"absolute", "delta"});
   return s;
 }
 
@@ -60,6 +66,7 @@ KlOptions options_from_config(const ConfigSection& c) {
                                                         : DecoderTarget::context;
   o.decoder = nn::MlpSpec::from_config(c, "decoder_", 1, 1);
   o.normalize_windows = c.boolean("normalize_windows");
+  o.next_state_delta = c.string("window_next_state") == "delta";
   return o;
 }
 
@@ -89,7 +96,8 @@ KlEncoder::KlEncoder(const KlOptions& o, const EncoderArgs& args)
           }(),
           {.lr = o.encoder.lr, .max_grad_norm = o.encoder.max_grad_norm}),
       pool_(args.threads),
-      standardizer_(2 * static_cast<Eigen::Index>(args.observation_dim) + args.action_dim) {
+      standardizer_(2 * static_cast<Eigen::Index>(args.observation_dim) + args.action_dim,
+                    o.encoder.window) {
   net_.mlp().set_pool(&pool_);
   decoder_.set_pool(&pool_);
   metrics_ = {{"loss", 0}, {"kl", 0}, {"nll", 0}, {"mi_estimate", 0}, {"context_accuracy", 0}};
@@ -98,12 +106,22 @@ KlEncoder::KlEncoder(const KlOptions& o, const EncoderArgs& args)
 void KlEncoder::encode(const WindowBatch& windows, const Eigen::MatrixXf& /*contexts*/,
                        Eigen::MatrixXf& mean, Eigen::MatrixXf& log_std) {
   net_.check(windows, "encode() windows");
-  if (!options_.normalize_windows) {
-    net_.infer(windows, mean, log_std);
-    return;
+  net_.infer(prepared(windows, false), mean, log_std);
+}
+
+const WindowBatch& KlEncoder::prepared(const WindowBatch& windows, bool observe) {
+  const WindowBatch* w = &windows;
+  if (options_.next_state_delta) {
+    next_state_deltas(*w, deltas_, obs_dim_, act_dim_);
+    w = &deltas_;
   }
-  standardizer_.apply(windows, standardized_);
-  net_.infer(standardized_, mean, log_std);
+  if (options_.normalize_windows) {
+    if (observe)
+      standardizer_.observe(*w);
+    standardizer_.apply(*w, standardized_);
+    w = &standardized_;
+  }
+  return *w;
 }
 
 void KlEncoder::check_batch(const EncoderBatch& b) const {
@@ -141,13 +159,7 @@ EncoderUpdate KlEncoder::update(const EncoderBatch& batch, double beta, Rng& rng
 
   // q(z | O_k) and a reparameterized sample.
   input_.resize(net_.input_rows(), n);
-  if (options_.normalize_windows) {
-    standardizer_.observe(batch.windows);
-    standardizer_.apply(batch.windows, standardized_);
-    net_.fill_input(standardized_, input_, 0);
-  } else {
-    net_.fill_input(batch.windows, input_, 0);
-  }
+  net_.fill_input(prepared(batch.windows, true), input_, 0);
   net_.forward(input_, mu_, log_std_);
   nn::standard_normal(rng, d, n, eps_);
   nn::gaussian_rsample(mu_, log_std_, eps_, z_);
@@ -219,6 +231,8 @@ void KlEncoder::save(std::ostream& out) const {
   w.add_integer("kl.decoder_target", static_cast<std::int64_t>(options_.target));
   w.add_integer("kl.target_dim", target_dim_);
   w.add_integer("kl.updates", updates_);
+  if (options_.next_state_delta)
+    w.add_integer("kl.window_next_state_delta", 1);
   for (const auto& g : groups())
     nn::save_parameters(w, g.params, g.prefix);
   opt_.save(w, "kl.adam");
@@ -238,10 +252,15 @@ void KlEncoder::load(std::istream& in) {
   problems += opt_.check(r, "kl.adam");
   if (options_.normalize_windows)
     problems += standardizer_.check(r, "kl.windows");
-  else if (r.has("kl.windows.count"))
+  else if (r.has("kl.windows.counts") || r.has("kl.windows.count"))
     problems +=
         "\n  kl.windows: saved with encoder.normalize_windows: true, which this config "
         "leaves false";
+  if (options_.next_state_delta != r.has("kl.window_next_state_delta")) {
+    problems += std::string("\n  kl.window_next_state: saved as ") +
+                (options_.next_state_delta ? "absolute" : "delta") + ", configured as " +
+                (options_.next_state_delta ? "delta" : "absolute");
+  }
   if (!problems.empty()) {
     throw Error(r.source() +
                 ": the saved kl encoder does not match this configuration:" + problems);

@@ -22,6 +22,7 @@ struct KlOptions {
   DecoderTarget target = DecoderTarget::context;
   nn::MlpSpec decoder;  // input/output sizes are filled in by the encoder
   bool normalize_windows = false;
+  bool next_state_delta = false;  // encoder.window_next_state: delta
 };
 
 ConfigSchema config_schema();
@@ -51,6 +52,9 @@ class KlEncoder final : public Encoder {
   using MatrixF = nn::Matrix<float>;
   using VectorF = nn::Vector<float>;
   void check_batch(const EncoderBatch& batch) const;
+  // The windows as the network reads them: `windows` itself, or its deltas and/or standardized
+  // copy (after folding them into the statistics when `observe`).
+  const WindowBatch& prepared(const WindowBatch& windows, bool observe);
   std::vector<nn::ParameterGroup> groups() const;
   nn::EncoderSizes sizes() const { return {obs_dim_, act_dim_, net_.latent_dim(), net_.window()}; }
 
@@ -62,7 +66,7 @@ class KlEncoder final : public Encoder {
   WorkerPool pool_;  // the networks' and the optimizer's (EncoderArgs::threads)
   std::int64_t updates_ = 0;
   WindowStandardizer standardizer_;  // encoder.normalize_windows
-  WindowBatch standardized_;
+  WindowBatch deltas_, standardized_;
 
   MatrixF input_, mu_, log_std_, eps_, z_, dec_in_, dec_mean_, dec_log_std_, target_, grad_mu_,
       grad_log_std_, grad_dec_mean_, grad_dec_log_std_, grad_dec_head_, grad_z_;

@@ -5,77 +5,99 @@
 
 namespace bcpo::kl {
 
-WindowStandardizer::WindowStandardizer(Eigen::Index step_size)
+WindowStandardizer::WindowStandardizer(Eigen::Index step_size, Eigen::Index window)
     : step_size_(step_size),
-      mean_(Eigen::VectorXd::Zero(step_size)),
-      m2_(Eigen::VectorXd::Zero(step_size)) {}
-
-void WindowStandardizer::observe(const WindowBatch& windows) {
-  const Eigen::Index k = windows.mask.rows(), n = windows.mask.cols();
-  double batch_count = 0;
-  Eigen::VectorXd batch_mean = Eigen::VectorXd::Zero(step_size_);
-  for (Eigen::Index b = 0; b < n; ++b) {
-    for (Eigen::Index t = 0; t < k; ++t) {
-      if (windows.mask(t, b) == 0.0f)
-        continue;
-      batch_mean += windows.steps.col(b).segment(t * step_size_, step_size_).cast<double>();
-      ++batch_count;
-    }
-  }
-  if (batch_count == 0)
-    return;
-  batch_mean /= batch_count;
-  Eigen::VectorXd batch_m2 = Eigen::VectorXd::Zero(step_size_);
-  for (Eigen::Index b = 0; b < n; ++b) {
-    for (Eigen::Index t = 0; t < k; ++t) {
-      if (windows.mask(t, b) == 0.0f)
-        continue;
-      const Eigen::VectorXd d =
-          windows.steps.col(b).segment(t * step_size_, step_size_).cast<double>() - batch_mean;
-      batch_m2 += d.cwiseProduct(d);
-    }
-  }
-  const double total = count_ + batch_count;
-  const Eigen::VectorXd delta = batch_mean - mean_;
-  mean_ += delta * (batch_count / total);
-  m2_ += batch_m2 + delta.cwiseProduct(delta) * (count_ * batch_count / total);
-  count_ = total;
+      window_(window),
+      counts_(Eigen::VectorXd::Zero(window)),
+      mean_(Eigen::VectorXd::Zero(step_size * window)),
+      m2_(Eigen::VectorXd::Zero(step_size * window)) {
   derive_scale();
 }
 
+void WindowStandardizer::observe(const WindowBatch& windows) {
+  const Eigen::Index k = std::min<Eigen::Index>(windows.mask.rows(), window_),
+                     n = windows.mask.cols();
+  bool changed = false;
+  for (Eigen::Index t = 0; t < k; ++t) {
+    const auto rows = Eigen::seqN(t * step_size_, step_size_);
+    double batch_count = 0;
+    Eigen::VectorXd batch_mean = Eigen::VectorXd::Zero(step_size_);
+    for (Eigen::Index b = 0; b < n; ++b) {
+      if (windows.mask(t, b) == 0.0f)
+        continue;
+      batch_mean += windows.steps.col(b)(rows).cast<double>();
+      ++batch_count;
+    }
+    if (batch_count == 0)
+      continue;
+    batch_mean /= batch_count;
+    Eigen::VectorXd batch_m2 = Eigen::VectorXd::Zero(step_size_);
+    for (Eigen::Index b = 0; b < n; ++b) {
+      if (windows.mask(t, b) == 0.0f)
+        continue;
+      const Eigen::VectorXd d = windows.steps.col(b)(rows).cast<double>() - batch_mean;
+      batch_m2 += d.cwiseProduct(d);
+    }
+    const double before = counts_[t], total = before + batch_count;
+    const Eigen::VectorXd delta = batch_mean - mean_(rows);
+    mean_(rows) += delta * (batch_count / total);
+    m2_(rows) += batch_m2 + delta.cwiseProduct(delta) * (before * batch_count / total);
+    counts_[t] = total;
+    changed = true;
+  }
+  if (changed)
+    derive_scale();
+}
+
 void WindowStandardizer::derive_scale() {
-  mean_f_ = mean_.cast<float>();
-  inv_std_f_ = ((m2_ / count_).array() + kVarianceFloor).sqrt().inverse().matrix().cast<float>();
+  mean_f_.setZero(mean_.size());
+  inv_std_f_.setOnes(mean_.size());
+  for (Eigen::Index t = 0; t < window_; ++t) {
+    if (counts_[t] == 0)
+      continue;
+    const auto rows = Eigen::seqN(t * step_size_, step_size_);
+    mean_f_(rows) = mean_(rows).cast<float>();
+    inv_std_f_(rows) =
+        ((m2_(rows) / counts_[t]).array() + kVarianceFloor).sqrt().inverse().matrix().cast<float>();
+  }
 }
 
 void WindowStandardizer::apply(const WindowBatch& in, WindowBatch& out) const {
   out.steps = in.steps;
   out.mask = in.mask;
-  if (count_ == 0)
-    return;
-  const Eigen::Index k = in.mask.rows(), n = in.mask.cols();
+  const Eigen::Index k = std::min<Eigen::Index>(in.mask.rows(), window_), n = in.mask.cols();
   for (Eigen::Index b = 0; b < n; ++b) {
     for (Eigen::Index t = 0; t < k; ++t) {
-      if (in.mask(t, b) == 0.0f)
+      if (in.mask(t, b) == 0.0f || counts_[t] == 0)
         continue;
-      auto step = out.steps.col(b).segment(t * step_size_, step_size_);
-      step = ((step - mean_f_).cwiseProduct(inv_std_f_)).cwiseMax(-kClip).cwiseMin(kClip);
+      const auto rows = Eigen::seqN(t * step_size_, step_size_);
+      auto step = out.steps.col(b)(rows);
+      step =
+          ((step - mean_f_(rows)).cwiseProduct(inv_std_f_(rows))).cwiseMax(-kClip).cwiseMin(kClip);
     }
   }
 }
 
 void WindowStandardizer::save(nn::ArchiveWriter& w, const std::string& prefix) const {
-  w.add_number(prefix + ".count", count_);
+  w.add(prefix + ".counts", Eigen::MatrixXd(counts_));
   w.add(prefix + ".mean", Eigen::MatrixXd(mean_));
   w.add(prefix + ".m2", Eigen::MatrixXd(m2_));
 }
 
 std::string WindowStandardizer::check(const nn::ArchiveReader& r, const std::string& prefix) const {
+  if (r.has(prefix + ".count") && !r.has(prefix + ".counts")) {
+    return "\n  " + prefix +
+           ": saved with statistics pooled over the window's positions (the first "
+           "normalize_windows, unreleased); this build keeps one per position and cannot resume "
+           "it: train again, or resume with the build that saved it";
+  }
+  if (!r.has(prefix + ".counts"))
+    return "\n  " + prefix + ": missing (saved without encoder.normalize_windows?)";
   std::string problems;
-  if (!r.has(prefix + ".count"))
-    problems += "\n  " + prefix + ".count: missing (saved without encoder.normalize_windows?)";
-  for (const char* part : {".mean", ".m2"}) {
-    const std::string why = r.check(prefix + part, nn::kFloat64Record, step_size_, 1);
+  const std::pair<const char*, Eigen::Index> parts[] = {
+      {".counts", window_}, {".mean", window_ * step_size_}, {".m2", window_ * step_size_}};
+  for (const auto& [part, rows] : parts) {
+    const std::string why = r.check(prefix + part, nn::kFloat64Record, rows, 1);
     if (!why.empty())
       problems += "\n  " + prefix + part + ": " + why;
   }
@@ -83,14 +105,15 @@ std::string WindowStandardizer::check(const nn::ArchiveReader& r, const std::str
 }
 
 void WindowStandardizer::load(const nn::ArchiveReader& r, const std::string& prefix) {
-  count_ = r.number(prefix + ".count");
-  Eigen::MatrixXd m(step_size_, 1);
+  Eigen::MatrixXd m(window_, 1);
+  r.get(prefix + ".counts", m);
+  counts_ = m.col(0);
+  m.resize(window_ * step_size_, 1);
   r.get(prefix + ".mean", m);
   mean_ = m.col(0);
   r.get(prefix + ".m2", m);
   m2_ = m.col(0);
-  if (count_ > 0)
-    derive_scale();
+  derive_scale();
 }
 
 }  // namespace bcpo::kl

@@ -18,6 +18,7 @@
 #include "bcpo/registry.hpp"
 #include "bcpo/testing.hpp"
 #include "kl.hpp"
+#include "next_state_delta.hpp"
 #include "synthetic_windows.hpp"
 
 using bcpo::test::rewrite_without;
@@ -387,21 +388,22 @@ TEST_CASE("kl: the SDK's round-trip check finds no difference", "[kl]") {
 }
 
 TEST_CASE(
-    "kl: the window standardizer: mean 0 and std 1 per step feature, masks kept, "
-    "batches folded in as one",
+    "kl: the window standardizer: mean 0 and std 1 per position and feature, masks kept and "
+    "not counted, batches folded in as one",
     "[kl]") {
   using bcpo::kl::WindowStandardizer;
   const Eigen::Index step = 3, k = 4, n = 50;
   Rng data(4);
+  // Each position has its own level (as a probe's shared path gives): 100, 120, 140, 160.
   const auto batch = [&](Eigen::Index cols) {
     WindowBatch w;
     w.steps.resize(k * step, cols);
     w.mask.setOnes(k, cols);
     for (Eigen::Index b = 0; b < cols; ++b) {
       for (Eigen::Index t = 0; t < k; ++t) {
-        w.steps(t * step + 0, b) = static_cast<float>(100 + 5 * data.normal());  // offset, scale
-        w.steps(t * step + 1, b) = static_cast<float>(0.01 * data.normal());     // small
-        w.steps(t * step + 2, b) = 0.5f;                                         // constant
+        w.steps(t * step + 0, b) = static_cast<float>(100 + 20 * t + 5 * data.normal());
+        w.steps(t * step + 1, b) = static_cast<float>(0.01 * data.normal());  // small
+        w.steps(t * step + 2, b) = 0.5f;                                      // constant
       }
       if (b % 5 == 0)
         w.mask(k - 1, b) = 0;  // a partial window: its last step is missing
@@ -411,7 +413,7 @@ TEST_CASE(
     return w;
   };
   const WindowBatch first = batch(n), second = batch(n);
-  WindowStandardizer once(step), twice(step);
+  WindowStandardizer once(step, k), twice(step, k);
   WindowBatch both;
   both.steps.resize(k * step, 2 * n);
   both.steps << first.steps, second.steps;
@@ -420,45 +422,75 @@ TEST_CASE(
   once.observe(both);
   twice.observe(first);
   twice.observe(second);
-  CHECK(once.count() == twice.count());
+  for (Eigen::Index t = 0; t < k; ++t) {
+    CHECK(once.count(t) == twice.count(t));
+    CHECK(once.count(t) == (t == k - 1 ? 2 * n - 2 * n / 5 : 2 * n));  // missing steps uncounted
+  }
   WindowBatch a, b;
   once.apply(both, a);
   twice.apply(both, b);
   CHECK((a.steps - b.steps).cwiseAbs().maxCoeff() < 1e-5f);
-  // Over the valid steps: mean 0 and std 1 for the varying features, the constant one 0.
-  const auto moments = [&](const WindowBatch& w, Eigen::Index f) {
-    double sum = 0, sum2 = 0, count = 0;
-    for (Eigen::Index col = 0; col < w.steps.cols(); ++col) {
-      for (Eigen::Index t = 0; t < k; ++t) {
-        if (w.mask(t, col) == 0)
-          continue;
-        const double v = w.steps(t * step + f, col);
-        sum += v, sum2 += v * v, ++count;
-      }
-    }
-    const double mean = sum / count;
-    return std::pair{mean, sum2 / count - mean * mean};
-  };
   for (Eigen::Index col = 0; col < 2 * n; ++col) {
     for (Eigen::Index t = 0; t < k; ++t) {
       if (a.mask(t, col) == 0)
         CHECK(a.steps.col(col).segment(t * step, step).isZero());  // missing steps stay 0
     }
   }
-  // Over the valid steps: mean 0 and variance 1 (the small feature's shrunk by the floor), the
-  // constant one 0.
-  const double small = moments(both, 1).second;
-  for (Eigen::Index f = 0; f < step; ++f) {
-    const auto [mean, var] = moments(a, f);
-    INFO("feature " << f);
-    CHECK(std::abs(mean) < 1e-3);
-    CHECK(var == Approx(f == 2 ? 0.0 : f == 1 ? small / (small + 1e-4) : 1.0).margin(1e-3));
+  // At every position, over its valid steps: mean 0 and variance 1 (the small feature's shrunk
+  // by the floor), the constant one 0. Statistics pooled over positions would leave the first
+  // feature's levels (variance 500 beside 25) in place.
+  const auto moments = [&](const WindowBatch& w, Eigen::Index t, Eigen::Index f) {
+    double sum = 0, sum2 = 0, count = 0;
+    for (Eigen::Index col = 0; col < w.steps.cols(); ++col) {
+      if (w.mask(t, col) == 0)
+        continue;
+      const double v = w.steps(t * step + f, col);
+      sum += v, sum2 += v * v, ++count;
+    }
+    const double mean = sum / count;
+    return std::pair{mean, sum2 / count - mean * mean};
+  };
+  for (Eigen::Index t = 0; t < k; ++t) {
+    const double small = moments(both, t, 1).second;
+    for (Eigen::Index f = 0; f < step; ++f) {
+      const auto [mean, var] = moments(a, t, f);
+      INFO("position " << t << ", feature " << f);
+      CHECK(std::abs(mean) < 1e-3);
+      CHECK(var == Approx(f == 2 ? 0.0 : f == 1 ? small / (small + 1e-4) : 1.0).margin(1e-3));
+    }
   }
-  // Before any observation, apply() copies.
-  WindowStandardizer fresh(step);
+  // Before any observation, apply() copies; a position never observed passes unchanged.
+  WindowStandardizer fresh(step, k);
   WindowBatch copy;
   fresh.apply(first, copy);
   CHECK(copy.steps == first.steps);
+  WindowBatch short_windows = first;
+  short_windows.mask.row(k - 1).setZero();
+  short_windows.steps.bottomRows(step).setZero();
+  WindowStandardizer partial(step, k);
+  partial.observe(short_windows);
+  CHECK(partial.count(k - 1) == 0);
+  partial.apply(first, copy);
+  CHECK(copy.steps.bottomRows(step) == first.steps.bottomRows(step));
+}
+
+TEST_CASE("kl: window_next_state: delta gives s' - s in every step, masked steps stay 0", "[kl]") {
+  Rng data(5);
+  EncoderBatch b = synthetic_batch(40, data);
+  WindowBatch d;
+  bcpo::kl::next_state_deltas(b.windows, d, kObs, kAct);
+  const Eigen::Index step = 2 * kObs + kAct;
+  CHECK(d.mask == b.windows.mask);
+  for (Eigen::Index col = 0; col < b.size(); ++col) {
+    for (Eigen::Index t = 0; t < kWindow; ++t) {
+      const auto in = b.windows.steps.col(col).segment(t * step, step);
+      const auto out = d.steps.col(col).segment(t * step, step);
+      CHECK(out.head(kObs + kAct) == in.head(kObs + kAct));
+      CHECK(out.tail(kObs) == in.tail(kObs) - in.head(kObs));
+      if (b.windows.mask(t, col) == 0)
+        CHECK(out.isZero());
+    }
+  }
 }
 
 TEST_CASE("kl: normalize_windows learns a context a large common offset hides", "[kl]") {
@@ -486,6 +518,68 @@ TEST_CASE("kl: normalize_windows learns a context a large common offset hides", 
   INFO("held-out mi " << held.mi << " acc " << held.accuracy);
   CHECK(held.accuracy > 0.8);
   CHECK(held.mi > 0.7 * std::log(4.0));
+}
+
+TEST_CASE(
+    "kl: window_next_state: delta with normalize_windows learns a context each episode's own "
+    "start hides",
+    "[kl]") {
+  // The synthetic windows with every episode moved by its own offset (std 20 per observation
+  // feature) in s and s' alike: the absolute states say where the episode began, s' - s what the
+  // gain did.
+  KlEncoder enc = make_kl(args_for(kObs, kAct, 1),
+                          kLearn + "normalize_windows: true\nwindow_next_state: delta\n");
+  Rng data(13), rng(14);
+  const auto offset = [&](EncoderBatch b) {
+    const Eigen::Index step = 2 * kObs + kAct;
+    for (Eigen::Index col = 0; col < b.windows.steps.cols(); ++col) {
+      Eigen::VectorXf start(kObs);
+      for (Eigen::Index i = 0; i < kObs; ++i)
+        start[i] = static_cast<float>(20 * data.normal());
+      for (Eigen::Index t = 0; t < b.windows.mask.rows(); ++t) {
+        if (b.windows.mask(t, col) == 0)
+          continue;
+        b.windows.steps.col(col).segment(t * step, kObs) += start;
+        b.windows.steps.col(col).segment(t * step + kObs + kAct, kObs) += start;
+      }
+    }
+    return b;
+  };
+  for (int i = 0; i < 1500; ++i)
+    enc.update(offset(synthetic_batch(128, data)), 1e-3, rng);
+  const EncoderBatch test = offset(synthetic_batch(512, data));
+  bcpo::nn::CentroidMiEstimator estimator;
+  const auto held = estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+  INFO("held-out mi " << held.mi << " acc " << held.accuracy);
+  CHECK(held.accuracy > 0.8);
+  CHECK(held.mi > 0.7 * std::log(4.0));
+}
+
+TEST_CASE(
+    "kl: a state saved with the other window_next_state, or with statistics pooled over the "
+    "window's positions, is refused naming them",
+    "[kl]") {
+  KlEncoder delta = make_kl(args_for(kObs, kAct, 1), kSmall + "window_next_state: delta\n");
+  KlEncoder absolute = make_kl(args_for(kObs, kAct, 1), kSmall);
+  std::stringstream delta_state, absolute_state;
+  delta.save(delta_state);
+  absolute.save(absolute_state);
+  CHECK_THROWS_WITH(absolute.load(delta_state),
+                    Catch::Contains("window_next_state: saved as delta, configured as absolute"));
+  CHECK_THROWS_WITH(delta.load(absolute_state),
+                    Catch::Contains("window_next_state: saved as absolute, configured as delta"));
+
+  // The first normalize_windows kept one statistic per feature for all k positions.
+  const Eigen::Index step = 2 * kObs + kAct;
+  bcpo::nn::ArchiveWriter w;
+  w.add_number("kl.windows.count", 10);
+  w.add("kl.windows.mean", Eigen::MatrixXd(Eigen::MatrixXd::Zero(step, 1)));
+  w.add("kl.windows.m2", Eigen::MatrixXd(Eigen::MatrixXd::Ones(step, 1)));
+  std::stringstream pooled;
+  w.write(pooled);
+  const auto r = bcpo::nn::ArchiveReader::read(pooled, "pooled state");
+  const std::string problems = bcpo::kl::WindowStandardizer(step, kWindow).check(r, "kl.windows");
+  CHECK_THAT(problems, Catch::Contains("pooled over the window's positions"));
 }
 
 TEST_CASE(
