@@ -206,5 +206,6 @@ if(BCPO_PYTHON_BUILT)
     COMMAND "${BCPO_PYTHON_EXECUTABLE}" -m pytest -q -p no:cacheprovider
       "${PROJECT_SOURCE_DIR}/tests/python")
   set_tests_properties("python: pytest tests/python" PROPERTIES LABELS "python" TIMEOUT 300
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;BCPO_EXE=$<TARGET_FILE:bcpo>")
+    ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;BCPO_EXE=$<TARGET_FILE:bcpo>;BCPO_ENCODER_READOUT=$<TARGET_FILE:bcpo_encoder_readout>")
 endif()
