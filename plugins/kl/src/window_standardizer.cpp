@@ -68,7 +68,7 @@ void WindowStandardizer::apply(const WindowBatch& in, WindowBatch& out) const {
   const Eigen::Index k = std::min<Eigen::Index>(in.mask.rows(), window_), n = in.mask.cols();
   for (Eigen::Index b = 0; b < n; ++b) {
     for (Eigen::Index t = 0; t < k; ++t) {
-      if (in.mask(t, b) == 0.0f || counts_[t] == 0)
+      if (in.mask(t, b) == 0.0f)
         continue;
       const auto rows = Eigen::seqN(t * step_size_, step_size_);
       auto step = out.steps.col(b)(rows);

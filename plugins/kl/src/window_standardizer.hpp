@@ -26,9 +26,9 @@ class WindowStandardizer {
   // Folds the valid steps of `windows` into the running statistics of their positions (Chan et
   // al.'s parallel update, in double: the same batches give the same bits).
   void observe(const WindowBatch& windows);
-  // `out` = `in` standardized (clipped to [-kClip, kClip]); a position never observed passes
-  // unchanged. Allocates only when `out` changes shape (encode() runs it at every step of a
-  // filling window).
+  // `out` = `in` standardized (clipped to [-kClip, kClip]); a position never observed is read
+  // with mean 0 and std 1, clipped the same. Allocates only when `out` changes shape (encode()
+  // runs it at every step of a filling window).
   void apply(const WindowBatch& in, WindowBatch& out) const;
 
   // Valid steps observed at position t.
@@ -44,8 +44,8 @@ class WindowStandardizer {
   Eigen::Index step_size_ = 0, window_ = 0;
   Eigen::VectorXd counts_;     // window_
   Eigen::VectorXd mean_, m2_;  // window_ * step_size_, position-major as in WindowBatch::steps
-  // What apply() uses, derived from the statistics whenever they change (identity where a
-  // position has no count).
+  // What apply() uses, derived from the statistics whenever they change (mean 0 and std 1
+  // where a position has no count).
   Eigen::VectorXf mean_f_, inv_std_f_;
   void derive_scale();
 };

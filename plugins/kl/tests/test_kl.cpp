@@ -459,11 +459,16 @@ TEST_CASE(
       CHECK(var == Approx(f == 2 ? 0.0 : f == 1 ? small / (small + 1e-4) : 1.0).margin(1e-3));
     }
   }
-  // Before any observation, apply() copies; a position never observed passes unchanged.
+  // A position never observed is read with mean 0 and std 1, clipped: before any observation
+  // apply() clips; after windows without a last step, that step is clipped and nothing else.
+  const auto clipped = [](const Eigen::MatrixXf& m) {
+    return Eigen::MatrixXf(
+        m.cwiseMax(-WindowStandardizer::kClip).cwiseMin(WindowStandardizer::kClip));
+  };
   WindowStandardizer fresh(step, k);
   WindowBatch copy;
   fresh.apply(first, copy);
-  CHECK(copy.steps == first.steps);
+  CHECK(copy.steps == clipped(first.steps));
   WindowBatch short_windows = first;
   short_windows.mask.row(k - 1).setZero();
   short_windows.steps.bottomRows(step).setZero();
@@ -471,7 +476,8 @@ TEST_CASE(
   partial.observe(short_windows);
   CHECK(partial.count(k - 1) == 0);
   partial.apply(first, copy);
-  CHECK(copy.steps.bottomRows(step) == first.steps.bottomRows(step));
+  CHECK(copy.steps.bottomRows(step) == clipped(first.steps.bottomRows(step)));
+  CHECK(std::abs(copy.steps.topRows(step).row(0).mean()) < 0.5f);  // observed: standardized
 }
 
 TEST_CASE("kl: window_next_state: delta gives s' - s in every step, masked steps stay 0", "[kl]") {
