@@ -22,12 +22,15 @@ from pathlib import Path
 METHODS = {"BCPO k = 10": ("_bcpo_k10", "_bcpo"), "DR": ("_dr",), "oracle": ("_oracle",)}
 METRICS = ["in_dist_return", "ood_return", "ood_return@mujoco/extreme"]
 
-# (task, method) -> the run folders (globs under the source tree) whose median the cell is.
+# (row label, method) -> the run folders (globs under the source tree) whose median the cell is.
 EXTRA_CELLS = {
-    ("Hopper", "BCPO k = 10"): [
+    ("Hopper, 150k, 0-4", "BCPO k = 10"): [
         "docs/data/hopper_ablations/hopper_bcpo__beta_start=1e-4__beta_end=0.1__sampler=uniform"
         "__importance_clip=0.2__auto_window=false__window=10/seed*",
         "docs/data/hopper_confirm_k10/hopper_bcpo_k10/seed*"],
+    # The report names this BCPO group by its grid's axes, beside the row above's k = 10 runs.
+    ("Ant, 200k, 0-2, with the probe and s' - s windows*", "BCPO k = 10"): [
+        "docs/data/ant_probe_delta/*/seed*"],
 }
 
 
@@ -92,7 +95,8 @@ def main():
     failures, checked = [], 0
     with tempfile.TemporaryDirectory() as tmp:
         for i, row in enumerate(rows):
-            task = row[names[0]].split(",")[0]
+            label = row[names[0]]
+            task = label.split(",")[0]
             command = re.search(r"`(bcpo report [^`]+)`", row[command_column]).group(1)
             medians = report_medians(source, exe, command, metric_flags, Path(tmp) / str(i))
             for method, suffixes in METHODS.items():
@@ -105,8 +109,8 @@ def main():
                 if not groups:
                     groups = {g for g, _ in medians if g.startswith(task.lower()) and
                               any(g.endswith(x) for x in suffixes)}
-                if (task, method) in EXTRA_CELLS:
-                    got = run_medians(source, EXTRA_CELLS[(task, method)])
+                if (label, method) in EXTRA_CELLS:
+                    got = run_medians(source, EXTRA_CELLS[(label, method)])
                 elif len(groups) == 1:
                     group = groups.pop()
                     got = [medians[(group, m)] for m in METRICS]
