@@ -90,22 +90,40 @@ int run(int argc, char** argv) {
         throw bcpo::Error(flag + " needs a value");
       return argv[++i];
     };
+    // std::stoi and friends name only themselves in their errors.
+    const auto number = [&](auto parse) {
+      const std::string text = value();
+      try {
+        std::size_t used = 0;
+        const auto v = parse(text, &used);
+        if (used == text.size())
+          return v;
+      } catch (const std::exception&) {
+      }
+      throw bcpo::Error(flag + ": '" + text + "' is not a number");
+    };
+    const auto integer = [&] {
+      return number([](const std::string& t, std::size_t* n) { return std::stoi(t, n); });
+    };
+    const auto real = [&] {
+      return number([](const std::string& t, std::size_t* n) { return std::stod(t, n); });
+    };
     if (flag == "--encoder")
       encoder_yaml = value();
     else if (flag == "--train-windows")
-      train_windows = std::stoi(value());
+      train_windows = integer();
     else if (flag == "--updates")
-      updates = std::stoi(value());
+      updates = integer();
     else if (flag == "--recent")
-      recent = std::stoi(value());
+      recent = integer();
     else if (flag == "--beta")
-      beta = std::stod(value());
+      beta = real();
     else if (flag == "--partial")
-      partial = std::stod(value());
+      partial = real();
     else if (flag == "--seed")
-      seed = std::stoull(value());
+      seed = static_cast<std::uint64_t>(integer());
     else if (flag == "--train-range")
-      low = std::stod(value()), high = std::stod(value());
+      low = real(), high = real();
     else
       throw bcpo::Error("unknown option '" + flag + "'");
   }
@@ -122,6 +140,8 @@ int run(int argc, char** argv) {
   }
   if (!(high > low))
     throw bcpo::Error("--train-range: high must exceed low");
+  if (updates < 1 || recent < 1 || !(beta >= 0) || !(partial >= 0 && partial <= 1))
+    throw bcpo::Error("--updates and --recent must be >= 1, --beta >= 0, --partial in [0, 1]");
 
   bcpo::ContextFeature feature;
   feature.name = "context";
