@@ -28,9 +28,10 @@ EXTRA_CELLS = {
         "docs/data/hopper_ablations/hopper_bcpo__beta_start=1e-4__beta_end=0.1__sampler=uniform"
         "__importance_clip=0.2__auto_window=false__window=10/seed*",
         "docs/data/hopper_confirm_k10/hopper_bcpo_k10/seed*"],
-    # The report names this BCPO group by its grid's axes, beside the row above's k = 10 runs.
-    ("Ant, 200k, 0-2, with the probe and s' - s windows*", "BCPO k = 10"): [
-        "docs/data/ant_probe_delta/*/seed*"],
+    # DR of the row above (bcpo report pools runs of one config across grids, so the row's
+    # command leaves out the grid of the other BCPO runs and with it DR's).
+    ("Ant, 200k, 0-2, with the probe and s' - s windows*", "DR"): [
+        "docs/data/ant_walker2d_k10/ant_dr/seed*"],
 }
 
 
