@@ -499,28 +499,42 @@ TEST_CASE("kl: window_next_state: delta gives s' - s in every step, masked steps
   }
 }
 
-TEST_CASE("kl: normalize_windows learns a context a large common offset hides", "[kl]") {
-  // The synthetic windows with every observation feature moved by 1000: the context's effect
-  // is the same, small beside the values the network reads.
-  KlEncoder enc = make_kl(args_for(kObs, kAct, 1), kLearn + "normalize_windows: true\n");
-  Rng data(11), rng(12);
-  const auto offset = [](EncoderBatch b) {
+namespace {
+
+// Trains `enc` for 1500 updates on synthetic batches whose states s and s' (every valid step of a
+// window) are moved by `window_offset()` (kObs values, drawn per window), and scores its means on
+// 512 new windows moved the same way.
+bcpo::nn::CentroidEstimate held_out_after_learning(
+    KlEncoder& enc, Rng& data, Rng& rng, const std::function<Eigen::VectorXf()>& window_offset) {
+  const auto moved = [&](EncoderBatch b) {
     const Eigen::Index step = 2 * kObs + kAct;
     for (Eigen::Index col = 0; col < b.windows.steps.cols(); ++col) {
+      const Eigen::VectorXf offset = window_offset();
       for (Eigen::Index t = 0; t < b.windows.mask.rows(); ++t) {
         if (b.windows.mask(t, col) == 0)
           continue;
-        b.windows.steps.col(col).segment(t * step, kObs).array() += 1000.0f;
-        b.windows.steps.col(col).segment(t * step + kObs + kAct, kObs).array() += 1000.0f;
+        b.windows.steps.col(col).segment(t * step, kObs) += offset;
+        b.windows.steps.col(col).segment(t * step + kObs + kAct, kObs) += offset;
       }
     }
     return b;
   };
   for (int i = 0; i < 1500; ++i)
-    enc.update(offset(synthetic_batch(128, data)), 1e-3, rng);
-  const EncoderBatch test = offset(synthetic_batch(512, data));
+    enc.update(moved(synthetic_batch(128, data)), 1e-3, rng);
+  const EncoderBatch test = moved(synthetic_batch(512, data));
   bcpo::nn::CentroidMiEstimator estimator;
-  const auto held = estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+  return estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+}
+
+}  // namespace
+
+TEST_CASE("kl: normalize_windows learns a context a large common offset hides", "[kl]") {
+  // The synthetic windows with every observation feature moved by 1000: the context's effect
+  // is the same, small beside the values the network reads.
+  KlEncoder enc = make_kl(args_for(kObs, kAct, 1), kLearn + "normalize_windows: true\n");
+  Rng data(11), rng(12);
+  const auto held = held_out_after_learning(
+      enc, data, rng, [] { return Eigen::VectorXf(Eigen::VectorXf::Constant(kObs, 1000.0f)); });
   INFO("held-out mi " << held.mi << " acc " << held.accuracy);
   CHECK(held.accuracy > 0.8);
   CHECK(held.mi > 0.7 * std::log(4.0));
@@ -536,26 +550,12 @@ TEST_CASE(
   KlEncoder enc = make_kl(args_for(kObs, kAct, 1),
                           kLearn + "normalize_windows: true\nwindow_next_state: delta\n");
   Rng data(13), rng(14);
-  const auto offset = [&](EncoderBatch b) {
-    const Eigen::Index step = 2 * kObs + kAct;
-    for (Eigen::Index col = 0; col < b.windows.steps.cols(); ++col) {
-      Eigen::VectorXf start(kObs);
-      for (Eigen::Index i = 0; i < kObs; ++i)
-        start[i] = static_cast<float>(20 * data.normal());
-      for (Eigen::Index t = 0; t < b.windows.mask.rows(); ++t) {
-        if (b.windows.mask(t, col) == 0)
-          continue;
-        b.windows.steps.col(col).segment(t * step, kObs) += start;
-        b.windows.steps.col(col).segment(t * step + kObs + kAct, kObs) += start;
-      }
-    }
-    return b;
-  };
-  for (int i = 0; i < 1500; ++i)
-    enc.update(offset(synthetic_batch(128, data)), 1e-3, rng);
-  const EncoderBatch test = offset(synthetic_batch(512, data));
-  bcpo::nn::CentroidMiEstimator estimator;
-  const auto held = estimator(encode_mean(enc, test.windows), test.context_bins, kBins);
+  const auto held = held_out_after_learning(enc, data, rng, [&] {
+    Eigen::VectorXf start(kObs);
+    for (Eigen::Index i = 0; i < kObs; ++i)
+      start[i] = static_cast<float>(20 * data.normal());
+    return start;
+  });
   INFO("held-out mi " << held.mi << " acc " << held.accuracy);
   CHECK(held.accuracy > 0.8);
   CHECK(held.mi > 0.7 * std::log(4.0));
