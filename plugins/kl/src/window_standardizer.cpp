@@ -21,7 +21,8 @@ void WindowStandardizer::observe(const WindowBatch& windows) {
   for (Eigen::Index t = 0; t < k; ++t) {
     const auto rows = Eigen::seqN(t * step_size_, step_size_);
     double batch_count = 0;
-    Eigen::VectorXd batch_mean = Eigen::VectorXd::Zero(step_size_);
+    Eigen::VectorXd& batch_mean = batch_mean_;
+    batch_mean.setZero(step_size_);
     for (Eigen::Index b = 0; b < n; ++b) {
       if (windows.mask(t, b) == 0.0f)
         continue;
@@ -31,15 +32,18 @@ void WindowStandardizer::observe(const WindowBatch& windows) {
     if (batch_count == 0)
       continue;
     batch_mean /= batch_count;
-    Eigen::VectorXd batch_m2 = Eigen::VectorXd::Zero(step_size_);
+    Eigen::VectorXd& batch_m2 = batch_m2_;
+    Eigen::VectorXd& d = difference_;
+    batch_m2.setZero(step_size_);
     for (Eigen::Index b = 0; b < n; ++b) {
       if (windows.mask(t, b) == 0.0f)
         continue;
-      const Eigen::VectorXd d = windows.steps.col(b)(rows).cast<double>() - batch_mean;
+      d = windows.steps.col(b)(rows).cast<double>() - batch_mean;
       batch_m2 += d.cwiseProduct(d);
     }
     const double before = counts_[t], total = before + batch_count;
-    const Eigen::VectorXd delta = batch_mean - mean_(rows);
+    Eigen::VectorXd& delta = difference_;
+    delta = batch_mean - mean_(rows);
     mean_(rows) += delta * (batch_count / total);
     m2_(rows) += batch_m2 + delta.cwiseProduct(delta) * (before * batch_count / total);
     counts_[t] = total;

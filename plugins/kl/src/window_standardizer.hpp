@@ -47,6 +47,8 @@ class WindowStandardizer {
   // What apply() uses, derived from the statistics whenever they change (mean 0 and std 1
   // where a position has no count).
   Eigen::VectorXf mean_f_, inv_std_f_;
+  // observe()'s scratch (one position's batch moments), kept so an update allocates nothing.
+  Eigen::VectorXd batch_mean_, batch_m2_, difference_;
   void derive_scale();
 };
 
