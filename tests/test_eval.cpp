@@ -469,7 +469,8 @@ TEST_CASE("write_eval_csv: the backend, a column per feature, values to 6 signif
   CHECK(read(file) ==
         "backend,pole_mass,pole_length,cart_mass,in_train,return_mean,return_std,episodes\n"
         "native,0.090625,0.333333,1,1,11.25,1.25,2\n");
-  CHECK_FALSE(fs::exists(file.string() + ".tmp"));
+  for (const auto& entry : fs::directory_iterator(file.parent_path()))  // no temporary left
+    CHECK(entry.path().filename().string().rfind(file.filename().string() + ".tmp", 0) != 0);
 }
 
 bool built(const std::string& plugin) {

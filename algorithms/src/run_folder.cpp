@@ -56,7 +56,8 @@ fs::path prepare_run_dir(const ConfigNode& resolved, const std::optional<fs::pat
                name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
       };
       return name.rfind("eval", 0) == 0 || name.rfind("embedding", 0) == 0 || ends_with(".tmp") ||
-             ends_with(".log") || ends_with(".out") || ends_with(".err");
+             name.find(".tmp.") != std::string::npos || ends_with(".log") || ends_with(".out") ||
+             ends_with(".err");
     };
     std::vector<std::string> foreign;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {

@@ -162,7 +162,8 @@ TEST_CASE("write_file replaces a file atomically and leaves no temporary behind"
   const auto reader = bcpo::nn::ArchiveReader::read_file(path);
   CHECK(reader.integer("version") == 2);
   CHECK(reader.number("pi") == 3.25);
-  CHECK_FALSE(std::filesystem::exists(path.string() + ".tmp"));
+  for (const auto& entry : std::filesystem::directory_iterator(path.parent_path()))  // no temporary
+    CHECK(entry.path().filename().string().rfind(path.filename().string() + ".tmp", 0) != 0);
   CHECK_THAT(error_of([&] { reader.integer("pi"); }), Contains("'pi' is float64, expected int64"));
   std::filesystem::remove_all(dir);
 }
