@@ -13,5 +13,5 @@ set_target_properties(bcpo_gemm_pitfall PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${P
 
 # An encoder config's z on windows it never trained on (bench/encoder_readout.cpp's header).
 add_executable(bcpo_encoder_readout encoder_readout.cpp)
-target_link_libraries(bcpo_encoder_readout PRIVATE bcpo_core bcpo_registry bcpo_warnings)
+target_link_libraries(bcpo_encoder_readout PRIVATE bcpo_algorithms bcpo_core bcpo_registry bcpo_warnings)
 set_target_properties(bcpo_encoder_readout PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")

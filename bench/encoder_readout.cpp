@@ -20,6 +20,7 @@
 
 #include "bcpo/config.hpp"
 #include "bcpo/context.hpp"
+#include "bcpo/context_bins.hpp"
 #include "bcpo/encoder.hpp"
 #include "bcpo/error.hpp"
 #include "bcpo/registry.hpp"
@@ -120,9 +121,12 @@ int run(int argc, char** argv) {
       beta = real();
     else if (flag == "--partial")
       partial = real();
-    else if (flag == "--seed")
-      seed = static_cast<std::uint64_t>(integer());
-    else if (flag == "--train-range")
+    else if (flag == "--seed") {
+      const int value = integer();
+      if (value < 0)
+        throw bcpo::Error("--seed must be >= 0, got " + std::to_string(value));
+      seed = static_cast<std::uint64_t>(value);
+    } else if (flag == "--train-range")
       low = real(), high = real();
     else
       throw bcpo::Error("unknown option '" + flag + "'");
@@ -132,7 +136,7 @@ int run(int argc, char** argv) {
   const Windows w = read_windows(path);
   const int k = static_cast<int>(w.k), obs = static_cast<int>(w.obs_dim),
             act = static_cast<int>(w.act_dim), step = 2 * obs + act;
-  constexpr int kFitWindows = 500, kBatch = 256, kBins = 8;
+  constexpr int kFitWindows = 500, kBatch = 256, kBins = 8;  // the trainer's train.mi_bins
   if (train_windows < 2 || train_windows + kFitWindows > w.train) {
     throw bcpo::Error(path + " has " + std::to_string(w.train) +
                       " training windows: --train-windows must leave " +
@@ -148,6 +152,7 @@ int run(int argc, char** argv) {
   feature.train = {low, high};
   feature.valid = feature.ood = feature.extreme = {std::min(0.0, low), std::max(10.0, high)};
   const bcpo::ContextSpace space({feature});
+  const bcpo::ContextBins bins(space, kBins);  // the trainer's, as its batches carry them
   const bcpo::Registry registry(bcpo::Registry::default_search_path());
   bcpo::ConfigNode section = bcpo::parse_yaml(encoder_yaml, "--encoder");
   const bcpo::EncoderArgs args{obs, act, space, seed, 1};
@@ -163,7 +168,7 @@ int run(int argc, char** argv) {
   b.windows.mask.resize(k, kBatch);
   b.contexts.resize(1, kBatch);
   b.context_bins.resize(kBatch);
-  b.num_bins = kBins;
+  b.num_bins = bins.count();
   b.weights = Eigen::VectorXf::Ones(kBatch);
   b.observations.resize(obs, kBatch);
   b.actions.resize(act, kBatch);
@@ -181,9 +186,9 @@ int run(int argc, char** argv) {
         b.windows.steps.col(j).tail((k - steps) * step).setZero();
         b.windows.mask.col(j).setZero();
         b.windows.mask.col(j).head(steps).setOnes();
-        const double unit = (w.values[i] - low) / (high - low);
-        b.contexts(0, j) = static_cast<float>(2 * unit - 1);
-        b.context_bins[j] = std::clamp(static_cast<int>(unit * kBins), 0, kBins - 1);
+        const bcpo::Context context{{w.values[i]}};
+        space.normalize_into(context, &b.contexts(0, j));
+        b.context_bins[j] = bins.of(context);
         const int t = static_cast<int>(rng.below(static_cast<std::uint64_t>(steps)));
         b.observations.col(j) = w.steps.col(i).segment(t * step, obs);
         b.actions.col(j) = w.steps.col(i).segment(t * step + obs, act);
