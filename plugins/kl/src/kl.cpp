@@ -48,9 +48,10 @@ ConfigSchema config_schema() {
       .one_of({"context", "next_state"});
   nn::declare_mlp_keys(s, "decoder_", {256, 256}, nn::Norm::none, nn::Activation::relu, "decoder");
   s.boolean("normalize_windows", false,
-            "standardize each step feature (s, a, s') of the windows by the running mean and "
-            "variance of the windows trained on, before the network (raw observations mix "
-            "scales; the context's effect on a window can be small beside them)");
+            "standardize every feature (s, a, s') at every position of a window by the running "
+            "mean and variance of that position over the windows trained on, before the network "
+            "(raw observations mix scales; the context's effect on a window can be small beside "
+            "them and beside the differences between positions)");
   s.string("window_next_state", "absolute",
            "what each step of a window gives the network for s': the next observation itself "
            "(absolute) or its change s' - s (delta), which leaves out the state every step "
