@@ -23,15 +23,15 @@ double forward_flops(int in, const std::vector<int>& hidden, int out, double* fi
   return flops;
 }
 
-// FLOPs of one update of the default networks ([256, 256] actor and critics). A backward pass
+// FLOPs of one update (actor and critics of o.hidden widths). A backward pass
 // costs one forward for the weight gradients plus one for the input gradients, less the first
 // layer's input gradient where it is not needed.
 double update_flops(const AgentBenchOptions& o) {
   const int in = o.observation_dim + o.latent_dim;
   double a1 = 0, c1 = 0;
   const double actor =
-      forward_flops(in, {256, 256}, o.agent == "sac" ? 2 * o.action_dim : o.action_dim, &a1);
-  const double critic = forward_flops(in + o.action_dim, {256, 256}, 1, &c1);
+      forward_flops(in, o.hidden, o.agent == "sac" ? 2 * o.action_dim : o.action_dim, &a1);
+  const double critic = forward_flops(in + o.action_dim, o.hidden, 1, &c1);
   double per_sample = 0;
   if (o.agent == "sac") {
     // critics: actor(s'), 2 targets, 2 critics forward + backward (weights only)
@@ -53,8 +53,14 @@ Figures agent_bench(const AgentBenchOptions& o, const Registry& registry) {
   if (o.batch > o.buffer_transitions)
     throw Error("bench: --batch is larger than the buffer");
   ConfigNode section = ConfigNode::map(Location{"bench", 0, 0});
-  section.set("name", ConfigNode::scalar(o.agent, Location{"bench", 0, 0}),
-              Location{"bench", 0, 0});
+  const Location here{"bench", 0, 0};
+  section.set("name", ConfigNode::scalar(o.agent, here), here);
+  for (const char* key : {"actor_hidden", "critic_hidden"}) {
+    ConfigNode widths = ConfigNode::sequence(here);
+    for (int width : o.hidden)
+      widths.push_back(ConfigNode::scalar(std::to_string(width), here));
+    section.set(key, std::move(widths), here);
+  }
   AgentArgs args{o.observation_dim, o.latent_dim, BoxSpace::uniform_bounds(o.action_dim, -1, 1), 1,
                  o.threads};
   auto agent = registry.make_agent(section, args, "agent");

@@ -63,6 +63,7 @@ struct AgentBenchOptions {
   int observation_dim = 17;
   int action_dim = 6;
   int latent_dim = 0;
+  std::vector<int> hidden{256, 256};  // the actor's and both critics' hidden widths
   int batch = 128;
   int updates = 3000;
   int repeats = 5;
@@ -73,7 +74,7 @@ struct AgentBenchOptions {
 
 // Full agent updates (critics, actor, targets, entropy weight) on minibatches sampled from a
 // replay buffer filled with random transitions; the agent comes from its plugin with its
-// default config.
+// default config, the networks' hidden widths set to `hidden`.
 Figures agent_bench(const AgentBenchOptions& options, const Registry& registry);
 
 }  // namespace bcpo::bench

@@ -222,6 +222,11 @@ TEST_CASE("bcpo bench gemm and bench sac report their figures") {
   REQUIRE(sac.exit_code == 0);
   CHECK_THAT(sac.output, Contains("updates_per_second: ") && Contains("gflop_per_update: ") &&
                              Contains("batch: 16"));
+  // --hidden sets the networks' widths: [8, 8] networks at batch 16 are 57600 FLOPs an update.
+  const Result small = run("bench sac --obs-dim 5 --act-dim 2 --batch 16 --hidden 8,8 --updates 4 "
+                           "--repeats 1");
+  REQUIRE(small.exit_code == 0);
+  CHECK_THAT(small.output, Contains("gflop_per_update: 5.76e-05"));
   CHECK(run("bench gemm --rows 0").exit_code != 0);
 }
 
@@ -443,6 +448,8 @@ TEST_CASE("usage and input mistakes get messages that say what is wrong") {
                 {"unknown command 'trian'; did you mean 'train'?", "commands: bench, config"});
   check_message("--frob", 2, {"unknown option '--frob'"});
   check_message("bench sac --batch 0", 2, {"--batch: must be > 0, got 0"});
+  check_message("bench td3 --hidden 64,6x4", 2,
+                {"--hidden: '6x4' is not a positive width (expected e.g. 256,256)"});
   check_message("env cartpole --backend native --seed -1", 2,
                 {"--seed: must be a decimal integer in [0, 18446744073709551615], got '-1'"});
   // Past 64 bits (CLI11 saturated it), or hexadecimal (a config's seed: refuses it).

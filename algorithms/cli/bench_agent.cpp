@@ -12,9 +12,13 @@ Setup agent_bench_setup(const std::string& agent) {
     auto o = std::make_shared<bench::AgentBenchOptions>();
     o->agent = agent;
     auto json = std::make_shared<bool>(false);
+    auto hidden = std::make_shared<std::string>("256,256");
     app.add_option("--obs-dim", o->observation_dim, "Observation size")->check(positive());
     app.add_option("--act-dim", o->action_dim, "Action size")->check(positive());
     app.add_option("--latent-dim", o->latent_dim, "Latent size (z)")->check(non_negative());
+    app.add_option("--hidden", *hidden,
+                   "Hidden widths of the actor and both critics, comma-separated")
+        ->check(hidden_widths());
     app.add_option("--batch", o->batch, "Batch size")->check(positive());
     app.add_option("--updates", o->updates, "Updates measured in all")->check(positive());
     app.add_option("--repeats", o->repeats, "Repeats (the median is reported)")->check(positive());
@@ -25,6 +29,8 @@ Setup agent_bench_setup(const std::string& agent) {
                    "train.flush_denormals)");
     app.add_flag("--json", *json, "Print JSON");
     return [=] {
+      std::string unused;
+      o->hidden = parse_hidden_widths(*hidden, &unused);  // checked at parse time
       const Registry registry(Registry::default_search_path());
       print_figures(bench::agent_bench(*o, registry), *json);
       return 0;

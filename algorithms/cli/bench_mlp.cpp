@@ -1,7 +1,5 @@
 // bcpo bench mlp|gemm|cores: the neural-network core and its kernel against plain Eigen GEMMs,
 // and what moving data between a run's two threads costs.
-#include <sstream>
-
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -12,22 +10,6 @@
 namespace bcpo::cli {
 namespace {
 
-std::vector<int> parse_widths(const std::string& text) {
-  std::vector<int> out;
-  std::stringstream parts(text);
-  for (std::string item; std::getline(parts, item, ',');) {
-    try {
-      const int w = std::stoi(item);
-      if (w < 1)
-        throw std::invalid_argument("");
-      out.push_back(w);
-    } catch (const std::exception&) {
-      throw Error("--hidden: '" + item + "' is not a positive width (expected e.g. 256,256)");
-    }
-  }
-  return out;
-}
-
 const RegisterBench mlp_bench{
     "mlp", "MLP forward+backward+Adam vs plain GEMMs of the same shapes (one thread)",
     [](CLI::App& app) -> Action {
@@ -35,7 +17,7 @@ const RegisterBench mlp_bench{
       auto hidden = std::make_shared<std::string>("256,256");
       auto json = std::make_shared<bool>(false);
       app.add_option("--in", o->input_dim, "Input size")->check(positive());
-      app.add_option("--hidden", *hidden, "Hidden widths, comma-separated");
+      app.add_option("--hidden", *hidden, "Hidden widths, comma-separated")->check(hidden_widths());
       app.add_option("--out", o->output_dim, "Output size")->check(positive());
       app.add_option("--batch", o->batch, "Batch size")->check(positive());
       app.add_option("--iterations", o->iterations, "Iterations per repeat")->check(positive());
@@ -43,7 +25,8 @@ const RegisterBench mlp_bench{
           ->check(positive());
       app.add_flag("--json", *json, "Print JSON");
       return [=] {
-        o->hidden = parse_widths(*hidden);
+        std::string unused;
+        o->hidden = parse_hidden_widths(*hidden, &unused);  // checked at parse time
         print_figures(bench::mlp_bench(*o), *json);
         return 0;
       };
