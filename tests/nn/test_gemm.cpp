@@ -3,6 +3,7 @@
 // depths that are not a multiple of the 16 x 16 transpose.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -220,4 +221,94 @@ TEST_CASE("the fused bias and ReLU give the bits of the separate steps", "[nn][g
   CHECK_THROWS_WITH(fast_gemm::multiply_add_bias(MatrixF::Ones(4, 2), MatrixF::Ones(2, 3),
                                                  MatrixF::Ones(3, 1), false, y),
                     Catch::Contains("the bias of w x + b is 3x1, the product has 4 rows"));
+}
+
+namespace {
+// What each path of the kernel promises to compute, written out in scalars (gemm.cpp): the tiles
+// and the narrow-depth path, one FMA chain over the depth from +0; the dot products of fewer than
+// 8 rows, 16 lane chains (lane l over k = l, l + 16, ..., +0 past the depth) summed as
+// _mm512_reduce_add_ps sums them (l with l + 8, then l + 4, l + 2, l + 1), plus +0 for one row.
+float chain_sum(const MatrixF& a, Eigen::Index i, const MatrixF& b, Eigen::Index j) {
+  float acc = 0.0f;
+  for (Eigen::Index k = 0; k < a.cols(); ++k)
+    acc = std::fma(a(i, k), b(k, j), acc);
+  return acc;
+}
+
+float lane_tree_sum(const MatrixF& a, Eigen::Index i, const MatrixF& b, Eigen::Index j) {
+  float lanes[16] = {};
+  for (Eigen::Index k0 = 0; k0 < a.cols(); k0 += 16)
+    for (int l = 0; l < 16; ++l) {
+      const Eigen::Index k = k0 + l;
+      lanes[l] = k < a.cols() ? std::fma(a(i, k), b(k, j), lanes[l]) : lanes[l] + 0.0f;
+    }
+  for (int width = 8; width >= 1; width /= 2)
+    for (int l = 0; l < width; ++l)
+      lanes[l] = lanes[l + width] + lanes[l];
+  return a.rows() == 1 ? lanes[0] + 0.0f : lanes[0];
+}
+
+// a b on the kernel's path for its shape (rows of a >= 8: tiles; fewer: dot products).
+MatrixF expected_product(const MatrixF& a, const MatrixF& b) {
+  MatrixF out(a.rows(), b.cols());
+  for (Eigen::Index j = 0; j < b.cols(); ++j)
+    for (Eigen::Index i = 0; i < a.rows(); ++i)
+      out(i, j) = a.rows() >= 8 ? chain_sum(a, i, b, j) : lane_tree_sum(a, i, b, j);
+  return out;
+}
+
+bool same_bits(const MatrixF& got, const MatrixF& expected) {
+  return got.rows() == expected.rows() && got.cols() == expected.cols() &&
+         std::memcmp(got.data(), expected.data(), sizeof(float) * expected.size()) == 0;
+}
+}  // namespace
+
+// The bit-level contract of every path: what the layers' split across threads and the
+// bit-identity of runs across builds rest on. One-row products with a depth of whole vectors
+// take the dot products and must also equal Eigen's product (which took them before) bit for bit.
+TEST_CASE("every path of the kernel computes its documented arithmetic, bit for bit",
+          "[nn][gemm]") {
+  if (!fast_gemm::available())
+    return;  // Eigen's products throughout: nothing of the kernel to check
+  bcpo::Rng rng(21);
+  int one_row_cases = 0;
+  for (Eigen::Index rows : {1, 2, 3, 4, 5, 7, 8, 9, 33, 64, 65, 100})
+    for (Eigen::Index depth : {1, 2, 3, 4, 5, 16, 17, 32, 64})
+      for (Eigen::Index cols : {8, 9, 16, 17, 100}) {
+        INFO("rows " << rows << ", depth " << depth << ", cols " << cols);
+        const bool one_row_kernel = depth % 16 == 0;  // one row: else Eigen's, not checked here
+        const MatrixF w = random_matrix(rows, depth, rng);
+        const MatrixF x = random_matrix(depth, cols, rng);
+        const MatrixF bias = random_matrix(rows, 1, rng);
+        MatrixF y(rows, cols), fused(rows, cols);
+        fast_gemm::multiply(w, x, y);
+        fast_gemm::multiply_add_bias(w, x, bias, true, fused);
+        MatrixF expected = expected_product(w, x);
+        MatrixF expected_fused = expected;
+        for (Eigen::Index j = 0; j < cols; ++j)
+          for (Eigen::Index i = 0; i < rows; ++i) {
+            const float value = expected(i, j) + bias(i, 0);
+            expected_fused(i, j) = value < 0.0f ? 0.0f : value;
+          }
+        // y = w^T g: the rows of its output are the columns of w
+        const MatrixF g = random_matrix(rows, cols, rng);
+        MatrixF back(depth, cols);
+        fast_gemm::multiply_transposed_lhs(w, g, back);
+        const MatrixF w_t = w.transpose();
+        if (rows > 1 || one_row_kernel) {
+          CHECK(same_bits(y, expected));
+          CHECK(same_bits(fused, expected_fused));
+        }
+        if (depth > 1 || rows % 16 == 0)
+          CHECK(same_bits(back, expected_product(w_t, g)));
+        if (rows == 1 && one_row_kernel) {
+          ++one_row_cases;
+          MatrixF eigen = w * x;
+          CHECK(same_bits(y, eigen));
+          eigen.colwise() += bias.col(0);
+          eigen = eigen.array().max(0.0f).matrix();
+          CHECK(same_bits(fused, eigen));
+        }
+      }
+  CHECK(one_row_cases >= 10);
 }

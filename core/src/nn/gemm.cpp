@@ -65,7 +65,9 @@ constexpr Index kMinRows = 8;
 // What the kernel does with each finished element of row i: out = acc, or acc + out
 // (accumulate), or acc + bias[i], then max(0, .) when relu (a dense layer's forward pass, fused
 // so that the output is written once: the same float operations, in the same order, as Eigen's
-// y.colwise() += bias and y.max(0) after the product, so the same bits).
+// y.colwise() += bias and y.max(0) after the product, so the same bits). The kernels take it by
+// value: their intrinsic stores may alias any object, so fields read through a reference were
+// reloaded after every store of a tile's epilogue.
 struct Store {
   bool accumulate = false;
   const float* bias = nullptr;
@@ -104,7 +106,7 @@ using simd::first_lanes;
 template <Index kCols, Index kVectors, bool kRhsColumnsContiguous>
 void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Index lhs_step,
                    const float* rhs, Index rhs_stride, float* out, Index out_stride, Index rows,
-                   const Store& store) {
+                   Store store) {
   __mmask16 lanes[kVectors];
   for (Index v = 0; v < kVectors; ++v)
     lanes[v] = first_lanes(rows - 16 * v);
@@ -161,7 +163,7 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
 constexpr Index kTallTileMaxCols = 6;
 
 using Tile = void (*)(Index, const float*, const float*, Index, const float*, Index, float*, Index,
-                      Index, const Store&);
+                      Index, Store);
 
 // The tile for each width 1 to kTileCols.
 template <bool kRhsColumnsContiguous, std::size_t... kWidth>
@@ -276,37 +278,190 @@ void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const O
   }
 }
 
-// out(i, j) (+)= a_i . b_j for kRows rows i (each a_i `depth` contiguous floats, a_stride
-// apart) and `cols` columns j (b_j contiguous, b_stride apart): lanes run along the depth, then
-// a fixed reduction tree sums them, so each element is the same arithmetic in any block of
-// columns.
-template <Index kRows>
-void dot_products(Index cols, Index depth, const float* a, Index a_stride, const float* b,
-                  Index b_stride, float* out, Index out_stride, const Store& store) {
-  const __mmask16 tail = first_lanes(depth % 16);
-  for (Index j = 0; j < cols; ++j) {
-    const float* b_j = b + j * b_stride;
-    __m512 acc[kRows];
-#pragma GCC unroll 8
-    for (Index i = 0; i < kRows; ++i)
-      acc[i] = _mm512_setzero_ps();
-    for (Index k = 0; k < depth; k += 16) {
-      const __mmask16 lanes = k + 16 <= depth ? __mmask16{0xFFFF} : tail;
-      const __m512 b_k = _mm512_maskz_loadu_ps(lanes, b_j + k);
-#pragma GCC unroll 8
-      for (Index i = 0; i < kRows; ++i)
-        acc[i] = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(lanes, a + i * a_stride + k), b_k, acc[i]);
+// Products over at most this many depth steps (a first layer over 3-4 inputs, a head's input
+// gradient over its 1-2 outputs) spend most of a tile's time outside its few FMAs: they take
+// narrow_depth_gemm.
+constexpr Index kNarrowDepth = 4;
+
+// out (+)= lhs rhs for depth <= kNarrowDepth, 64 rows at a time: those rows of every depth step
+// of lhs stay in 16 registers while each column of the output is computed from broadcasts of
+// its rhs column. Each element is the tiles' FMA chain over k = 0, 1, ... from zero, then the
+// store's step: the same bits as on the tiles.
+// kDepth is a constant so that lhs's values stay registers (an array indexed at run time
+// lives in memory).
+template <Index kDepth>
+void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand& rhs, float* out,
+                       Index out_stride, Store store) {
+  constexpr Index kVectors = 4;
+  const __m512 zero = _mm512_setzero_ps();
+  for (Index first = 0; first < rows; first += 16 * kVectors) {
+    __mmask16 lanes[kVectors];
+    for (Index v = 0; v < kVectors; ++v)
+      lanes[v] = first_lanes(rows - first - 16 * v);
+    // lhs rows [first, first + 64) of each depth step, zeros past the rows.
+    __m512 a[kDepth][kVectors];
+    alignas(64) float column[16 * kVectors];
+#pragma GCC unroll 4
+    for (Index k = 0; k < kDepth; ++k) {
+      const float* lhs_k = lhs.data + first * lhs.row_stride + k * lhs.col_stride;
+      if (lhs.row_stride != 1) {
+        for (Index r = 0; r < 16 * kVectors; ++r)
+          column[r] = first + r < rows ? lhs_k[r * lhs.row_stride] : 0.0f;
+        lhs_k = column;
+      }
+#pragma GCC unroll 4
+      for (Index v = 0; v < kVectors; ++v)
+        a[k][v] = _mm512_maskz_loadu_ps(lanes[v], lhs_k + 16 * v);
     }
-    float* out_j = out + j * out_stride;
+    __m512 bias[kVectors];
+    if (store.bias != nullptr) {
+      for (Index v = 0; v < kVectors; ++v)
+        bias[v] = _mm512_maskz_loadu_ps(lanes[v], store.bias + first + 16 * v);
+    }
+    for (Index j = 0; j < cols; ++j) {
+      const float* rhs_j = rhs.data + j * rhs.col_stride;
+      __m512 acc[kVectors] = {zero, zero, zero, zero};
+#pragma GCC unroll 4
+      for (Index k = 0; k < kDepth; ++k) {
+        const __m512 b = _mm512_set1_ps(rhs_j[k * rhs.row_stride]);
+#pragma GCC unroll 4
+        for (Index v = 0; v < kVectors; ++v)
+          acc[v] = _mm512_fmadd_ps(a[k][v], b, acc[v]);
+      }
+      float* out_j = out + j * out_stride + first;
+#pragma GCC unroll 4
+      for (Index v = 0; v < kVectors; ++v) {
+        if (store.accumulate) {
+          acc[v] = _mm512_add_ps(acc[v], _mm512_maskz_loadu_ps(lanes[v], out_j + 16 * v));
+        } else if (store.bias != nullptr) {
+          acc[v] = _mm512_add_ps(acc[v], bias[v]);
+          if (store.relu)
+            acc[v] = _mm512_max_ps(zero, acc[v]);
+        }
+        _mm512_mask_storeu_ps(out_j + 16 * v, lanes[v], acc[v]);
+      }
+    }
+  }
+}
+
+using NarrowDepthGemm = void (*)(Index, Index, const Operand&, const Operand&, float*, Index,
+                                 Store);
+constexpr NarrowDepthGemm kNarrowDepthGemms[kNarrowDepth] = {
+    &narrow_depth_gemm<1>, &narrow_depth_gemm<2>, &narrow_depth_gemm<3>, &narrow_depth_gemm<4>};
+
+// The sums of 16 vectors' lanes at once: lane L of the result is the sum of the 16 lanes of
+// v[sum_slot(L)], added in the tree of _mm512_reduce_add_ps and of Eigen's predux (lane l with
+// l + 8, then l + 4, l + 2, l + 1; float addition commutes), so each sum has the bits of that
+// vector's own reduction, at a quarter of the shuffles of 16 separate ones.
+constexpr int sum_slot(int lane) {
+  return 4 * (lane % 4) + lane / 4;  // its own inverse
+}
+[[gnu::always_inline]] inline __m512 lane_sums(const __m512 (&v)[16]) {
+  __m512 halves[8];  // lanes 0-7: v[2i]'s l + l+8; lanes 8-15: v[2i+1]'s
+  for (int i = 0; i < 8; ++i) {
+    halves[i] = _mm512_add_ps(_mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0x44),
+                              _mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0xEE));
+  }
+  __m512 quarters[4];  // 128-bit lane q: v[4i + q]'s four sums of l + l+4
+  for (int i = 0; i < 4; ++i) {
+    quarters[i] = _mm512_add_ps(_mm512_shuffle_f32x4(halves[2 * i], halves[2 * i + 1], 0x88),
+                                _mm512_shuffle_f32x4(halves[2 * i], halves[2 * i + 1], 0xDD));
+  }
+  __m512 pairs[2];  // 128-bit lane q: two sums of l + l+2 of v[8i + q], then of v[8i + 4 + q]
+  for (int i = 0; i < 2; ++i) {
+    pairs[i] = _mm512_add_ps(_mm512_shuffle_ps(quarters[2 * i], quarters[2 * i + 1], 0x44),
+                             _mm512_shuffle_ps(quarters[2 * i], quarters[2 * i + 1], 0xEE));
+  }
+  // lane 4q + e: the sum of v[4e + q]
+  return _mm512_add_ps(_mm512_shuffle_ps(pairs[0], pairs[1], 0x88),
+                       _mm512_shuffle_ps(pairs[0], pairs[1], 0xDD));
+}
+
+// One vector of depth (the lanes of `lanes`) of every dot product of a group: item c kRows + i
+// (column c, row i) accumulates in slot sum_slot(item).
+template <Index kRows, Index kGroupCols>
+[[gnu::always_inline]] inline void dot_step(const float* a_k, Index a_stride,
+                                            const float* const (&b_cols)[kGroupCols], Index k,
+                                            __mmask16 lanes, __m512 (&acc)[16]) {
+  __m512 a_rows[kRows];
+#pragma GCC unroll 8
+  for (Index i = 0; i < kRows; ++i)
+    a_rows[i] = _mm512_maskz_loadu_ps(lanes, a_k + i * a_stride);
+#pragma GCC unroll 16
+  for (Index c = 0; c < kGroupCols; ++c) {
+    const __m512 b_k = _mm512_maskz_loadu_ps(lanes, b_cols[c] + k);
 #pragma GCC unroll 8
     for (Index i = 0; i < kRows; ++i) {
-      out_j[i] = finish(store, _mm512_reduce_add_ps(acc[i]), out_j[i], i);
+      const int slot = sum_slot(static_cast<int>(c * kRows + i));
+      acc[slot] = _mm512_fmadd_ps(a_rows[i], b_k, acc[slot]);
+    }
+  }
+}
+
+// out(i, j) (+)= a_i . b_j for kRows rows i (each a_i `depth` contiguous floats, a_stride
+// apart) and `cols` columns j (b_j contiguous, b_stride apart): lanes run along the depth, each
+// element one FMA chain over its vectors from zero, then its lanes summed in the fixed tree of
+// lane_sums, so each element is the same arithmetic in any block of columns. A group of
+// 16 / kRows columns fills the 16 sums of one lane_sums, ordered as a column-major kRows-row
+// output holds them, so it is stored as one vector where the output's columns are adjacent.
+// One row (a scalar head) adds +0 to each sum as Eigen's matrix-vector product does (0 + sum),
+// which took those products before: the same bits.
+template <Index kRows>
+void dot_products(Index cols, Index depth, const float* a, Index a_stride, const float* b,
+                  Index b_stride, float* out, Index out_stride, Store store) {
+  constexpr Index kGroupCols = 16 / kRows;
+  const __mmask16 tail = first_lanes(depth % 16);
+  alignas(64) float bias_lanes[16] = {};
+  if (store.bias != nullptr) {
+    for (Index item = 0; item < kGroupCols * kRows; ++item)
+      bias_lanes[item] = store.bias[item % kRows];
+  }
+  const __m512 bias = _mm512_load_ps(bias_lanes);
+  const __m512 zero = _mm512_setzero_ps();
+  for (Index j0 = 0; j0 < cols; j0 += kGroupCols) {
+    const Index group_cols = std::min(kGroupCols, cols - j0);
+    // A group's missing columns repeat its first: computed, never stored.
+    const float* b_cols[kGroupCols];
+    for (Index c = 0; c < kGroupCols; ++c)
+      b_cols[c] = b + (j0 + (c < group_cols ? c : 0)) * b_stride;
+    __m512 acc[16];
+#pragma GCC unroll 16
+    for (int slot = 0; slot < 16; ++slot)
+      acc[slot] = zero;
+    Index k = 0;
+    for (; k + 16 <= depth; k += 16)
+      dot_step<kRows, kGroupCols>(a + k, a_stride, b_cols, k, 0xFFFF, acc);
+    if (k < depth)
+      dot_step<kRows, kGroupCols>(a + k, a_stride, b_cols, k, tail, acc);
+    __m512 value = lane_sums(acc);
+    if constexpr (kRows == 1)
+      value = _mm512_add_ps(value, zero);
+    const Index items = group_cols * kRows;
+    if (out_stride == kRows) {
+      float* dst = out + j0 * kRows;
+      const __mmask16 stored = first_lanes(items);
+      if (store.accumulate) {
+        value = _mm512_add_ps(value, _mm512_maskz_loadu_ps(stored, dst));
+      } else if (store.bias != nullptr) {
+        value = _mm512_add_ps(value, bias);
+        if (store.relu)
+          value = _mm512_max_ps(zero, value);  // as the tiles: x if NaN or a zero
+      }
+      _mm512_mask_storeu_ps(dst, stored, value);
+      continue;
+    }
+    alignas(64) float sums[16];
+    _mm512_store_ps(sums, value);
+    for (Index item = 0; item < items; ++item) {
+      const Index i = item % kRows;
+      float& dst = out[(j0 + item / kRows) * out_stride + i];
+      dst = finish(store, sums[item], dst, i);
     }
   }
 }
 
 using DotProducts = void (*)(Index, Index, const float*, Index, const float*, Index, float*, Index,
-                             const Store&);
+                             Store);
 template <std::size_t... kRows>
 constexpr std::array<DotProducts, sizeof...(kRows)> dot_products_by_rows(
     std::index_sequence<kRows...>) {
@@ -330,6 +485,11 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
       scratch.resize(static_cast<std::size_t>(floats));
     return scratch.data();
   };
+  if (rows >= kMinRows && depth <= kNarrowDepth) {
+    kNarrowDepthGemms[static_cast<std::size_t>(depth - 1)](rows, cols, lhs, rhs, out, out_stride,
+                                                           store);
+    return;
+  }
   if (rows >= kMinRows) {
     float* const pack = reserve(packed_lhs_floats(rows, depth, lhs));
     tiled_gemm(rows, cols, depth, lhs, rhs, out, out_stride, store, pack);
@@ -369,6 +529,16 @@ bool worth_the_kernel(Index rows, Index cols, Index /*depth*/) {
   return std::min(rows, cols) >= 2 && std::max(rows, cols) >= kMinRows;
 }
 
+// But one row (a scalar head: y = w x, or dx = w^T g for one input) by many columns over whole
+// vectors of depth runs as the dot products, 3-4x Eigen's gemv there, with its bits (see
+// dot_products). A depth with a partial vector stays on Eigen, whose tail order differs.
+bool one_row_on_dot_products(Index rows, Index cols, Index depth) {
+  return rows == 1 && cols >= kMinRows && depth >= 16 && depth % 16 == 0;
+}
+bool takes_contiguous_rhs(Index rows, Index cols, Index depth) {
+  return worth_the_kernel(rows, cols, depth) || one_row_on_dot_products(rows, cols, depth);
+}
+
 }  // namespace
 
 bool available() {
@@ -381,7 +551,7 @@ bool uses_kernel(Index rows, Index cols, Index depth) {
 
 void multiply(const ConstFloatView& w, const ConstFloatView& x, FloatView y) {
   check_shape(y, w.rows(), x.cols(), "w x");
-  if (!worth_the_kernel(w.rows(), x.cols(), w.cols())) {
+  if (!takes_contiguous_rhs(w.rows(), x.cols(), w.cols())) {
     y.noalias() = w * x;
     return;
   }
@@ -393,7 +563,7 @@ void multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x, const C
                        bool relu, FloatView y) {
   check_shape(y, w.rows(), x.cols(), "w x");
   check_bias(bias, w.rows());
-  if (!worth_the_kernel(w.rows(), x.cols(), w.cols())) {
+  if (!takes_contiguous_rhs(w.rows(), x.cols(), w.cols())) {
     eigen_multiply_add_bias(w, x, bias, relu, y);
     return;
   }
@@ -414,7 +584,7 @@ void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& 
 
 void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, FloatView y) {
   check_shape(y, w.cols(), g.cols(), "w^T g");
-  if (!worth_the_kernel(w.cols(), g.cols(), w.rows())) {
+  if (!takes_contiguous_rhs(w.cols(), g.cols(), w.rows())) {
     y.noalias() = w.transpose() * g;
     return;
   }
