@@ -99,6 +99,23 @@ void ReplayBuffer::end_episode() {
   }
 }
 
+namespace {
+// The position of the last of `firsts` (ascending) at or before `index` (which is at or after
+// firsts[0]), as std::upper_bound - 1 finds it, but without branches (a conditional move per
+// halving): upper_bound's branches go either way at random here, and their mispredictions were
+// most of sample()'s time once its cache misses overlapped.
+std::size_t last_at_or_before(const std::vector<std::int64_t>& firsts, std::int64_t index) {
+  const std::int64_t* base = firsts.data();
+  std::size_t count = firsts.size();
+  while (count > 1) {
+    const std::size_t half = count / 2;
+    base = base[half] <= index ? base + half : base;
+    count -= half;
+  }
+  return static_cast<std::size_t>(base - firsts.data());
+}
+}  // namespace
+
 void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   if (batch_size < 1)
     throw Error("replay buffer: batch size must be >= 1");
@@ -114,13 +131,26 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   b.terminated.resize(batch_size);
   out.episode_ids.resize(batch_size);
   out.steps.resize(batch_size);
+  // Two passes: the first draws every transition (the same draws in the same order) and asks
+  // for its cache lines, the second copies them; episodes' columns lie all over the heap, and
+  // copying each right after finding it waited on one cache miss after another.
   const std::int64_t oldest = firsts_.front();
   for (int i = 0; i < batch_size; ++i) {
     const std::int64_t index = oldest + static_cast<std::int64_t>(rng.below(stored_));
-    // The last episode starting at or before `index`.
-    const auto after = std::upper_bound(firsts_.begin(), firsts_.end(), index);
-    const Episode& e = episodes_[static_cast<std::size_t>(after - firsts_.begin() - 1)];
+    const std::size_t position = last_at_or_before(firsts_, index);
+    const Episode& e = episodes_[position];
     const auto t = static_cast<Eigen::Index>(index - e.first);
+    __builtin_prefetch(e.observations.col(t).data());
+    __builtin_prefetch(e.actions.col(t).data());
+    __builtin_prefetch(e.next_observations.col(t).data());
+    __builtin_prefetch(e.rewards.data() + t);
+    __builtin_prefetch(e.terminated.data() + t);
+    out.episode_ids[i] = static_cast<std::int64_t>(position);  // its id replaces it below
+    out.steps[i] = static_cast<int>(t);
+  }
+  for (int i = 0; i < batch_size; ++i) {
+    const Episode& e = episodes_[static_cast<std::size_t>(out.episode_ids[i])];
+    const Eigen::Index t = out.steps[i];
     // Eigen's column copies, inline (std::copy_n called memmove for each; the sampling took as
     // long either way in a profile of a small Pendulum run: 3.3% against 3.7% of the run).
     b.observations.col(i) = e.observations.col(t);
@@ -129,7 +159,6 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
     b.next_observations.col(i) = e.next_observations.col(t);
     b.terminated[i] = e.terminated[t];
     out.episode_ids[i] = e.id;
-    out.steps[i] = static_cast<int>(t);
   }
 }
 
