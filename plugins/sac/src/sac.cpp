@@ -130,9 +130,11 @@ void Sac::split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const
   const auto lo = static_cast<float>(options_.log_std_min);
   const auto hi = static_cast<float>(options_.log_std_max);
   mean = head.topRows(act_dim_);
-  // Smoothly bounded: lo + (hi - lo) (tanh(x) + 1) / 2 keeps a gradient everywhere.
-  log_std.resize(act_dim_, head.cols());
-  log_std.array() = lo + 0.5f * (hi - lo) * (head.bottomRows(act_dim_).array().tanh() + 1.0f);
+  // Smoothly bounded: lo + (hi - lo) (tanh(x) + 1) / 2 keeps a gradient everywhere. Copied out of
+  // the head first: Eigen's tanh over the head's strided rows ran one element at a time, over a
+  // contiguous matrix it runs on vectors (the same bits).
+  log_std = head.bottomRows(act_dim_);
+  log_std.array() = lo + 0.5f * (hi - lo) * (log_std.array().tanh() + 1.0f);
 }
 
 void Sac::act(std::span<const float> observation, std::span<const float> latent, bool deterministic,
@@ -241,9 +243,10 @@ void Sac::update_actor_and_alpha() {
   const auto hi = static_cast<float>(options_.log_std_max);
   grad_head_.resize(2 * act_dim_, n);
   grad_head_.topRows(act_dim_) = grad_mean_;
+  log_std_slope_ = head_->bottomRows(act_dim_);  // contiguous, for a vectorized tanh
+  log_std_slope_.array() = 1.0f - log_std_slope_.array().tanh().square();
   grad_head_.bottomRows(act_dim_).array() =
-      grad_log_std_.array() * 0.5f * (hi - lo) *
-      (1.0f - head_->bottomRows(act_dim_).array().tanh().square());
+      grad_log_std_.array() * 0.5f * (hi - lo) * log_std_slope_.array();
   actor_.backward(grad_head_, {.need_input_grad = false});
   // The actor's step in two halves of its values, then the critics' Polyak averaging (the
   // critics are final for this update). Each thread keeps the networks it always works on

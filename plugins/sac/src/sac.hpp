@@ -79,7 +79,8 @@ class Sac final : public Agent {
   MatrixF state_, next_state_, unit_actions_, critic_input_, next_critic_input_, pi_critic_input_;
   const MatrixF* head_ = nullptr;  // the actor's forward output, read again by its backward
   MatrixF mean_, log_std_, eps_, next_eps_, pi_action_, next_head_, next_mean_, next_log_std_,
-      next_action_, target_, grad_action_, grad_head_, grad_mean_, grad_log_std_, grad_min_q_;
+      next_action_, target_, grad_action_, grad_head_, grad_mean_, grad_log_std_, grad_min_q_,
+      log_std_slope_;
   VectorF log_prob_, next_log_prob_, grad_log_prob_;
   nn::TanhGaussian<float> policy_, next_policy_;
   MatrixF act_input_, act_head_, act_mean_, act_log_std_, act_eps_, act_unit_;
