@@ -69,8 +69,10 @@ constexpr Index kMinRows = 8;
 // value: their intrinsic stores may alias any object, so fields read through a reference were
 // reloaded after every store of a tile's epilogue.
 struct Store {
-  bool accumulate = false;
+  // In this order the struct is 16 bytes, passed in two registers; 24 bytes went through the
+  // stack, and reading it back there stalled each tile's call on a store-forwarding miss.
   const float* bias = nullptr;
+  bool accumulate = false;
   bool relu = false;
 };
 

@@ -5,9 +5,11 @@
 // shapes (256 x 256 weights, batch 128) on a core whose FMA peak is about 210 GFLOP/s; a 32 x 12
 // tile that reads both operands in place (packing only a transposed left operand) reaches
 // 185-205 (docs/performance.md, `bcpo bench gemm`). Products with fewer than 8 output rows (an
-// actor's head, a critic's input gradient) run as dot products or transposed on the tiles, a
-// narrower tile takes the last columns; single rows or columns (a scalar head's weights, a batch
-// of one), products under 8 x 8 and builds without AVX-512 go to Eigen, so callers never choose.
+// actor's or a critic's head, a critic's input gradient) run as dot products or transposed on
+// the tiles, a narrower tile takes the last columns, and products over 1-4 depth steps (a first
+// layer over a few inputs) keep their left operand in registers. A single column (a batch of
+// one), a single row over a depth that is not a multiple of 16 or in a weight gradient,
+// products under 8 x 8 and builds without AVX-512 go to Eigen, so callers never choose.
 // Linear<float> uses these; plugins may too.
 #include <Eigen/Core>
 
@@ -37,11 +39,12 @@ BCPO_API void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatV
 
 // Whether this build has the AVX-512 kernel (else all three are Eigen products).
 BCPO_API bool available();
-// Whether a product of `rows x depth` by `depth x cols` goes to the kernel. Each output element
-// of the kernel depends only on its row of the left operand, its column of the right one and
-// whether the product has fewer than 8 rows, so a product the kernel takes may be split into
-// blocks of columns it also takes, or into blocks of 8 or more rows, without changing a bit (the
-// layers do that across two threads); Eigen's blocking gives no such promise.
+// Whether all three products of a layer of that shape go to the kernel (a one-row product may go
+// to it where this says false). Each output element of the kernel depends only on its row of the
+// left operand, its column of the right one and whether the product has fewer than 8 rows (or
+// one), so a product the kernel takes may be split into blocks of columns it also takes, or into
+// blocks of 8 or more rows, without changing a bit (the layers do that across two threads);
+// Eigen's blocking gives no such promise.
 BCPO_API bool uses_kernel(Eigen::Index rows, Eigen::Index cols, Eigen::Index depth);
 
 }  // namespace bcpo::nn::fast_gemm
