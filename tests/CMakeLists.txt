@@ -33,7 +33,8 @@ bcpo_add_test(test_nn_math SOURCES nn/test_distributions.cpp nn/test_losses.cpp)
 target_include_directories(test_nn_math PRIVATE nn)
 bcpo_add_test(test_nn SOURCES nn/test_layers.cpp nn/test_gemm.cpp nn/test_optim.cpp nn/test_serialize.cpp
   nn/test_mlp_fit.cpp)
-target_include_directories(test_nn PRIVATE nn)
+# The core's internal kernel header too (gemm_internal.hpp: the layers' masked product).
+target_include_directories(test_nn PRIVATE nn ${PROJECT_SOURCE_DIR}/core/src/nn)
 # Its own executable: it interposes malloc to count allocations, which cannot coexist with
 # AddressSanitizer's allocator (the sanitizer build leaves it out; the plain build runs it).
 if(NOT BCPO_SANITIZE)

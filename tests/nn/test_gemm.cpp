@@ -10,6 +10,7 @@
 
 #include "bcpo/nn/gemm.hpp"
 #include "bcpo/rng.hpp"
+#include "gemm_internal.hpp"
 
 namespace fast_gemm = bcpo::nn::fast_gemm;
 using MatrixF = fast_gemm::FloatMatrix;
@@ -311,4 +312,32 @@ TEST_CASE("every path of the kernel computes its documented arithmetic, bit for 
         }
       }
   CHECK(one_row_cases >= 10);
+}
+
+// A layer's input gradient through the ReLU below, selected as the kernel stores it: the bits of
+// the product followed by the select, NaN and zeros of either sign included, on every path.
+TEST_CASE("w^T g through a ReLU below gives the bits of the product, then the select",
+          "[nn][gemm]") {
+  bcpo::Rng rng(23);
+  for (Eigen::Index rows : {1, 2, 8, 33, 64})         // the layer's outputs: the depth of w^T g
+    for (Eigen::Index inputs : {1, 4, 7, 8, 33, 64})  // the rows of w^T g
+      for (Eigen::Index cols : {1, 9, 100}) {
+        INFO("w " << rows << "x" << inputs << ", cols " << cols);
+        const MatrixF w = random_matrix(rows, inputs, rng);
+        MatrixF g = random_matrix(rows, cols, rng);
+        MatrixF positive = random_matrix(inputs, cols, rng);
+        positive(0, 0) = std::numeric_limits<float>::quiet_NaN();  // selects +0, as > 0 is false
+        positive(inputs - 1, cols - 1) = -0.0f;
+        if (cols > 1)
+          g.col(1).setZero();  // products of +0 and -0 where selected
+        MatrixF expected(inputs, cols), fused = MatrixF::Constant(inputs, cols, 99.0f);
+        fast_gemm::multiply_transposed_lhs(w, g, expected);
+        expected = (positive.array() > 0.0f).select(expected, 0.0f);
+        bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(w, g, positive, fused);
+        CHECK(std::memcmp(fused.data(), expected.data(), sizeof(float) * expected.size()) == 0);
+      }
+  MatrixF y(4, 3);
+  CHECK_THROWS_WITH(bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(
+                        MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), y),
+                    Catch::Contains("the ReLU output selecting w^T g is 4x2, the product is 4x3"));
 }

@@ -340,3 +340,38 @@ TEST_CASE("a float ReLU layer's backward pass matches select() bit for bit", "[n
                                                expected_columns);
   CHECK(std::memcmp(by_columns.data(), expected_columns.data(), sizeof(float) * 15) == 0);
 }
+
+// Mlp::backward applies a hidden ReLU's derivative as the layer above stores dL/dx (no pass of
+// its own): its results must be the bits of the layers' own backward passes one after another.
+TEST_CASE("an MLP's chained backward pass equals its layers' own, bit for bit", "[nn]") {
+  for (const Activation activation : {Activation::relu, Activation::tanh})
+    for (const Eigen::Index width : {8, 64, 70})
+      for (const Eigen::Index batch : {9, 100}) {
+        INFO("activation " << bcpo::nn::to_string(activation) << ", width " << width << ", batch "
+                           << batch);
+        const bcpo::nn::MlpSpec spec{4, {width, width, width}, 2, bcpo::nn::Norm::none, activation};
+        bcpo::Rng init_a(5), init_b(5), data(6);
+        bcpo::nn::Mlp<float> chained(spec, init_a, "mlp"), by_layer(spec, init_b, "mlp");
+        Eigen::MatrixXf x(4, batch), grad(2, batch);
+        for (Eigen::Index i = 0; i < x.size(); ++i)
+          x.data()[i] = static_cast<float>(data.normal());
+        for (Eigen::Index i = 0; i < grad.size(); ++i)
+          grad.data()[i] = static_cast<float>(data.normal());
+        chained.forward(x);
+        by_layer.forward(x);
+        const Eigen::MatrixXf input_grad = chained.backward(grad);
+        const Eigen::MatrixXf* g = &grad;
+        auto& layers = by_layer.layers();
+        for (std::size_t i = layers.size(); i-- > 0;)
+          g = &layers[i]->backward(*g, {});
+        CHECK(std::memcmp(input_grad.data(), g->data(), sizeof(float) * g->size()) == 0);
+        const auto mine = chained.parameters();
+        const auto theirs = by_layer.parameters();
+        REQUIRE(mine.size() == theirs.size());
+        for (std::size_t p = 0; p < mine.size(); ++p) {
+          INFO(mine[p]->name);
+          CHECK(std::memcmp(mine[p]->grad.data(), theirs[p]->grad.data(),
+                            sizeof(float) * mine[p]->grad.size()) == 0);
+        }
+      }
+}

@@ -1,5 +1,7 @@
 #include "bcpo/nn/gemm.hpp"
 
+#include "gemm_internal.hpp"
+
 #include <algorithm>
 #include <array>
 #include <string>
@@ -39,6 +41,33 @@ void check_bias(const ConstFloatView& bias, Index rows) {
   }
 }
 
+void check_positive_of(const ConstFloatView& positive_of, const FloatView& y) {
+  if (positive_of.rows() != y.rows() || positive_of.cols() != y.cols()) {
+    throw Error("fast_gemm: the ReLU output selecting w^T g is " +
+                std::to_string(positive_of.rows()) + "x" + std::to_string(positive_of.cols()) +
+                ", the product is " + std::to_string(y.rows()) + "x" + std::to_string(y.cols()));
+  }
+}
+
+// y = positive_of > 0 ? y : +0, in place, for the products whose path has no such store.
+void keep_where_positive(const ConstFloatView& positive_of, FloatView y) {
+  for (Eigen::Index j = 0; j < y.cols(); ++j) {
+    const float* positive = positive_of.col(j).data();
+    float* out = y.col(j).data();
+#if defined(__AVX512F__)
+    for (Eigen::Index i = 0; i < y.rows(); i += 16) {
+      const __mmask16 lanes = simd::first_lanes(y.rows() - i);
+      const __mmask16 on = _mm512_mask_cmp_ps_mask(
+          lanes, _mm512_maskz_loadu_ps(lanes, positive + i), _mm512_setzero_ps(), _CMP_GT_OQ);
+      _mm512_mask_storeu_ps(out + i, lanes, _mm512_maskz_loadu_ps(on, out + i));
+    }
+#else
+    for (Eigen::Index i = 0; i < y.rows(); ++i)
+      out[i] = positive[i] > 0.0f ? out[i] : 0.0f;
+#endif
+  }
+}
+
 // The product, then the bias and ReLU as Linear applies them after Eigen's product.
 void eigen_multiply_add_bias(const ConstFloatView& w, const ConstFloatView& x,
                              const ConstFloatView& bias, bool relu, FloatView y) {
@@ -62,16 +91,20 @@ constexpr Index kTileCols = 12;
 // columns fill the vector lanes; with both sides below it, Eigen's product is faster.
 constexpr Index kMinRows = 8;
 
-// What the kernel does with each finished element of row i: out = acc, or acc + out
-// (accumulate), or acc + bias[i], then max(0, .) when relu (a dense layer's forward pass, fused
-// so that the output is written once: the same float operations, in the same order, as Eigen's
-// y.colwise() += bias and y.max(0) after the product, so the same bits). The kernels take it by
-// value: their intrinsic stores may alias any object, so fields read through a reference were
-// reloaded after every store of a tile's epilogue.
+// What the kernel does with each finished element (i, j): out = acc, or acc + out (accumulate),
+// or acc + bias[i], then max(0, .) when relu (a dense layer's forward pass, fused so that the
+// output is written once: the same float operations, in the same order, as Eigen's
+// y.colwise() += bias and y.max(0) after the product, so the same bits), or acc where
+// positive_of(i, j) > 0 and +0 elsewhere (an input gradient through the ReLU of the layer below,
+// whose output positive_of is: the same select as that layer's own pass over it, so the same
+// bits). Kernels take it by reference and copy it at entry: the copy stays in registers, where
+// fields read through the reference were reloaded after each of the epilogue's intrinsic stores
+// (they may alias any object), and a struct over 16 bytes passed by value goes through the
+// stack, whose read-back stalled each tile's call on a store-forwarding miss.
 struct Store {
-  // In this order the struct is 16 bytes, passed in two registers; 24 bytes went through the
-  // stack, and reading it back there stalled each tile's call on a store-forwarding miss.
   const float* bias = nullptr;
+  const float* positive_of = nullptr;  // column-major, positive_stride apart
+  Index positive_stride = 0;
   bool accumulate = false;
   bool relu = false;
 };
@@ -87,6 +120,26 @@ float finish(const Store& store, float value, float old, Index row) {
     return value;
   value = value + store.bias[row];
   return store.relu ? relu_like_eigen(value) : value;
+}
+
+// The same for a vector of finished elements: `old` is where they are stored, `bias` the
+// vector of their rows' biases, `positive` where positive_of holds them.
+[[gnu::always_inline]] inline __m512 finish_vector(const Store& store, __m512 value,
+                                                   __mmask16 lanes, const float* old, __m512 bias,
+                                                   const float* positive) {
+  if (store.accumulate)
+    return _mm512_add_ps(value, _mm512_maskz_loadu_ps(lanes, old));
+  if (store.bias != nullptr) {
+    value = _mm512_add_ps(value, bias);
+    // Eigen's operand order: x if NaN or a zero
+    return store.relu ? _mm512_max_ps(_mm512_setzero_ps(), value) : value;
+  }
+  if (store.positive_of != nullptr) {
+    const __mmask16 on = _mm512_mask_cmp_ps_mask(lanes, _mm512_maskz_loadu_ps(lanes, positive),
+                                                 _mm512_setzero_ps(), _CMP_GT_OQ);
+    return _mm512_maskz_mov_ps(on, value);
+  }
+  return value;
 }
 
 // A strided operand: element (i, k) at data[i * row_stride + k * col_stride].
@@ -108,7 +161,8 @@ using simd::first_lanes;
 template <Index kCols, Index kVectors, bool kRhsColumnsContiguous>
 void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Index lhs_step,
                    const float* rhs, Index rhs_stride, float* out, Index out_stride, Index rows,
-                   Store store) {
+                   const Store& store_ref) {
+  const Store store = store_ref;
   __mmask16 lanes[kVectors];
   for (Index v = 0; v < kVectors; ++v)
     lanes[v] = first_lanes(rows - 16 * v);
@@ -136,25 +190,20 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
         acc[v][j] = _mm512_fmadd_ps(a[v], b, acc[v][j]);
     }
   }
-  __m512 bias[kVectors];
+  __m512 bias[kVectors] = {};
   if (store.bias != nullptr) {
     for (Index v = 0; v < kVectors; ++v)
       bias[v] = _mm512_maskz_loadu_ps(lanes[v], store.bias + 16 * v);
   }
-  const __m512 zero = _mm512_setzero_ps();
   // Constant trip counts, so the accumulators stay registers (a variable one spills them).
 #pragma GCC unroll 12
   for (Index j = 0; j < kCols; ++j) {
     float* out_j = out + j * out_stride;
+    const float* positive_j = store.positive_of + j * store.positive_stride;
 #pragma GCC unroll 4
     for (Index v = 0; v < kVectors; ++v) {
-      if (store.accumulate) {
-        acc[v][j] = _mm512_add_ps(acc[v][j], _mm512_maskz_loadu_ps(lanes[v], out_j + 16 * v));
-      } else if (store.bias != nullptr) {
-        acc[v][j] = _mm512_add_ps(acc[v][j], bias[v]);
-        if (store.relu)
-          acc[v][j] = _mm512_max_ps(zero, acc[v][j]);  // Eigen's operand order: x if NaN or 0
-      }
+      acc[v][j] =
+          finish_vector(store, acc[v][j], lanes[v], out_j + 16 * v, bias[v], positive_j + 16 * v);
       _mm512_mask_storeu_ps(out_j + 16 * v, lanes[v], acc[v][j]);
     }
   }
@@ -165,7 +214,7 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
 constexpr Index kTallTileMaxCols = 6;
 
 using Tile = void (*)(Index, const float*, const float*, Index, const float*, Index, float*, Index,
-                      Index, Store);
+                      Index, const Store&);
 
 // The tile for each width 1 to kTileCols.
 template <bool kRhsColumnsContiguous, std::size_t... kWidth>
@@ -273,6 +322,8 @@ void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const O
       Store tile_store = store;
       if (store.bias != nullptr)
         tile_store.bias = store.bias + tile * kTileRows;
+      if (store.positive_of != nullptr)
+        tile_store.positive_of = store.positive_of + col * store.positive_stride + tile * kTileRows;
       multiply_tile_here(depth, lhs_low, lhs_high, lhs_step, rhs_tile, rhs_stride,
                          out + col * out_stride + tile * kTileRows, out_stride,
                          rows - tile * kTileRows, tile_store);
@@ -293,7 +344,8 @@ constexpr Index kNarrowDepth = 4;
 // lives in memory).
 template <Index kDepth>
 void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand& rhs, float* out,
-                       Index out_stride, Store store) {
+                       Index out_stride, const Store& store_ref) {
+  const Store store = store_ref;
   constexpr Index kVectors = 4;
   const __m512 zero = _mm512_setzero_ps();
   for (Index first = 0; first < rows; first += 16 * kVectors) {
@@ -315,7 +367,7 @@ void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand
       for (Index v = 0; v < kVectors; ++v)
         a[k][v] = _mm512_maskz_loadu_ps(lanes[v], lhs_k + 16 * v);
     }
-    __m512 bias[kVectors];
+    __m512 bias[kVectors] = {};
     if (store.bias != nullptr) {
       for (Index v = 0; v < kVectors; ++v)
         bias[v] = _mm512_maskz_loadu_ps(lanes[v], store.bias + first + 16 * v);
@@ -331,15 +383,11 @@ void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand
           acc[v] = _mm512_fmadd_ps(a[k][v], b, acc[v]);
       }
       float* out_j = out + j * out_stride + first;
+      const float* positive_j = store.positive_of + j * store.positive_stride + first;
 #pragma GCC unroll 4
       for (Index v = 0; v < kVectors; ++v) {
-        if (store.accumulate) {
-          acc[v] = _mm512_add_ps(acc[v], _mm512_maskz_loadu_ps(lanes[v], out_j + 16 * v));
-        } else if (store.bias != nullptr) {
-          acc[v] = _mm512_add_ps(acc[v], bias[v]);
-          if (store.relu)
-            acc[v] = _mm512_max_ps(zero, acc[v]);
-        }
+        acc[v] =
+            finish_vector(store, acc[v], lanes[v], out_j + 16 * v, bias[v], positive_j + 16 * v);
         _mm512_mask_storeu_ps(out_j + 16 * v, lanes[v], acc[v]);
       }
     }
@@ -347,7 +395,7 @@ void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand
 }
 
 using NarrowDepthGemm = void (*)(Index, Index, const Operand&, const Operand&, float*, Index,
-                                 Store);
+                                 const Store&);
 constexpr NarrowDepthGemm kNarrowDepthGemms[kNarrowDepth] = {
     &narrow_depth_gemm<1>, &narrow_depth_gemm<2>, &narrow_depth_gemm<3>, &narrow_depth_gemm<4>};
 
@@ -410,7 +458,8 @@ template <Index kRows, Index kGroupCols>
 // which took those products before: the same bits.
 template <Index kRows>
 void dot_products(Index cols, Index depth, const float* a, Index a_stride, const float* b,
-                  Index b_stride, float* out, Index out_stride, Store store) {
+                  Index b_stride, float* out, Index out_stride, const Store& store_ref) {
+  const Store store = store_ref;
   constexpr Index kGroupCols = 16 / kRows;
   const __mmask16 tail = first_lanes(depth % 16);
   alignas(64) float bias_lanes[16] = {};
@@ -463,7 +512,7 @@ void dot_products(Index cols, Index depth, const float* a, Index a_stride, const
 }
 
 using DotProducts = void (*)(Index, Index, const float*, Index, const float*, Index, float*, Index,
-                             Store);
+                             const Store&);
 template <std::size_t... kRows>
 constexpr std::array<DotProducts, sizeof...(kRows)> dot_products_by_rows(
     std::index_sequence<kRows...>) {
@@ -595,6 +644,22 @@ void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, F
        y.data(), y.outerStride(), Store{});
 }
 
+void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const ConstFloatView& g,
+                                            const ConstFloatView& positive_of, FloatView y) {
+  check_shape(y, w.cols(), g.cols(), "w^T g");
+  check_positive_of(positive_of, y);
+  // The tiles and the narrow-depth path select as they store; the others (fewer than 8 rows,
+  // Eigen's products) select in a pass after the product.
+  if (!worth_the_kernel(w.cols(), g.cols(), w.rows()) || w.cols() < kMinRows) {
+    multiply_transposed_lhs(w, g, y);
+    keep_where_positive(positive_of, y);
+    return;
+  }
+  gemm(w.cols(), g.cols(), w.rows(), {w.data(), w.outerStride(), 1}, {g.data(), 1, g.outerStride()},
+       y.data(), y.outerStride(),
+       Store{.positive_of = positive_of.data(), .positive_stride = positive_of.outerStride()});
+}
+
 #else  // no AVX-512: Eigen throughout
 
 bool available() {
@@ -625,6 +690,14 @@ void add_multiply_transposed_rhs(const ConstFloatView& g, const ConstFloatView& 
 void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, FloatView y) {
   check_shape(y, w.cols(), g.cols(), "w^T g");
   y.noalias() = w.transpose() * g;
+}
+
+void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const ConstFloatView& g,
+                                            const ConstFloatView& positive_of, FloatView y) {
+  check_shape(y, w.cols(), g.cols(), "w^T g");
+  check_positive_of(positive_of, y);
+  y.noalias() = w.transpose() * g;
+  keep_where_positive(positive_of, y);
 }
 
 #endif

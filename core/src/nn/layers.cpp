@@ -10,6 +10,7 @@
 #include "bcpo/error.hpp"
 #include "bcpo/nn/gemm.hpp"
 #include "bcpo/parallel.hpp"
+#include "gemm_internal.hpp"
 
 #include "simd.hpp"
 
@@ -77,6 +78,20 @@ void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<
     fast_gemm::multiply_transposed_lhs(w, g, y);
   else
     y.noalias() = w.transpose() * g;
+}
+
+// y = w^T g where `positive` > 0, +0 elsewhere: dL/dx through the ReLU of the layer below (whose
+// output `positive` is), as its own select would give it.
+template <typename T, typename Out>
+void multiply_transposed_lhs_where_positive(const ConstMatrixView<T>& w,
+                                            const ConstMatrixView<T>& g,
+                                            const ConstMatrixView<T>& positive, Out&& y) {
+  if constexpr (std::is_same_v<T, float>) {
+    fast_gemm::multiply_transposed_lhs_where_positive(w, g, positive, y);
+  } else {
+    y.noalias() = w.transpose() * g;
+    y = (positive.array() > T(0)).select(y.array(), T(0)).matrix();
+  }
 }
 
 // y = act(w x + b) where the kernel applies the bias and activation as it stores (float; the
@@ -260,10 +275,19 @@ const Matrix<T>& Linear<T>::forward(const Matrix<T>& x) {
 
 template <typename T>
 const Matrix<T>& Linear<T>::backward(const Matrix<T>& grad_out, const BackwardOptions& options) {
+  return backward_chained(grad_out, options, false, false);
+}
+
+template <typename T>
+const Matrix<T>& Linear<T>::backward_chained(const Matrix<T>& grad_out,
+                                             const BackwardOptions& options,
+                                             bool grad_out_through_activation,
+                                             bool input_through_relu) {
   const Eigen::Index out = out_dim(), in = in_dim(), batch = grad_out.cols();
-  // dL/d(W x + b) into `dst` (grad_out itself when no activation is fused).
+  // dL/d(W x + b) into `dst` (grad_out itself when no activation is fused, or the layer above
+  // applied it).
   const auto through_activation = [&](Matrix<T>& dst) -> const Matrix<T>& {
-    if (fused_ == Activation::identity)
+    if (fused_ == Activation::identity || grad_out_through_activation)
       return grad_out;
     dst.resize(grad_out.rows(), grad_out.cols());
     activation_backward<T>(fused_, output_.array(), pre_activation_.array(), grad_out.array(),
@@ -279,10 +303,18 @@ const Matrix<T>& Linear<T>::backward(const Matrix<T>& grad_out, const BackwardOp
   const auto bias_grad = [&](const Matrix<T>& g) {
     bias_.grad.col(0).noalias() += g.rowwise().sum();
   };
-  // Columns [begin, end) of dx = W^T g: each column is its own product.
+  // Columns [begin, end) of dx = W^T g (through the ReLU below when chained): each column is its
+  // own product.
   const auto input_columns = [&](const Matrix<T>& g, Eigen::Index begin, Eigen::Index end) {
-    multiply_transposed_lhs<T>(weight_.value, g.middleCols(begin, end - begin),
-                               grad_input_.middleCols(begin, end - begin));
+    const Eigen::Index n = end - begin;
+    if (input_through_relu) {
+      multiply_transposed_lhs_where_positive<T>(weight_.value, g.middleCols(begin, n),
+                                                input_->middleCols(begin, n),
+                                                grad_input_.middleCols(begin, n));
+    } else {
+      multiply_transposed_lhs<T>(weight_.value, g.middleCols(begin, n),
+                                 grad_input_.middleCols(begin, n));
+    }
   };
   if (options.need_input_grad)
     grad_input_.resize(in, batch);

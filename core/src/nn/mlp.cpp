@@ -126,9 +126,22 @@ const Matrix<T>& Mlp<T>::backward(const Matrix<T>& grad_out, const BackwardOptio
   const Matrix<T>* g = &grad_out;
   BackwardOptions inner = options;
   inner.need_input_grad = true;
+  bool through_activation = false;  // *g is already dL/d(W x + b) of layer i (the one above did it)
   for (std::size_t i = layers_.size(); i-- > 0;) {
     // Only the first layer may skip its input gradient.
-    g = &layers_[i]->backward(*g, i == 0 ? options : inner);
+    const BackwardOptions& layer_options = i == 0 ? options : inner;
+    auto* linear = dynamic_cast<Linear<T>*>(layers_[i].get());
+    if (linear == nullptr) {
+      g = &layers_[i]->backward(*g, layer_options);
+      through_activation = false;
+      continue;
+    }
+    // A dense layer below with a fused ReLU: its derivative goes into this layer's dL/dx as the
+    // kernel stores it (the layer's input is that ReLU's output), not in a pass of its own.
+    const auto* below = i > 0 ? dynamic_cast<const Linear<T>*>(layers_[i - 1].get()) : nullptr;
+    const bool relu_below = below != nullptr && below->fused_ == Activation::relu;
+    g = &linear->backward_chained(*g, layer_options, through_activation, relu_below);
+    through_activation = relu_below;
   }
   return *g;
 }
