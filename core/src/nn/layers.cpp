@@ -160,6 +160,23 @@ void apply_activation(Activation kind, const In& x, Out&& y) {
   }
 }
 
+// y = act(y + bias) for the activations the kernel does not apply as it stores. A float tanh
+// runs over the whole block (a one-row head's columns are single floats, which Eigen's tanh took
+// one at a time; its vector and scalar forms give the same bits); the others column by column,
+// as Eigen's vector paths for GeLU's erf differ from its scalar one in a column's last floats.
+template <typename T, typename Out>
+void apply_activation_with_bias(Activation kind, const Matrix<T>& bias, Out& y) {
+  if (std::is_same_v<T, float> && kind == Activation::tanh) {
+    y.colwise() += bias.col(0);
+    y = y.array().tanh().matrix();
+    return;
+  }
+  for (Eigen::Index b = 0; b < y.cols(); ++b) {
+    auto column = y.col(b).array();
+    apply_activation<T>(kind, column + bias.col(0).array(), column);
+  }
+}
+
 // dst[i] = y[i] > 0 ? grad[i] : +0 over n floats: Eigen 3.4's select() has no vector path, and
 // GCC vectorized its scalar loop at 256 bits (most of Linear::backward's own time in a small
 // run). The same comparison (false for NaN) and the same +0, so the same bits.
@@ -249,10 +266,7 @@ void Linear<T>::forward_columns(const Matrix<T>& x, Eigen::Index begin, Eigen::I
   } else if (fused_ == Activation::identity) {
     out.colwise() += bias_.value.col(0);
   } else {
-    for (Eigen::Index b = 0; b < n; ++b) {
-      auto column = out.col(b).array();
-      apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
-    }
+    apply_activation_with_bias<T>(fused_, bias_.value, out);
   }
 }
 
@@ -390,10 +404,8 @@ void Linear<T>::infer(const Matrix<T>& x, Matrix<T>& y) const {
                                    bias_.value, y.middleCols(begin, end - begin)))
       return;
     multiply<T>(weight_.value, x.middleCols(begin, end - begin), y.middleCols(begin, end - begin));
-    for (Eigen::Index b = begin; b < end; ++b) {
-      auto column = y.col(b).array();
-      apply_activation<T>(fused_, column + bias_.value.col(0).array(), column);
-    }
+    auto block = y.middleCols(begin, end - begin);
+    apply_activation_with_bias<T>(fused_, bias_.value, block);
   };
   if (pool_ != nullptr && pool_->threads() > 1 && splittable<T>(batch, out_dim(), in_dim())) {
     const Eigen::Index half = split_point(batch);
