@@ -335,9 +335,26 @@ TEST_CASE("w^T g through a ReLU below gives the bits of the product, then the se
         expected = (positive.array() > 0.0f).select(expected, 0.0f);
         bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(w, g, positive, fused);
         CHECK(std::memcmp(fused.data(), expected.data(), sizeof(float) * expected.size()) == 0);
+        // The same columns named out of a wider batch, in reverse order.
+        MatrixF batch = random_matrix(inputs, cols + 3, rng);
+        std::vector<Eigen::Index> columns(static_cast<std::size_t>(cols));
+        for (Eigen::Index j = 0; j < cols; ++j) {
+          columns[static_cast<std::size_t>(j)] = cols + 2 - j;
+          batch.col(cols + 2 - j) = positive.col(j);
+        }
+        MatrixF by_columns = MatrixF::Constant(inputs, cols, 99.0f);
+        bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive_columns(w, g, batch, columns,
+                                                                            by_columns);
+        CHECK(std::memcmp(by_columns.data(), expected.data(), sizeof(float) * expected.size()) ==
+              0);
       }
   MatrixF y(4, 3);
   CHECK_THROWS_WITH(bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(
                         MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), y),
                     Catch::Contains("the ReLU output selecting w^T g is 4x2, the product is 4x3"));
+  const std::vector<Eigen::Index> past_the_end{0, 1, 2};
+  CHECK_THROWS_WITH(
+      bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive_columns(
+          MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), past_the_end, y),
+      Catch::Contains("column 2 of a 2-column ReLU output"));
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "bcpo/nn/gemm.hpp"
@@ -343,7 +344,7 @@ TEST_CASE("a float ReLU layer's backward pass matches select() bit for bit", "[n
 
 // Mlp::backward applies a hidden ReLU's derivative as the layer above stores dL/dx (no pass of
 // its own): its results must be the bits of the layers' own backward passes one after another.
-TEST_CASE("an MLP's chained backward pass equals its layers' own, bit for bit", "[nn]") {
+TEST_CASE("an MLP's chained backward passes equal its layers' own, bit for bit", "[nn]") {
   for (const Activation activation : {Activation::relu, Activation::tanh})
     for (const Eigen::Index width : {8, 64, 70})
       for (const Eigen::Index batch : {9, 100}) {
@@ -373,5 +374,18 @@ TEST_CASE("an MLP's chained backward pass equals its layers' own, bit for bit", 
           CHECK(std::memcmp(mine[p]->grad.data(), theirs[p]->grad.data(),
                             sizeof(float) * mine[p]->grad.size()) == 0);
         }
+        // backward_columns, chained the same way, through some columns in another order
+        const std::vector<Eigen::Index> columns{batch - 1, 0, 3, batch / 2, 5, 1, 2, 7, 4};
+        const auto count = static_cast<Eigen::Index>(columns.size());
+        const Eigen::MatrixXf column_grad = grad.leftCols(count);
+        const Eigen::MatrixXf chained_columns = chained.backward_columns(column_grad, columns);
+        std::optional<bcpo::nn::ConstMatrixView<float>> h(column_grad);
+        for (std::size_t i = layers.size(); i-- > 0;) {
+          bcpo::nn::ConstMatrixView<float> next = layers[i]->backward_columns(*h, columns);
+          h.emplace(next);
+        }
+        const Eigen::MatrixXf layer_columns = *h;
+        CHECK(std::memcmp(chained_columns.data(), layer_columns.data(),
+                          sizeof(float) * layer_columns.size()) == 0);
       }
 }

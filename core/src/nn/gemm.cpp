@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -41,6 +42,22 @@ void check_bias(const ConstFloatView& bias, Index rows) {
   }
 }
 
+void check_positive_columns(const ConstFloatView& positive_of, const FloatView& y,
+                            std::span<const Eigen::Index> columns) {
+  if (positive_of.rows() != y.rows() || static_cast<Eigen::Index>(columns.size()) != y.cols()) {
+    throw Error("fast_gemm: the ReLU output selecting w^T g has " +
+                std::to_string(positive_of.rows()) + " rows and " + std::to_string(columns.size()) +
+                " columns named, the product is " + std::to_string(y.rows()) + "x" +
+                std::to_string(y.cols()));
+  }
+  for (const Eigen::Index c : columns) {
+    if (c < 0 || c >= positive_of.cols()) {
+      throw Error("fast_gemm: column " + std::to_string(c) + " of a " +
+                  std::to_string(positive_of.cols()) + "-column ReLU output");
+    }
+  }
+}
+
 void check_positive_of(const ConstFloatView& positive_of, const FloatView& y) {
   if (positive_of.rows() != y.rows() || positive_of.cols() != y.cols()) {
     throw Error("fast_gemm: the ReLU output selecting w^T g is " +
@@ -49,10 +66,13 @@ void check_positive_of(const ConstFloatView& positive_of, const FloatView& y) {
   }
 }
 
-// y = positive_of > 0 ? y : +0, in place, for the products whose path has no such store.
-void keep_where_positive(const ConstFloatView& positive_of, FloatView y) {
+// y = positive_of > 0 ? y : +0, in place, for the products whose path has no such store; column
+// j of y by column columns[j] of positive_of where columns are given.
+void keep_where_positive(const ConstFloatView& positive_of, FloatView y,
+                         std::span<const Eigen::Index> columns = {}) {
   for (Eigen::Index j = 0; j < y.cols(); ++j) {
-    const float* positive = positive_of.col(j).data();
+    const float* positive =
+        positive_of.col(columns.empty() ? j : columns[static_cast<std::size_t>(j)]).data();
     float* out = y.col(j).data();
 #if defined(__AVX512F__)
     for (Eigen::Index i = 0; i < y.rows(); i += 16) {
@@ -105,6 +125,8 @@ struct Store {
   const float* bias = nullptr;
   const float* positive_of = nullptr;  // column-major, positive_stride apart
   Index positive_stride = 0;
+  // Output column j selects by column positive_columns[j] of positive_of (by column j without).
+  const Index* positive_columns = nullptr;
   bool accumulate = false;
   bool relu = false;
 };
@@ -120,6 +142,11 @@ float finish(const Store& store, float value, float old, Index row) {
     return value;
   value = value + store.bias[row];
   return store.relu ? relu_like_eigen(value) : value;
+}
+
+// The column of positive_of that output column j selects by.
+inline Index positive_column(const Store& store, Index j) {
+  return store.positive_columns != nullptr ? store.positive_columns[j] : j;
 }
 
 // The same for a vector of finished elements: `old` is where they are stored, `bias` the
@@ -199,7 +226,7 @@ void multiply_tile(Index depth, const float* lhs_low, const float* lhs_high, Ind
 #pragma GCC unroll 12
   for (Index j = 0; j < kCols; ++j) {
     float* out_j = out + j * out_stride;
-    const float* positive_j = store.positive_of + j * store.positive_stride;
+    const float* positive_j = store.positive_of + positive_column(store, j) * store.positive_stride;
 #pragma GCC unroll 4
     for (Index v = 0; v < kVectors; ++v) {
       acc[v][j] =
@@ -322,8 +349,12 @@ void tiled_gemm(Index rows, Index cols, Index depth, const Operand& lhs, const O
       Store tile_store = store;
       if (store.bias != nullptr)
         tile_store.bias = store.bias + tile * kTileRows;
-      if (store.positive_of != nullptr)
+      if (store.positive_of != nullptr && store.positive_columns != nullptr) {
+        tile_store.positive_of = store.positive_of + tile * kTileRows;
+        tile_store.positive_columns = store.positive_columns + col;
+      } else if (store.positive_of != nullptr) {
         tile_store.positive_of = store.positive_of + col * store.positive_stride + tile * kTileRows;
+      }
       multiply_tile_here(depth, lhs_low, lhs_high, lhs_step, rhs_tile, rhs_stride,
                          out + col * out_stride + tile * kTileRows, out_stride,
                          rows - tile * kTileRows, tile_store);
@@ -383,7 +414,8 @@ void narrow_depth_gemm(Index rows, Index cols, const Operand& lhs, const Operand
           acc[v] = _mm512_fmadd_ps(a[k][v], b, acc[v]);
       }
       float* out_j = out + j * out_stride + first;
-      const float* positive_j = store.positive_of + j * store.positive_stride + first;
+      const float* positive_j =
+          store.positive_of + positive_column(store, j) * store.positive_stride + first;
 #pragma GCC unroll 4
       for (Index v = 0; v < kVectors; ++v) {
         acc[v] =
@@ -529,9 +561,12 @@ constexpr auto kDotProducts = dot_products_by_rows(std::make_index_sequence<kMin
 void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand& rhs, float* out,
           Index out_stride, const Store& store) {
   // Grows once (per thread, or per piece of a WorkerPool run) to the largest product, then the
-  // hot path allocates nothing.
-  std::vector<float>& scratch = piece_scratch();
-  const auto reserve = [&](Index floats) {
+  // hot path allocates nothing. Looked up only by the paths that pack or copy: finding a
+  // thread-local of a shared library is a call of its own (__tls_get_addr), on every product.
+  const auto reserve = [](Index floats) -> float* {
+    if (floats == 0)
+      return nullptr;
+    std::vector<float>& scratch = piece_scratch();
     if (scratch.size() < static_cast<std::size_t>(floats))
       scratch.resize(static_cast<std::size_t>(floats));
     return scratch.data();
@@ -660,6 +695,25 @@ void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const Const
        Store{.positive_of = positive_of.data(), .positive_stride = positive_of.outerStride()});
 }
 
+void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
+                                                    const ConstFloatView& g,
+                                                    const ConstFloatView& positive_of,
+                                                    std::span<const Eigen::Index> columns,
+                                                    FloatView y) {
+  check_shape(y, w.cols(), g.cols(), "w^T g");
+  check_positive_columns(positive_of, y, columns);
+  if (!worth_the_kernel(w.cols(), g.cols(), w.rows()) || w.cols() < kMinRows) {
+    multiply_transposed_lhs(w, g, y);
+    keep_where_positive(positive_of, y, columns);
+    return;
+  }
+  gemm(w.cols(), g.cols(), w.rows(), {w.data(), w.outerStride(), 1}, {g.data(), 1, g.outerStride()},
+       y.data(), y.outerStride(),
+       Store{.positive_of = positive_of.data(),
+             .positive_stride = positive_of.outerStride(),
+             .positive_columns = columns.data()});
+}
+
 #else  // no AVX-512: Eigen throughout
 
 bool available() {
@@ -698,6 +752,17 @@ void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const Const
   check_positive_of(positive_of, y);
   y.noalias() = w.transpose() * g;
   keep_where_positive(positive_of, y);
+}
+
+void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
+                                                    const ConstFloatView& g,
+                                                    const ConstFloatView& positive_of,
+                                                    std::span<const Eigen::Index> columns,
+                                                    FloatView y) {
+  check_shape(y, w.cols(), g.cols(), "w^T g");
+  check_positive_columns(positive_of, y, columns);
+  y.noalias() = w.transpose() * g;
+  keep_where_positive(positive_of, y, columns);
 }
 
 #endif

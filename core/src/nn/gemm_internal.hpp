@@ -1,5 +1,7 @@
 #pragma once
 // Products of the layers' kernel that only the core's layers use (not part of the installed SDK).
+#include <span>
+
 #include "bcpo/nn/gemm.hpp"
 
 namespace bcpo::nn::fast_gemm {
@@ -10,5 +12,13 @@ namespace bcpo::nn::fast_gemm {
 // as the product followed by that layer's (positive_of > 0).select(y, 0).
 void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const ConstFloatView& g,
                                             const ConstFloatView& positive_of, FloatView y);
+
+// The same where the output's columns are some columns of positive_of's batch: column j of y
+// selects by column columns[j] (Linear::backward_columns).
+void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
+                                                    const ConstFloatView& g,
+                                                    const ConstFloatView& positive_of,
+                                                    std::span<const Eigen::Index> columns,
+                                                    FloatView y);
 
 }  // namespace bcpo::nn::fast_gemm

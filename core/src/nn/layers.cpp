@@ -94,6 +94,24 @@ void multiply_transposed_lhs_where_positive(const ConstMatrixView<T>& w,
   }
 }
 
+// The same where y's columns are columns `columns` of the batch `positive` holds.
+template <typename T, typename Out>
+void multiply_transposed_lhs_where_positive_columns(const ConstMatrixView<T>& w,
+                                                    const ConstMatrixView<T>& g,
+                                                    const ConstMatrixView<T>& positive,
+                                                    std::span<const Eigen::Index> columns,
+                                                    Out&& y) {
+  if constexpr (std::is_same_v<T, float>) {
+    fast_gemm::multiply_transposed_lhs_where_positive_columns(w, g, positive, columns, y);
+  } else {
+    y.noalias() = w.transpose() * g;
+    for (Eigen::Index c = 0; c < y.cols(); ++c) {
+      const auto on = positive.col(columns[static_cast<std::size_t>(c)]).array() > T(0);
+      y.col(c) = on.select(y.col(c).array(), T(0)).matrix();
+    }
+  }
+}
+
 // y = act(w x + b) where the kernel applies the bias and activation as it stores (float; the
 // identity or ReLU): true when done, false when the caller must (double, tanh, GeLU).
 template <typename T, typename Out>
@@ -377,10 +395,26 @@ const Matrix<T>& Linear<T>::backward_chained(const Matrix<T>& grad_out,
 template <typename T>
 ConstMatrixView<T> Linear<T>::backward_columns(const ConstMatrixView<T>& grad_out,
                                                std::span<const Eigen::Index> columns) {
+  return backward_columns_chained(grad_out, columns, false, false);
+}
+
+template <typename T>
+ConstMatrixView<T> Linear<T>::backward_columns_chained(const ConstMatrixView<T>& grad_out,
+                                                       std::span<const Eigen::Index> columns,
+                                                       bool grad_out_through_activation,
+                                                       bool input_through_relu) {
   const auto count = static_cast<Eigen::Index>(columns.size());
   auto grad_input = leading_columns(column_grad_input_, in_dim(), count);
-  if (fused_ == Activation::identity) {
-    multiply_transposed_lhs<T>(weight_.value, grad_out, grad_input);
+  const auto input_gradient = [&](const ConstMatrixView<T>& g) {
+    if (input_through_relu) {
+      multiply_transposed_lhs_where_positive_columns<T>(weight_.value, g, *input_, columns,
+                                                        grad_input);
+    } else {
+      multiply_transposed_lhs<T>(weight_.value, g, grad_input);
+    }
+  };
+  if (fused_ == Activation::identity || grad_out_through_activation) {
+    input_gradient(grad_out);
     return grad_input;
   }
   auto grad_output = leading_columns(column_grad_output_, out_dim(), count);
@@ -391,7 +425,7 @@ ConstMatrixView<T> Linear<T>::backward_columns(const ConstMatrixView<T>& grad_ou
     activation_backward<T>(fused_, output_.col(b).array(), pre.array(), grad_out.col(c).array(),
                            grad_output.col(c).array());
   }
-  multiply_transposed_lhs<T>(weight_.value, grad_output, grad_input);
+  input_gradient(grad_output);
   return grad_input;
 }
 

@@ -157,9 +157,17 @@ ConstMatrixView<T> Mlp<T>::backward_columns(const ConstMatrixView<T>& grad_out,
   }
   // A Ref cannot be re-seated: each layer's result is held in a fresh one.
   std::optional<ConstMatrixView<T>> g(grad_out);
+  bool through_activation = false;  // as in backward()
   for (std::size_t i = layers_.size(); i-- > 0;) {
-    ConstMatrixView<T> next = layers_[i]->backward_columns(*g, columns);
+    auto* linear = dynamic_cast<Linear<T>*>(layers_[i].get());
+    const auto* below = i > 0 ? dynamic_cast<const Linear<T>*>(layers_[i - 1].get()) : nullptr;
+    const bool relu_below =
+        linear != nullptr && below != nullptr && below->fused_ == Activation::relu;
+    ConstMatrixView<T> next = linear != nullptr ? linear->backward_columns_chained(
+                                                      *g, columns, through_activation, relu_below)
+                                                : layers_[i]->backward_columns(*g, columns);
     g.emplace(next);
+    through_activation = relu_below;
   }
   return *g;
 }

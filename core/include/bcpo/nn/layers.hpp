@@ -87,14 +87,19 @@ class BCPO_API Linear final : public Layer<T> {
   Parameter<T>& bias() { return bias_; }
 
  private:
-  // An Mlp chains its dense layers' backward passes: a layer whose input is the output of a
-  // Linear with a fused ReLU applies that ReLU's derivative to dL/dx as its kernel stores it
+  // An Mlp chains its dense layers' backward passes (and backward_columns): a layer whose input is
+  // the output of a Linear with a fused ReLU applies that ReLU's derivative to dL/dx as its kernel
+  // stores it
   // (`input_through_relu`), and the layer below then takes grad_out as already through its
   // activation (`grad_out_through_activation`), so no pass of its own goes over a hidden
   // layer's gradient. The same bits as backward().
   friend class Mlp<T>;
   const Matrix<T>& backward_chained(const Matrix<T>& grad_out, const BackwardOptions& options,
                                     bool grad_out_through_activation, bool input_through_relu);
+  ConstMatrixView<T> backward_columns_chained(const ConstMatrixView<T>& grad_out,
+                                              std::span<const Eigen::Index> columns,
+                                              bool grad_out_through_activation,
+                                              bool input_through_relu);
 
   Parameter<T> weight_;  // out x in
   Parameter<T> bias_;    // out x 1
