@@ -131,22 +131,28 @@ void ReplayBuffer::sample(int batch_size, Rng& rng, ReplaySample& out) const {
   b.terminated.resize(batch_size);
   out.episode_ids.resize(batch_size);
   out.steps.resize(batch_size);
-  // Two passes: the first draws every transition (the same draws in the same order) and asks
-  // for its cache lines, the second copies them; episodes' columns lie all over the heap, and
-  // copying each right after finding it waited on one cache miss after another.
+  // Three passes: the first draws every transition (the same draws in the same order) and asks
+  // for its episode's record, the second for the transition's cache lines, the third copies;
+  // episodes' records and columns lie all over the heap, and copying each transition right after
+  // finding it waited on one cache miss after another.
   const std::int64_t oldest = firsts_.front();
   for (int i = 0; i < batch_size; ++i) {
     const std::int64_t index = oldest + static_cast<std::int64_t>(rng.below(stored_));
     const std::size_t position = last_at_or_before(firsts_, index);
-    const Episode& e = episodes_[position];
-    const auto t = static_cast<Eigen::Index>(index - e.first);
+    const auto* record = reinterpret_cast<const char*>(&episodes_[position]);
+    for (std::size_t line = 0; line < sizeof(Episode); line += 64)
+      __builtin_prefetch(record + line);
+    out.episode_ids[i] = static_cast<std::int64_t>(position);  // its id replaces it below
+    out.steps[i] = static_cast<int>(index - firsts_[position]);
+  }
+  for (int i = 0; i < batch_size; ++i) {
+    const Episode& e = episodes_[static_cast<std::size_t>(out.episode_ids[i])];
+    const Eigen::Index t = out.steps[i];
     __builtin_prefetch(e.observations.col(t).data());
     __builtin_prefetch(e.actions.col(t).data());
     __builtin_prefetch(e.next_observations.col(t).data());
     __builtin_prefetch(e.rewards.data() + t);
     __builtin_prefetch(e.terminated.data() + t);
-    out.episode_ids[i] = static_cast<std::int64_t>(position);  // its id replaces it below
-    out.steps[i] = static_cast<int>(t);
   }
   for (int i = 0; i < batch_size; ++i) {
     const Episode& e = episodes_[static_cast<std::size_t>(out.episode_ids[i])];

@@ -129,11 +129,21 @@ Sac::Sac(const SacOptions& o, const AgentArgs& args)
 void Sac::split_head(const MatrixF& head, MatrixF& mean, MatrixF& log_std) const {
   const auto lo = static_cast<float>(options_.log_std_min);
   const auto hi = static_cast<float>(options_.log_std_max);
-  mean = head.topRows(act_dim_);
-  // Smoothly bounded: lo + (hi - lo) (tanh(x) + 1) / 2 keeps a gradient everywhere. Copied out of
-  // the head first: Eigen's tanh over the head's strided rows ran one element at a time, over a
-  // contiguous matrix it runs on vectors (the same bits).
-  log_std = head.bottomRows(act_dim_);
+  // The head's two halves, in one pass over its columns (Eigen's copies of its strided blocks
+  // spent more in index arithmetic than in copying).
+  const Eigen::Index n = head.cols();
+  mean.resize(act_dim_, n);
+  log_std.resize(act_dim_, n);
+  for (Eigen::Index b = 0; b < n; ++b) {
+    const float* column = head.col(b).data();
+    for (int i = 0; i < act_dim_; ++i) {
+      mean(i, b) = column[i];
+      log_std(i, b) = column[act_dim_ + i];
+    }
+  }
+  // Smoothly bounded: lo + (hi - lo) (tanh(x) + 1) / 2 keeps a gradient everywhere. On the
+  // contiguous copy, Eigen's tanh runs on vectors (over the head's strided rows it ran one
+  // element at a time; the same bits).
   log_std.array() = lo + 0.5f * (hi - lo) * (log_std.array().tanh() + 1.0f);
 }
 
