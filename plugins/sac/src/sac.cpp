@@ -238,8 +238,14 @@ void Sac::update_actor_and_alpha() {
       return;
     const auto count = static_cast<Eigen::Index>(columns.size());
     const auto grad_input = critic.backward_columns(grad_min_q_.leftCols(count), columns);
-    for (Eigen::Index c = 0; c < count; ++c)
-      grad_action_.col(columns[static_cast<std::size_t>(c)]) = grad_input.col(c).tail(act_dim_);
+    // Element by element: Eigen's copy of each column's tail of act_dim_ floats cost more in
+    // setting up the blocks than in copying.
+    for (Eigen::Index c = 0; c < count; ++c) {
+      const float* from = grad_input.col(c).data() + obs_dim_ + latent_dim_;
+      float* to = grad_action_.col(columns[static_cast<std::size_t>(c)]).data();
+      for (int i = 0; i < act_dim_; ++i)
+        to[i] = from[i];
+    }
   };
   pool_.run([&] { through(critics_.q1(), q1_smaller_); },
             [&] { through(critics_.q2(), q2_smaller_); });
