@@ -223,8 +223,9 @@ TEST_CASE("bcpo bench gemm and bench sac report their figures") {
   CHECK_THAT(sac.output, Contains("updates_per_second: ") && Contains("gflop_per_update: ") &&
                              Contains("batch: 16"));
   // --hidden sets the networks' widths: [8, 8] networks at batch 16 are 57600 FLOPs an update.
-  const Result small = run("bench sac --obs-dim 5 --act-dim 2 --batch 16 --hidden 8,8 --updates 4 "
-                           "--repeats 1");
+  const Result small =
+      run("bench sac --obs-dim 5 --act-dim 2 --batch 16 --hidden 8,8 --updates 4 "
+          "--repeats 1");
   REQUIRE(small.exit_code == 0);
   CHECK_THAT(small.output, Contains("gflop_per_update: 5.76e-05"));
   CHECK(run("bench gemm --rows 0").exit_code != 0);

@@ -343,8 +343,8 @@ TEST_CASE("w^T g through a ReLU below gives the bits of the product, then the se
           batch.col(cols + 2 - j) = positive.col(j);
         }
         MatrixF by_columns = MatrixF::Constant(inputs, cols, 99.0f);
-        bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive_columns(w, g, batch, columns,
-                                                                            by_columns);
+        bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(w, g, batch, by_columns,
+                                                                    columns);
         CHECK(std::memcmp(by_columns.data(), expected.data(), sizeof(float) * expected.size()) ==
               0);
       }
@@ -354,7 +354,7 @@ TEST_CASE("w^T g through a ReLU below gives the bits of the product, then the se
                     Catch::Contains("the ReLU output selecting w^T g is 4x2, the product is 4x3"));
   const std::vector<Eigen::Index> past_the_end{0, 1, 2};
   CHECK_THROWS_WITH(
-      bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive_columns(
-          MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), past_the_end, y),
+      bcpo::nn::fast_gemm::multiply_transposed_lhs_where_positive(
+          MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), y, past_the_end),
       Catch::Contains("column 2 of a 2-column ReLU output"));
 }

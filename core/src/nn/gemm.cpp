@@ -42,8 +42,17 @@ void check_bias(const ConstFloatView& bias, Index rows) {
   }
 }
 
-void check_positive_columns(const ConstFloatView& positive_of, const FloatView& y,
-                            std::span<const Eigen::Index> columns) {
+// positive_of has y's rows, and y's columns (none named) or the columns named.
+void check_positive_of(const ConstFloatView& positive_of, const FloatView& y,
+                       std::span<const Eigen::Index> columns) {
+  if (columns.empty()) {
+    if (positive_of.rows() != y.rows() || positive_of.cols() != y.cols()) {
+      throw Error("fast_gemm: the ReLU output selecting w^T g is " +
+                  std::to_string(positive_of.rows()) + "x" + std::to_string(positive_of.cols()) +
+                  ", the product is " + std::to_string(y.rows()) + "x" + std::to_string(y.cols()));
+    }
+    return;
+  }
   if (positive_of.rows() != y.rows() || static_cast<Eigen::Index>(columns.size()) != y.cols()) {
     throw Error("fast_gemm: the ReLU output selecting w^T g has " +
                 std::to_string(positive_of.rows()) + " rows and " + std::to_string(columns.size()) +
@@ -55,14 +64,6 @@ void check_positive_columns(const ConstFloatView& positive_of, const FloatView& 
       throw Error("fast_gemm: column " + std::to_string(c) + " of a " +
                   std::to_string(positive_of.cols()) + "-column ReLU output");
     }
-  }
-}
-
-void check_positive_of(const ConstFloatView& positive_of, const FloatView& y) {
-  if (positive_of.rows() != y.rows() || positive_of.cols() != y.cols()) {
-    throw Error("fast_gemm: the ReLU output selecting w^T g is " +
-                std::to_string(positive_of.rows()) + "x" + std::to_string(positive_of.cols()) +
-                ", the product is " + std::to_string(y.rows()) + "x" + std::to_string(y.cols()));
   }
 }
 
@@ -680,28 +681,12 @@ void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, F
 }
 
 void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const ConstFloatView& g,
-                                            const ConstFloatView& positive_of, FloatView y) {
+                                            const ConstFloatView& positive_of, FloatView y,
+                                            std::span<const Eigen::Index> columns) {
   check_shape(y, w.cols(), g.cols(), "w^T g");
-  check_positive_of(positive_of, y);
+  check_positive_of(positive_of, y, columns);
   // The tiles and the narrow-depth path select as they store; the others (fewer than 8 rows,
   // Eigen's products) select in a pass after the product.
-  if (!worth_the_kernel(w.cols(), g.cols(), w.rows()) || w.cols() < kMinRows) {
-    multiply_transposed_lhs(w, g, y);
-    keep_where_positive(positive_of, y);
-    return;
-  }
-  gemm(w.cols(), g.cols(), w.rows(), {w.data(), w.outerStride(), 1}, {g.data(), 1, g.outerStride()},
-       y.data(), y.outerStride(),
-       Store{.positive_of = positive_of.data(), .positive_stride = positive_of.outerStride()});
-}
-
-void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
-                                                    const ConstFloatView& g,
-                                                    const ConstFloatView& positive_of,
-                                                    std::span<const Eigen::Index> columns,
-                                                    FloatView y) {
-  check_shape(y, w.cols(), g.cols(), "w^T g");
-  check_positive_columns(positive_of, y, columns);
   if (!worth_the_kernel(w.cols(), g.cols(), w.rows()) || w.cols() < kMinRows) {
     multiply_transposed_lhs(w, g, y);
     keep_where_positive(positive_of, y, columns);
@@ -711,7 +696,7 @@ void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
        y.data(), y.outerStride(),
        Store{.positive_of = positive_of.data(),
              .positive_stride = positive_of.outerStride(),
-             .positive_columns = columns.data()});
+             .positive_columns = columns.empty() ? nullptr : columns.data()});
 }
 
 #else  // no AVX-512: Eigen throughout
@@ -747,20 +732,10 @@ void multiply_transposed_lhs(const ConstFloatView& w, const ConstFloatView& g, F
 }
 
 void multiply_transposed_lhs_where_positive(const ConstFloatView& w, const ConstFloatView& g,
-                                            const ConstFloatView& positive_of, FloatView y) {
+                                            const ConstFloatView& positive_of, FloatView y,
+                                            std::span<const Eigen::Index> columns) {
   check_shape(y, w.cols(), g.cols(), "w^T g");
-  check_positive_of(positive_of, y);
-  y.noalias() = w.transpose() * g;
-  keep_where_positive(positive_of, y);
-}
-
-void multiply_transposed_lhs_where_positive_columns(const ConstFloatView& w,
-                                                    const ConstFloatView& g,
-                                                    const ConstFloatView& positive_of,
-                                                    std::span<const Eigen::Index> columns,
-                                                    FloatView y) {
-  check_shape(y, w.cols(), g.cols(), "w^T g");
-  check_positive_columns(positive_of, y, columns);
+  check_positive_of(positive_of, y, columns);
   y.noalias() = w.transpose() * g;
   keep_where_positive(positive_of, y, columns);
 }

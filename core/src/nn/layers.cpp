@@ -81,33 +81,20 @@ void multiply_transposed_lhs(const ConstMatrixView<T>& w, const ConstMatrixView<
 }
 
 // y = w^T g where `positive` > 0, +0 elsewhere: dL/dx through the ReLU of the layer below (whose
-// output `positive` is), as its own select would give it.
+// output `positive` is), as its own select would give it; y's columns are the batch's, or the
+// columns named.
 template <typename T, typename Out>
 void multiply_transposed_lhs_where_positive(const ConstMatrixView<T>& w,
                                             const ConstMatrixView<T>& g,
-                                            const ConstMatrixView<T>& positive, Out&& y) {
+                                            const ConstMatrixView<T>& positive, Out&& y,
+                                            std::span<const Eigen::Index> columns = {}) {
   if constexpr (std::is_same_v<T, float>) {
-    fast_gemm::multiply_transposed_lhs_where_positive(w, g, positive, y);
-  } else {
-    y.noalias() = w.transpose() * g;
-    y = (positive.array() > T(0)).select(y.array(), T(0)).matrix();
-  }
-}
-
-// The same where y's columns are columns `columns` of the batch `positive` holds.
-template <typename T, typename Out>
-void multiply_transposed_lhs_where_positive_columns(const ConstMatrixView<T>& w,
-                                                    const ConstMatrixView<T>& g,
-                                                    const ConstMatrixView<T>& positive,
-                                                    std::span<const Eigen::Index> columns,
-                                                    Out&& y) {
-  if constexpr (std::is_same_v<T, float>) {
-    fast_gemm::multiply_transposed_lhs_where_positive_columns(w, g, positive, columns, y);
+    fast_gemm::multiply_transposed_lhs_where_positive(w, g, positive, y, columns);
   } else {
     y.noalias() = w.transpose() * g;
     for (Eigen::Index c = 0; c < y.cols(); ++c) {
-      const auto on = positive.col(columns[static_cast<std::size_t>(c)]).array() > T(0);
-      y.col(c) = on.select(y.col(c).array(), T(0)).matrix();
+      const Eigen::Index b = columns.empty() ? c : columns[static_cast<std::size_t>(c)];
+      y.col(c) = (positive.col(b).array() > T(0)).select(y.col(c).array(), T(0)).matrix();
     }
   }
 }
@@ -407,8 +394,7 @@ ConstMatrixView<T> Linear<T>::backward_columns_chained(const ConstMatrixView<T>&
   auto grad_input = leading_columns(column_grad_input_, in_dim(), count);
   const auto input_gradient = [&](const ConstMatrixView<T>& g) {
     if (input_through_relu) {
-      multiply_transposed_lhs_where_positive_columns<T>(weight_.value, g, *input_, columns,
-                                                        grad_input);
+      multiply_transposed_lhs_where_positive<T>(weight_.value, g, *input_, grad_input, columns);
     } else {
       multiply_transposed_lhs<T>(weight_.value, g, grad_input);
     }
