@@ -358,3 +358,23 @@ TEST_CASE("w^T g through a ReLU below gives the bits of the product, then the se
           MatrixF::Ones(2, 4), MatrixF::Ones(2, 3), MatrixF::Ones(4, 2), y, past_the_end),
       Catch::Contains("column 2 of a 2-column ReLU output"));
 }
+
+// An empty product (no depth) is zeros, then the store's step: the bias, or what the sum held.
+TEST_CASE("fast float products over no depth write the store's step alone", "[nn][gemm]") {
+  for (Eigen::Index rows : {1, 2, 8, 64})
+    for (Eigen::Index cols : {1, 9, 100}) {
+      INFO("rows " << rows << ", cols " << cols);
+      const MatrixF w(rows, 0), x(0, cols);
+      MatrixF y = MatrixF::Constant(rows, cols, 99.0f);
+      fast_gemm::multiply(w, x, y);
+      CHECK((y.array() == 0.0f).all());
+      const MatrixF bias = MatrixF::Constant(rows, 1, -2.5f);
+      fast_gemm::multiply_add_bias(w, x, bias, false, y);
+      CHECK((y.array() == -2.5f).all());
+      fast_gemm::multiply_add_bias(w, x, bias, true, y);
+      CHECK((y.array() == 0.0f).all());
+      MatrixF sum = MatrixF::Constant(rows, cols, 3.0f);
+      fast_gemm::add_multiply_transposed_rhs(MatrixF(rows, 0), MatrixF(cols, 0), sum);
+      CHECK((sum.array() == 3.0f).all());
+    }
+}

@@ -572,7 +572,8 @@ void gemm(Index rows, Index cols, Index depth, const Operand& lhs, const Operand
       scratch.resize(static_cast<std::size_t>(floats));
     return scratch.data();
   };
-  if (rows >= kMinRows && depth <= kNarrowDepth) {
+  // (A depth of 0, an empty product, stays on the tiles, which write 0 plus the store's step.)
+  if (rows >= kMinRows && depth >= 1 && depth <= kNarrowDepth) {
     kNarrowDepthGemms[static_cast<std::size_t>(depth - 1)](rows, cols, lhs, rhs, out, out_stride,
                                                            store);
     return;
